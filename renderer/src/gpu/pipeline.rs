@@ -1,0 +1,117 @@
+//! Render pipelines and the per-draw uniform block.
+
+use super::RENDER_WGSL;
+
+/// Near clipping plane in metres: geometry closer than this to the camera
+/// is not drawn.
+pub const NEAR: f32 = 0.01;
+
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+pub const MASK_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Uint;
+pub const NOCS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+pub const ZBUF_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The `Draw` uniform of render.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct DrawUniform {
+    pub model: [[f32; 4]; 4],
+    pub proj: [f32; 4],
+    pub params: [f32; 4],
+    pub ids: [u32; 4],
+}
+
+impl DrawUniform {
+    /// From a row-major f64 model matrix (to column-major f32).
+    pub fn new(model: &[[f64; 4]; 4], proj: [f32; 4], nocs: bool, mask_id: u8) -> DrawUniform {
+        let mut cols = [[0f32; 4]; 4];
+        for (c, col) in cols.iter_mut().enumerate() {
+            for (r, v) in col.iter_mut().enumerate() {
+                *v = model[r][c] as f32;
+            }
+        }
+        DrawUniform {
+            model: cols,
+            proj,
+            params: [NEAR, if nocs { 1.0 } else { 0.0 }, 0.0, 0.0],
+            ids: [u32::from(mask_id), 0, 0, 0],
+        }
+    }
+}
+
+/// The two pipelines (with and without the NOCS target) and their layout.
+pub struct Pipelines {
+    pub bind_group_layout: wgpu::BindGroupLayout,
+    pub depth_mask: wgpu::RenderPipeline,
+    pub full: wgpu::RenderPipeline,
+}
+
+impl Pipelines {
+    pub fn new(device: &wgpu::Device) -> Pipelines {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("render.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(RENDER_WGSL.into()),
+        });
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("draw uniform"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<DrawUniform>() as u64),
+                },
+                count: None,
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("render layout"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        let make = |entry: &str, targets: &[Option<wgpu::ColorTargetState>]| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: 12,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    // Meshes from the wild are not consistently wound: draw both faces.
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: ZBUF_FORMAT,
+                    depth_write_enabled: Some(true),
+                    // Reversed z: nearer is larger.
+                    depth_compare: Some(wgpu::CompareFunction::Greater),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let t = |format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
+        let depth_mask = make("fs_depth_mask", &[t(DEPTH_FORMAT), t(MASK_FORMAT)]);
+        let full = make("fs_full", &[t(DEPTH_FORMAT), t(MASK_FORMAT), t(NOCS_FORMAT)]);
+        Pipelines { bind_group_layout, depth_mask, full }
+    }
+}

@@ -1,0 +1,407 @@
+//! The depth renderer: targets and pipelines created once, frames rendered
+//! in tiled batches with two batches in flight.
+
+use super::pipeline::{DrawUniform, Pipelines, DEPTH_FORMAT, MASK_FORMAT, NOCS_FORMAT, ZBUF_FORMAT};
+use super::{Frame, FrameRequest, GpuContext, GpuMesh, Outputs, RenderError, TileLayout, MASK_BACKGROUND};
+use crate::mesh::TriMesh;
+use std::time::{Duration, Instant};
+
+/// Most images rendered as tiles of one target in one pass.
+const MAX_TILES: u32 = 16;
+const UNIFORM_SLOT: u64 = 256;
+
+/// Timing of a `render_batch` call.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RenderStats {
+    pub frames: usize,
+    pub batches: usize,
+    /// Wall time of the whole call.
+    pub total: Duration,
+    /// Time the CPU spent blocked waiting for the GPU.
+    pub gpu_wait: Duration,
+    /// Time spent mapping read-back buffers and unpacking tiles.
+    pub readback: Duration,
+}
+
+struct Targets {
+    layout: TileLayout,
+    depth: wgpu::Texture,
+    mask: wgpu::Texture,
+    nocs: wgpu::Texture,
+    views: [wgpu::TextureView; 4],
+}
+
+impl Targets {
+    fn new(device: &wgpu::Device, layout: TileLayout) -> Targets {
+        let (w, h) = layout.atlas_size();
+        let make = |label, format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let rt = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+        let depth = make("depth", DEPTH_FORMAT, rt);
+        let mask = make("mask", MASK_FORMAT, rt);
+        let nocs = make("nocs", NOCS_FORMAT, rt);
+        let zbuf = make("zbuf", ZBUF_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let view = |t: &wgpu::Texture| t.create_view(&Default::default());
+        let views = [view(&depth), view(&mask), view(&nocs), view(&zbuf)];
+        Targets { layout, depth, mask, nocs, views }
+    }
+}
+
+/// Bytes per row of a read-back buffer, padded to wgpu's copy alignment.
+fn padded_row(width: u32, bytes_per_pixel: u32) -> u32 {
+    (width * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
+}
+
+/// One batch's worth of uniforms and read-back buffers; two of these are
+/// in flight at once.
+struct Slot {
+    uniforms: wgpu::Buffer,
+    uniform_slots: u64,
+    bind_group: wgpu::BindGroup,
+    readback: [wgpu::Buffer; 3],
+}
+
+impl Slot {
+    fn new(device: &wgpu::Device, pipelines: &Pipelines, layout: TileLayout, uniform_slots: u64) -> Slot {
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("draw uniforms"),
+            size: uniform_slots * UNIFORM_SLOT,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("draw uniforms"),
+            layout: &pipelines.bind_group_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &uniforms,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<DrawUniform>() as u64),
+                }),
+            }],
+        });
+        let (w, h) = layout.atlas_size();
+        let rb = |label, bpp| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: u64::from(padded_row(w, bpp)) * u64::from(h),
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        Slot {
+            uniforms,
+            uniform_slots,
+            bind_group,
+            readback: [rb("depth readback", 4), rb("mask readback", 1), rb("nocs readback", 4)],
+        }
+    }
+}
+
+/// A batch submitted to the GPU whose read-back is pending.
+struct InFlight {
+    slot: usize,
+    first: usize,
+    count: u32,
+    outputs: Outputs,
+    submission: wgpu::SubmissionIndex,
+}
+
+/// Headless renderer of depth, instance masks and NOCS maps. Device,
+/// pipelines, targets and buffers are created once and reused.
+pub struct DepthRenderer {
+    ctx: GpuContext,
+    pipelines: Pipelines,
+    targets: Option<Targets>,
+    slots: Vec<Slot>,
+}
+
+impl DepthRenderer {
+    /// Opens the GPU (see `GpuContext::new`) and builds the pipelines.
+    pub fn new() -> Result<DepthRenderer, RenderError> {
+        Self::with_context(GpuContext::new()?)
+    }
+
+    /// Builds a renderer on an existing context.
+    pub fn with_context(ctx: GpuContext) -> Result<DepthRenderer, RenderError> {
+        let pipelines = Pipelines::new(&ctx.device);
+        ctx.take_error()?;
+        Ok(DepthRenderer { ctx, pipelines, targets: None, slots: Vec::new() })
+    }
+
+    /// The GPU context.
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    /// Uploads a mesh for drawing.
+    pub fn upload(&self, mesh: &TriMesh) -> GpuMesh {
+        GpuMesh::upload(&self.ctx, mesh)
+    }
+
+    /// Renders one frame.
+    pub fn render(&mut self, request: &FrameRequest, outputs: Outputs) -> Result<Frame, RenderError> {
+        let mut out = None;
+        self.render_batch(std::slice::from_ref(request), outputs, |_, f| {
+            out = Some(f);
+            Ok(())
+        })?;
+        out.ok_or_else(|| RenderError::Gpu("no frame produced".into()))
+    }
+
+    /// Renders many frames, handing each to `sink` in order. Frames are
+    /// drawn as tiles of one target, up to 16 a pass, with the next pass
+    /// rendering while the previous one is read back. All requests must
+    /// share one image size.
+    pub fn render_batch<E>(
+        &mut self,
+        requests: &[FrameRequest],
+        outputs: Outputs,
+        mut sink: impl FnMut(usize, Frame) -> Result<(), E>,
+    ) -> Result<RenderStats, E>
+    where
+        E: From<RenderError>,
+    {
+        let start = Instant::now();
+        let mut stats = RenderStats { frames: requests.len(), ..Default::default() };
+        let Some(first) = requests.first() else { return Ok(stats) };
+        let (w, h) = (first.intrinsics.width, first.intrinsics.height);
+        self.prepare(requests, w, h)?;
+        let layout = self.targets.as_ref().map(|t| t.layout).ok_or_else(|| RenderError::Gpu("no targets".into()))?;
+        let per_pass = layout.capacity() as usize;
+        let mut pending: Option<InFlight> = None;
+        for (b, chunk) in requests.chunks(per_pass).enumerate() {
+            let slot = b % 2;
+            let flight = self.submit(slot, b * per_pass, chunk, outputs, true)?;
+            stats.batches += 1;
+            if let Some(prev) = pending.take() {
+                self.finish(prev, &mut stats, &mut sink)?;
+            }
+            pending = Some(flight);
+        }
+        if let Some(prev) = pending.take() {
+            self.finish(prev, &mut stats, &mut sink)?;
+        }
+        stats.total = start.elapsed();
+        Ok(stats)
+    }
+
+    /// Renders the frames without reading them back and waits for the GPU:
+    /// the pure draw cost, for benchmarks.
+    pub fn draw_only(&mut self, requests: &[FrameRequest], outputs: Outputs) -> Result<Duration, RenderError> {
+        let start = Instant::now();
+        let Some(first) = requests.first() else { return Ok(Duration::ZERO) };
+        self.prepare(requests, first.intrinsics.width, first.intrinsics.height)?;
+        let per_pass = self.targets.as_ref().map_or(1, |t| t.layout.capacity() as usize);
+        let mut last = None;
+        for (b, chunk) in requests.chunks(per_pass).enumerate() {
+            // Alternate slots so uniforms are never rewritten while in use.
+            last = Some(self.submit(b % 2, 0, chunk, outputs, false)?.submission);
+            if b % 2 == 1 {
+                self.wait(last.clone())?;
+            }
+        }
+        self.wait(last)?;
+        Ok(start.elapsed())
+    }
+
+    /// Validates the requests and makes sure targets and slots fit them.
+    fn prepare(&mut self, requests: &[FrameRequest], w: u32, h: u32) -> Result<(), RenderError> {
+        let mut max_items = 0usize;
+        for (i, r) in requests.iter().enumerate() {
+            r.intrinsics.validate().map_err(|e| RenderError::Request(format!("frame {i}: {e}")))?;
+            if (r.intrinsics.width, r.intrinsics.height) != (w, h) {
+                return Err(RenderError::Request(format!(
+                    "frame {i} is {}x{} but the batch is {w}x{h}",
+                    r.intrinsics.width, r.intrinsics.height
+                )));
+            }
+            max_items = max_items.max(r.items.len());
+        }
+        let max_dim = self.ctx.limits.max_texture_dimension_2d.min(8192);
+        let layout = TileLayout::new(w, h, MAX_TILES, max_dim);
+        if self.targets.as_ref().map(|t| t.layout) != Some(layout) {
+            self.targets = Some(Targets::new(&self.ctx.device, layout));
+            self.slots.clear();
+        }
+        let need = (u64::from(layout.capacity()) * max_items as u64).max(16);
+        if self.slots.first().is_none_or(|s| s.uniform_slots < need) {
+            let slots = need.next_power_of_two();
+            self.slots = (0..2).map(|_| Slot::new(&self.ctx.device, &self.pipelines, layout, slots)).collect();
+        }
+        Ok(())
+    }
+
+    /// Encodes and submits one pass over up to one atlas of frames.
+    fn submit(
+        &mut self,
+        slot_index: usize,
+        first: usize,
+        chunk: &[FrameRequest],
+        outputs: Outputs,
+        readback: bool,
+    ) -> Result<InFlight, RenderError> {
+        let targets = self.targets.as_ref().ok_or_else(|| RenderError::Gpu("no targets".into()))?;
+        let layout = targets.layout;
+        let slot = &self.slots[slot_index];
+        let mut uniforms = Vec::new();
+        for r in chunk {
+            let proj = r.intrinsics.clip_constants();
+            for item in &r.items {
+                let u = DrawUniform::new(&item.model, proj, item.nocs && outputs.nocs, item.mask_id);
+                let mut bytes = [0u8; UNIFORM_SLOT as usize];
+                bytes[..std::mem::size_of::<DrawUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
+                uniforms.extend_from_slice(&bytes);
+            }
+        }
+        if !uniforms.is_empty() {
+            self.ctx.queue.write_buffer(&slot.uniforms, 0, &uniforms);
+        }
+        let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+        {
+            let clear = |v: f64| wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r: v, g: 0.0, b: 0.0, a: 0.0 }), store: wgpu::StoreOp::Store };
+            let attach = |view, v| Some(wgpu::RenderPassColorAttachment { view, depth_slice: None, resolve_target: None, ops: clear(v) });
+            let mut colors = vec![attach(&targets.views[0], 0.0), attach(&targets.views[1], f64::from(MASK_BACKGROUND))];
+            if outputs.nocs {
+                colors.push(attach(&targets.views[2], 0.0));
+            }
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("frames"),
+                color_attachments: &colors,
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &targets.views[3],
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Discard }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(if outputs.nocs { &self.pipelines.full } else { &self.pipelines.depth_mask });
+            let mut draw = 0u64;
+            for (i, r) in chunk.iter().enumerate() {
+                let (x, y) = layout.origin(i as u32);
+                pass.set_viewport(x as f32, y as f32, layout.width as f32, layout.height as f32, 0.0, 1.0);
+                pass.set_scissor_rect(x, y, layout.width, layout.height);
+                for item in &r.items {
+                    pass.set_bind_group(0, &slot.bind_group, &[(draw * UNIFORM_SLOT) as u32]);
+                    pass.set_vertex_buffer(0, item.mesh.vertices.slice(..));
+                    pass.set_index_buffer(item.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..item.mesh.index_count, 0, 0..1);
+                    draw += 1;
+                }
+            }
+        }
+        let count = chunk.len() as u32;
+        if readback {
+            let (aw, _) = layout.atlas_size();
+            let rows = layout.rows_used(count);
+            let mut copy = |tex: &wgpu::Texture, buf: &wgpu::Buffer, bpp| {
+                encoder.copy_texture_to_buffer(
+                    wgpu::TexelCopyTextureInfo { texture: tex, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+                    wgpu::TexelCopyBufferInfo {
+                        buffer: buf,
+                        layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded_row(aw, bpp)), rows_per_image: None },
+                    },
+                    wgpu::Extent3d { width: aw, height: rows, depth_or_array_layers: 1 },
+                );
+            };
+            copy(&targets.depth, &slot.readback[0], 4);
+            copy(&targets.mask, &slot.readback[1], 1);
+            if outputs.nocs {
+                copy(&targets.nocs, &slot.readback[2], 4);
+            }
+        }
+        let submission = self.ctx.queue.submit([encoder.finish()]);
+        self.ctx.take_error()?;
+        if readback {
+            let (aw, _) = layout.atlas_size();
+            let rows = u64::from(layout.rows_used(count));
+            let n = if outputs.nocs { 3 } else { 2 };
+            for (k, buf) in slot.readback.iter().take(n).enumerate() {
+                let bpp = if k == 1 { 1 } else { 4 };
+                buf.slice(..u64::from(padded_row(aw, bpp)) * rows).map_async(wgpu::MapMode::Read, |_| {});
+            }
+        }
+        Ok(InFlight { slot: slot_index, first, count, outputs, submission })
+    }
+
+    fn wait(&self, submission: Option<wgpu::SubmissionIndex>) -> Result<(), RenderError> {
+        self.ctx
+            .device
+            .poll(wgpu::PollType::Wait { submission_index: submission, timeout: None })
+            .map_err(|e| RenderError::Gpu(e.to_string()))?;
+        self.ctx.take_error()
+    }
+
+    /// Waits for a batch, unpacks its tiles into frames and hands them on.
+    fn finish<E: From<RenderError>>(
+        &self,
+        f: InFlight,
+        stats: &mut RenderStats,
+        sink: &mut impl FnMut(usize, Frame) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let t0 = Instant::now();
+        self.wait(Some(f.submission))?;
+        let t1 = Instant::now();
+        stats.gpu_wait += t1 - t0;
+        let layout = self.targets.as_ref().ok_or_else(|| RenderError::Gpu("no targets".into()))?.layout;
+        let slot = &self.slots[f.slot];
+        let (aw, _) = layout.atlas_size();
+        let rows = u64::from(layout.rows_used(f.count));
+        let n = if f.outputs.nocs { 3 } else { 2 };
+        let mut frames: Vec<Frame> = Vec::with_capacity(f.count as usize);
+        {
+            let mut views = Vec::with_capacity(n);
+            for (k, buf) in slot.readback.iter().take(n).enumerate() {
+                let bpp = if k == 1 { 1 } else { 4 };
+                let view = buf
+                    .slice(..u64::from(padded_row(aw, bpp)) * rows)
+                    .get_mapped_range()
+                    .map_err(|e| RenderError::Gpu(format!("read-back map failed: {e}")))?;
+                views.push(view);
+            }
+            let (w, h) = (layout.width as usize, layout.height as usize);
+            for i in 0..f.count {
+                let (ox, oy) = layout.origin(i);
+                let (ox, oy) = (ox as usize, oy as usize);
+                let mut depth = vec![0f32; w * h];
+                let mut mask = vec![0u8; w * h];
+                let mut nocs = f.outputs.nocs.then(|| vec![0u8; w * h * 3]);
+                let drow = padded_row(aw, 4) as usize;
+                let mrow = padded_row(aw, 1) as usize;
+                for y in 0..h {
+                    let src = &views[0][(oy + y) * drow + ox * 4..(oy + y) * drow + (ox + w) * 4];
+                    bytemuck::cast_slice_mut::<f32, u8>(&mut depth[y * w..(y + 1) * w]).copy_from_slice(src);
+                    mask[y * w..(y + 1) * w].copy_from_slice(&views[1][(oy + y) * mrow + ox..(oy + y) * mrow + ox + w]);
+                    if let Some(nocs) = nocs.as_mut() {
+                        let src = &views[2][(oy + y) * drow + ox * 4..(oy + y) * drow + (ox + w) * 4];
+                        for (x, px) in src.chunks_exact(4).enumerate() {
+                            nocs[(y * w + x) * 3..(y * w + x) * 3 + 3].copy_from_slice(&px[..3]);
+                        }
+                    }
+                }
+                frames.push(Frame { width: layout.width, height: layout.height, depth, mask, nocs });
+            }
+        }
+        for buf in slot.readback.iter().take(n) {
+            buf.unmap();
+        }
+        stats.readback += t1.elapsed();
+        for (i, frame) in frames.into_iter().enumerate() {
+            sink(f.first + i, frame)?;
+        }
+        Ok(())
+    }
+}

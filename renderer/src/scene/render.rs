@@ -1,0 +1,135 @@
+//! Rendering a loaded scene and writing its files.
+
+use super::load::{model_matrix, plane_mesh};
+use super::{LoadedScene, SceneError};
+use crate::camera::Intrinsics;
+use crate::gpu::{DepthRenderer, DrawItem, Frame, FrameRequest, Outputs, RenderError, MASK_BACKGROUND};
+use crate::image_io;
+use crate::Category;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Per-object entry of `meta.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectMeta {
+    /// Mask value (object k of the scene has k + 1).
+    pub id: u8,
+    pub category: Category,
+    pub mesh: String,
+    /// Object to OpenCV camera, row-major.
+    pub rotation: [[f64; 3]; 3],
+    /// Metres.
+    pub translation: [f64; 3],
+    /// Metres: diagonal of the bounding box.
+    pub nocs_scale: f64,
+    /// Extents of the normalized mesh (diagonal 1), object axes.
+    pub extents: [f32; 3],
+    /// Pixels of the image that show this object.
+    pub visible_pixels: usize,
+}
+
+/// `meta.json`: intrinsics and per-object ground truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SceneMeta {
+    pub camera: Intrinsics,
+    pub depth_unit: String,
+    pub mask_background: u8,
+    pub objects: Vec<ObjectMeta>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plane: Option<super::Plane>,
+}
+
+/// A rendered scene: the frame and its meta.
+pub struct RenderedScene {
+    pub frame: Frame,
+    pub meta: SceneMeta,
+}
+
+impl LoadedScene {
+    /// Renders the scene (depth, mask and, if asked, the NOCS map).
+    pub fn render(&self, renderer: &mut DepthRenderer, outputs: Outputs) -> Result<RenderedScene, RenderError> {
+        let gpu: Vec<_> = self.meshes.iter().map(|m| renderer.upload(m)).collect();
+        let plane = self.scene.plane.as_ref().map(|p| renderer.upload(&plane_mesh(p.point, p.normal, p.size)));
+        let mut items: Vec<DrawItem> = self
+            .scene
+            .objects
+            .iter()
+            .zip(&self.objects)
+            .enumerate()
+            .map(|(k, (o, l))| DrawItem {
+                mesh: &gpu[l.mesh_index],
+                model: model_matrix(&o.rotation, o.nocs_scale, &o.translation),
+                mask_id: (k + 1) as u8,
+                nocs: true,
+            })
+            .collect();
+        if let Some(p) = &plane {
+            items.push(DrawItem { mesh: p, model: model_matrix(&IDENTITY, 1.0, &[0.0; 3]), mask_id: MASK_BACKGROUND, nocs: false });
+        }
+        let frame = renderer.render(&FrameRequest { intrinsics: self.intrinsics, items }, outputs)?;
+        let objects = self
+            .scene
+            .objects
+            .iter()
+            .zip(&self.objects)
+            .enumerate()
+            .map(|(k, (o, l))| ObjectMeta {
+                id: (k + 1) as u8,
+                category: o.category,
+                mesh: o.mesh.clone(),
+                rotation: o.rotation,
+                translation: o.translation,
+                nocs_scale: o.nocs_scale,
+                extents: l.extents,
+                visible_pixels: frame.count_mask((k + 1) as u8),
+            })
+            .collect();
+        let meta = SceneMeta {
+            camera: self.intrinsics,
+            depth_unit: "metres".into(),
+            mask_background: MASK_BACKGROUND,
+            objects,
+            plane: self.scene.plane.clone(),
+        };
+        Ok(RenderedScene { frame, meta })
+    }
+}
+
+const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// Errors of `render_scene_to_dir`.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderSceneError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
+impl RenderedScene {
+    /// Writes `depth.exr`, `depth.png`, `mask.png`, `coord.png` (when the
+    /// NOCS map was rendered) and `meta.json` into `dir` (created).
+    pub fn write(&self, dir: &Path) -> std::io::Result<()> {
+        std::fs::create_dir_all(dir).map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", dir.display())))?;
+        let f = &self.frame;
+        image_io::write_depth_exr(&dir.join("depth.exr"), f.width, f.height, &f.depth)?;
+        image_io::write_png_u16(&dir.join("depth.png"), f.width, f.height, &image_io::depth_to_mm(&f.depth))?;
+        image_io::write_png_gray8(&dir.join("mask.png"), f.width, f.height, &f.mask)?;
+        if let Some(nocs) = &f.nocs {
+            image_io::write_png_rgb8(&dir.join("coord.png"), f.width, f.height, nocs)?;
+        }
+        let mut json = serde_json::to_string_pretty(&self.meta).map_err(std::io::Error::other)?;
+        json.push('\n');
+        crate::atomic_file::write_bytes_atomic(&dir.join("meta.json"), json.as_bytes())
+    }
+}
+
+/// Reads a scene file, renders it with all outputs and writes the files.
+pub fn render_scene_to_dir(renderer: &mut DepthRenderer, scene: &Path, out: &Path) -> Result<(LoadedScene, RenderedScene), RenderSceneError> {
+    let loaded = LoadedScene::read(scene)?;
+    let rendered = loaded.render(renderer, Outputs { nocs: true })?;
+    rendered.write(out)?;
+    Ok((loaded, rendered))
+}

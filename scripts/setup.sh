@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Installs what sarnet needs on a Debian machine (run as root, or with sudo):
+#   - a Vulkan driver: Mesa's lavapipe (mesa-vulkan-drivers) when no Vulkan
+#     driver is installed, so the renderer works without a GPU;
+#   - checks that a Rust toolchain is there.
+# Safe to run again: it installs only what is missing.
+set -euo pipefail
+
+log() { echo "setup: $*" >&2; }
+
+as_root() {
+    if [ "$(id -u)" -eq 0 ]; then "$@"; elif command -v sudo >/dev/null; then sudo "$@"; else
+        log "need root to run: $*"; exit 1
+    fi
+}
+
+apt_updated=0
+apt_install() {
+    if [ "$apt_updated" -eq 0 ]; then
+        as_root env DEBIAN_FRONTEND=noninteractive apt-get update -qq
+        apt_updated=1
+    fi
+    as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "$@" >/dev/null
+}
+
+have_vulkan_driver() {
+    ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json >/dev/null 2>&1 &&
+        ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1'
+}
+
+if have_vulkan_driver; then
+    log "Vulkan driver present"
+elif command -v apt-get >/dev/null; then
+    log "installing mesa-vulkan-drivers (lavapipe) and libvulkan1"
+    apt_install mesa-vulkan-drivers libvulkan1
+else
+    log "no Vulkan driver and no apt-get: install your distribution's Mesa Vulkan drivers"
+    exit 1
+fi
+
+if ! command -v cargo >/dev/null; then
+    log "cargo not found: install Rust 1.95 or newer (https://rustup.rs)"
+    exit 1
+fi
+log "ready"

@@ -1,0 +1,72 @@
+// Depth, instance-id and NOCS-coordinate rendering for sarnet.
+//
+// Conventions (SARNET_SPEC.md §0, §6): the camera frame is OpenCV (x right,
+// y down, z forward). A point projects to pixel u = fx*x/z + cx, v = fy*y/z + cy,
+// where integer (u, v) is a pixel centre. Framebuffer pixel centres sit at
+// (u + 0.5, v + 0.5), so the projection adds half a pixel before mapping
+// to NDC. Depth testing uses reversed infinite z (depth = near / z, compare
+// Greater) for precision; the depth written out is linear camera z,
+// interpolated perspective-correctly, in an R32Float target.
+
+struct Draw {
+    // Object (normalized NOCS frame) to OpenCV camera, metres; includes the
+    // NOCS scale. Column-major.
+    model: mat4x4<f32>,
+    // (2 fx / W, 2 (cx + 0.5) / W - 1, 2 fy / H, 2 (cy + 0.5) / H - 1)
+    proj: vec4<f32>,
+    // x: near plane (metres); y: 1.0 to write NOCS coordinates, 0.0 not.
+    params: vec4<f32>,
+    // x: the mask value this draw writes (object k has k + 1, 255 for the
+    // support plane).
+    ids: vec4<u32>,
+};
+
+@group(0) @binding(0) var<uniform> draw: Draw;
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    // Linear camera z (metres), interpolated perspective-correctly.
+    @location(0) z: f32,
+    // Canonical NOCS coordinate + 0.5 (the coord.png convention).
+    @location(1) nocs: vec3<f32>,
+};
+
+@vertex
+fn vs_main(@location(0) position: vec3<f32>) -> VertexOut {
+    let cam = draw.model * vec4<f32>(position, 1.0);
+    var out: VertexOut;
+    let x_clip = draw.proj.x * cam.x + draw.proj.y * cam.z;
+    let y_clip = -(draw.proj.z * cam.y + draw.proj.w * cam.z);
+    out.clip = vec4<f32>(x_clip, y_clip, draw.params.x, cam.z);
+    out.z = cam.z;
+    out.nocs = position + vec3<f32>(0.5, 0.5, 0.5);
+    return out;
+}
+
+struct DepthMaskOut {
+    @location(0) depth: f32,
+    @location(1) id: u32,
+};
+
+@fragment
+fn fs_depth_mask(in: VertexOut) -> DepthMaskOut {
+    var out: DepthMaskOut;
+    out.depth = in.z;
+    out.id = draw.ids.x;
+    return out;
+}
+
+struct FullOut {
+    @location(0) depth: f32,
+    @location(1) id: u32,
+    @location(2) nocs: vec4<f32>,
+};
+
+@fragment
+fn fs_full(in: VertexOut) -> FullOut {
+    var out: FullOut;
+    out.depth = in.z;
+    out.id = draw.ids.x;
+    out.nocs = vec4<f32>(in.nocs * draw.params.y, 1.0);
+    return out;
+}
