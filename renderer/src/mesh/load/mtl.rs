@@ -1,0 +1,124 @@
+//! Material libraries of OBJ files, read only to warn about missing files.
+//!
+//! tobj's own MTL parser is not used: it reports a missing library only as
+//! an unnamed `OpenFileFailed` (and only when no other library loaded), and
+//! it panics on a colour with fewer than three components (`Kd 1 1`).
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+/// MTL statements that reference a texture file.
+fn is_texture_statement(keyword: &str) -> bool {
+    let k = keyword.to_ascii_lowercase();
+    k.starts_with("map_") || matches!(k.as_str(), "bump" | "disp" | "decal" | "refl" | "norm")
+}
+
+/// Number of arguments of a texture option (`-s 1 1 1 file.png`), or None
+/// for options taking up to three numbers.
+fn option_arity(option: &str) -> Option<usize> {
+    match option {
+        "-o" | "-s" | "-t" => None,
+        "-mm" => Some(2),
+        _ => Some(1),
+    }
+}
+
+/// The file name of a texture statement's arguments, options removed.
+fn texture_file(args: &[&str]) -> Option<String> {
+    let mut i = 0;
+    while i < args.len() && args[i].starts_with('-') && args[i].len() > 1 {
+        let opt = args[i];
+        i += 1;
+        match option_arity(opt) {
+            Some(k) => i += k,
+            None => {
+                let mut k = 0;
+                while k < 3 && i < args.len() && args[i].parse::<f64>().is_ok() {
+                    i += 1;
+                    k += 1;
+                }
+            }
+        }
+    }
+    let name = args.get(i..)?.join(" ");
+    (!name.is_empty()).then_some(name)
+}
+
+/// Resolves a file reference written in `dir`, accepting `\` separators.
+fn resolve(dir: &Path, name: &str) -> PathBuf {
+    dir.join(name.replace('\\', "/"))
+}
+
+/// Warnings (each naming `obj_path`) for material libraries named by
+/// `mtllib` statements that are missing or unreadable, and for textures
+/// they reference that are missing.
+pub(super) fn material_warnings(obj_path: &Path, mtllibs: &[(usize, String)]) -> Vec<String> {
+    let dir = obj_path.parent().unwrap_or(Path::new(""));
+    let obj = obj_path.display();
+    let mut warnings = Vec::new();
+    let mut seen = BTreeSet::new();
+    for (line, arg) in mtllibs {
+        // One statement may name several libraries separated by spaces,
+        // unless the whole argument is one file name with spaces.
+        let whole = resolve(dir, arg);
+        let libs: Vec<PathBuf> = if whole.is_file() {
+            vec![whole]
+        } else {
+            arg.split_whitespace().map(|a| resolve(dir, a)).collect()
+        };
+        for lib in libs {
+            if !seen.insert(lib.clone()) {
+                continue;
+            }
+            if !lib.is_file() {
+                warnings.push(format!(
+                    "{obj}: material library {} (mtllib on line {line}) not found; materials are ignored",
+                    lib.display()
+                ));
+                continue;
+            }
+            match std::fs::read(&lib) {
+                Ok(bytes) => texture_warnings(obj_path, &lib, &String::from_utf8_lossy(&bytes), &mut seen, &mut warnings),
+                Err(e) => warnings.push(format!("{obj}: cannot read material library {}: {e}", lib.display())),
+            }
+        }
+    }
+    warnings
+}
+
+/// Appends a warning for every missing texture referenced by one library.
+fn texture_warnings(obj_path: &Path, lib: &Path, text: &str, seen: &mut BTreeSet<PathBuf>, out: &mut Vec<String>) {
+    let dir = lib.parent().unwrap_or(Path::new(""));
+    for (i, line) in text.lines().enumerate() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let Some((keyword, args)) = words.split_first() else { continue };
+        if !is_texture_statement(keyword) {
+            continue;
+        }
+        let Some(name) = texture_file(args) else { continue };
+        let tex = resolve(dir, &name);
+        if !tex.is_file() && seen.insert(tex.clone()) {
+            out.push(format!(
+                "{}: texture {} ({keyword} on line {} of {}) not found; textures are not needed for depth",
+                obj_path.display(),
+                tex.display(),
+                i + 1,
+                lib.display()
+            ));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn texture_options_are_skipped() {
+        assert_eq!(texture_file(&["tex.png"]).as_deref(), Some("tex.png"));
+        assert_eq!(texture_file(&["-s", "1", "2", "3", "-bm", "0.5", "my", "tex.png"]).as_deref(), Some("my tex.png"));
+        assert_eq!(texture_file(&["-o", "0.5", "a.jpg"]).as_deref(), Some("a.jpg"));
+        assert_eq!(texture_file(&["-clamp", "on"]), None);
+        assert!(is_texture_statement("map_Kd") && is_texture_statement("bump") && !is_texture_statement("Kd"));
+    }
+}

@@ -1,0 +1,16 @@
+//! Triangle meshes: the in-memory type, validation, normalization into the
+//! NOCS canonical frame, loaders for OBJ and glTF files, dataset layouts
+//! (ShapeNet, NOCS, plain directories) and an OBJ writer.
+
+mod error;
+mod normalize;
+mod trimesh;
+
+pub mod layout;
+pub mod lists;
+pub mod load;
+pub mod write;
+
+pub use error::MeshError;
+pub use normalize::{normalize_nocs, NormalizeInfo, UpAxis};
+pub use trimesh::{Aabb, TriMesh};
