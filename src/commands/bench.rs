@@ -1,0 +1,28 @@
+//! `sarnet bench …`: benchmark commands printing one JSON object.
+
+use clap::{Args, Subcommand};
+
+#[derive(Subcommand)]
+pub enum BenchCommand {
+    /// Renderer throughput: 640x480 depth+mask of a procedural mug (~20k
+    /// triangles) and of a 4-object scene on a support plane; images per
+    /// second, ms per image split into draw and read-back, peak memory.
+    Render(RenderBenchArgs),
+}
+
+#[derive(Args)]
+pub struct RenderBenchArgs {
+    /// Images rendered per case (after a warm-up).
+    #[arg(long, default_value_t = 512)]
+    frames: usize,
+}
+
+pub fn run(c: BenchCommand) -> anyhow::Result<()> {
+    match c {
+        BenchCommand::Render(a) => {
+            let result = sarnet_renderer::bench::bench_render(a.frames)?;
+            println!("{}", serde_json::to_string_pretty(&result)?);
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,37 @@
+//! Subcommands, one module each.
+
+mod bench;
+mod meshes;
+mod render;
+
+use clap::{Parser, Subcommand};
+
+/// sarnet: train category-level 6D object pose and size estimators
+/// (SAR-Net) from synthetic depth.
+#[derive(Parser)]
+#[command(name = "sarnet", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file to depth.exr, depth.png, mask.png, coord.png and meta.json.
+    Render(render::RenderArgs),
+    /// Mesh tools: write procedural meshes, inspect a mesh file, write model-id lists.
+    #[command(subcommand)]
+    Meshes(meshes::MeshesCommand),
+    /// Benchmarks that print JSON figures.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Render(a) => render::run(a),
+        Command::Meshes(c) => meshes::run(c),
+        Command::Bench(c) => bench::run(c),
+    }
+}
