@@ -1,1 +1,14 @@
-pub mod placeholder {}
+//! SAR-Net trainer crate: geometry of pose recovery and the NOCS evaluation.
+//!
+//! * [`frames`]: the OpenCV (CV) <-> SAR-Net (GL) camera-frame flip `F = diag(1, -1, -1)`.
+//! * [`align`]: Umeyama similarity fitting and its seeded RANSAC wrapper (spec §4 step 10).
+//! * [`pose`]: the pure maths of inference post-processing (spec §4 steps 4, 7, 10–13):
+//!   normalisation frames, rotation from the GL similarity, translation from votes and
+//!   metric size.
+//! * [`metrics`]: the NOCS evaluation with SAR-Net's fixed 3D IoU (spec §5), its
+//!   `metrics.json`, text table and PNG plots.
+
+pub mod align;
+pub mod frames;
+pub mod metrics;
+pub mod pose;

@@ -1,0 +1,323 @@
+//! The summary metrics: `metrics.json` and the text table (spec §5.7 "printed metrics").
+
+use super::evaluate::{Curves, EvalResult};
+use super::{Error, NocsClass, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// A summary metric: an IoU threshold or a (degrees, cm) pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SummaryMetric {
+    /// 3D IoU > 0.25.
+    Iou25,
+    /// 3D IoU > 0.50.
+    Iou50,
+    /// 3D IoU > 0.75.
+    Iou75,
+    /// ≤ 5°, ≤ 2 cm.
+    Deg5Cm2,
+    /// ≤ 5°, ≤ 5 cm.
+    Deg5Cm5,
+    /// ≤ 10°, ≤ 2 cm.
+    Deg10Cm2,
+    /// ≤ 10°, ≤ 5 cm.
+    Deg10Cm5,
+    /// ≤ 10°, ≤ 10 cm (mAP only).
+    Deg10Cm10,
+}
+
+/// AP or accuracy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Statistic {
+    /// Score-ranked VOC all-point average precision.
+    Ap,
+    /// Unranked accuracy (matched / predictions scored).
+    Acc,
+}
+
+impl SummaryMetric {
+    /// The mAP metrics, in print order.
+    pub const AP: [SummaryMetric; 8] = [
+        SummaryMetric::Iou25,
+        SummaryMetric::Iou50,
+        SummaryMetric::Iou75,
+        SummaryMetric::Deg5Cm2,
+        SummaryMetric::Deg5Cm5,
+        SummaryMetric::Deg10Cm2,
+        SummaryMetric::Deg10Cm5,
+        SummaryMetric::Deg10Cm10,
+    ];
+    /// The accuracy metrics (the mAP list without 10°10cm).
+    pub const ACC: [SummaryMetric; 7] = [
+        SummaryMetric::Iou25,
+        SummaryMetric::Iou50,
+        SummaryMetric::Iou75,
+        SummaryMetric::Deg5Cm2,
+        SummaryMetric::Deg5Cm5,
+        SummaryMetric::Deg10Cm2,
+        SummaryMetric::Deg10Cm5,
+    ];
+
+    /// Key in `metrics.json`: `iou25`, …, `5deg2cm`, ….
+    pub fn key(self) -> &'static str {
+        match self {
+            SummaryMetric::Iou25 => "iou25",
+            SummaryMetric::Iou50 => "iou50",
+            SummaryMetric::Iou75 => "iou75",
+            SummaryMetric::Deg5Cm2 => "5deg2cm",
+            SummaryMetric::Deg5Cm5 => "5deg5cm",
+            SummaryMetric::Deg10Cm2 => "10deg2cm",
+            SummaryMetric::Deg10Cm5 => "10deg5cm",
+            SummaryMetric::Deg10Cm10 => "10deg10cm",
+        }
+    }
+
+    /// `Some(τ)` for an IoU metric.
+    pub fn iou(self) -> Option<f64> {
+        match self {
+            SummaryMetric::Iou25 => Some(0.25),
+            SummaryMetric::Iou50 => Some(0.5),
+            SummaryMetric::Iou75 => Some(0.75),
+            _ => None,
+        }
+    }
+
+    /// `Some((degrees, cm))` for a pose metric.
+    pub fn pose(self) -> Option<(f64, f64)> {
+        match self {
+            SummaryMetric::Deg5Cm2 => Some((5.0, 2.0)),
+            SummaryMetric::Deg5Cm5 => Some((5.0, 5.0)),
+            SummaryMetric::Deg10Cm2 => Some((10.0, 2.0)),
+            SummaryMetric::Deg10Cm5 => Some((10.0, 5.0)),
+            SummaryMetric::Deg10Cm10 => Some((10.0, 10.0)),
+            _ => None,
+        }
+    }
+}
+
+/// Per-class values of one metric in percent; `null` for a class without GT.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ClassValues {
+    /// bottle
+    pub bottle: Option<f64>,
+    /// bowl
+    pub bowl: Option<f64>,
+    /// camera
+    pub camera: Option<f64>,
+    /// can
+    pub can: Option<f64>,
+    /// laptop
+    pub laptop: Option<f64>,
+    /// mug
+    pub mug: Option<f64>,
+    /// Mean over the classes with GT.
+    pub mean: Option<f64>,
+}
+
+impl ClassValues {
+    /// The value of `class`, or of the mean for `None`.
+    pub fn get(&self, class: Option<NocsClass>) -> Option<f64> {
+        match class {
+            Some(NocsClass::Bottle) => self.bottle,
+            Some(NocsClass::Bowl) => self.bowl,
+            Some(NocsClass::Camera) => self.camera,
+            Some(NocsClass::Can) => self.can,
+            Some(NocsClass::Laptop) => self.laptop,
+            Some(NocsClass::Mug) => self.mug,
+            None => self.mean,
+        }
+    }
+}
+
+/// One table of `metrics.json` (`mAP` or `acc`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MetricTable {
+    /// IoU > 0.25
+    pub iou25: ClassValues,
+    /// IoU > 0.50
+    pub iou50: ClassValues,
+    /// IoU > 0.75
+    pub iou75: ClassValues,
+    /// 5°, 2 cm
+    #[serde(rename = "5deg2cm")]
+    pub deg5cm2: ClassValues,
+    /// 5°, 5 cm
+    #[serde(rename = "5deg5cm")]
+    pub deg5cm5: ClassValues,
+    /// 10°, 2 cm
+    #[serde(rename = "10deg2cm")]
+    pub deg10cm2: ClassValues,
+    /// 10°, 5 cm
+    #[serde(rename = "10deg5cm")]
+    pub deg10cm5: ClassValues,
+    /// 10°, 10 cm (mAP only; absent from `acc`).
+    #[serde(rename = "10deg10cm", default, skip_serializing_if = "Option::is_none")]
+    pub deg10cm10: Option<ClassValues>,
+}
+
+impl MetricTable {
+    /// The values of `metric` (`None` for 10°10cm in the accuracy table).
+    pub fn get(&self, metric: SummaryMetric) -> Option<&ClassValues> {
+        match metric {
+            SummaryMetric::Iou25 => Some(&self.iou25),
+            SummaryMetric::Iou50 => Some(&self.iou50),
+            SummaryMetric::Iou75 => Some(&self.iou75),
+            SummaryMetric::Deg5Cm2 => Some(&self.deg5cm2),
+            SummaryMetric::Deg5Cm5 => Some(&self.deg5cm5),
+            SummaryMetric::Deg10Cm2 => Some(&self.deg10cm2),
+            SummaryMetric::Deg10Cm5 => Some(&self.deg10cm5),
+            SummaryMetric::Deg10Cm10 => self.deg10cm10.as_ref(),
+        }
+    }
+}
+
+/// The content of `metrics.json`: `{"mAP": {...}, "acc": {...}}`, values in percent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MetricsJson {
+    /// Score-ranked AP per metric and class.
+    #[serde(rename = "mAP")]
+    pub map: MetricTable,
+    /// Accuracy per metric and class (no 10deg10cm).
+    pub acc: MetricTable,
+}
+
+impl EvalResult {
+    /// The value of a summary metric for a class (`None` = mean), as a fraction in [0, 1].
+    pub fn value(
+        &self,
+        stat: Statistic,
+        metric: SummaryMetric,
+        class: Option<NocsClass>,
+    ) -> Option<f64> {
+        let curves = self.curves(class)?;
+        pick(curves, &self.thresholds, stat, metric)
+    }
+
+    fn class_values(&self, stat: Statistic, metric: SummaryMetric) -> ClassValues {
+        let v = |c: Option<NocsClass>| self.value(stat, metric, c).map(|x| x * 100.0);
+        ClassValues {
+            bottle: v(Some(NocsClass::Bottle)),
+            bowl: v(Some(NocsClass::Bowl)),
+            camera: v(Some(NocsClass::Camera)),
+            can: v(Some(NocsClass::Can)),
+            laptop: v(Some(NocsClass::Laptop)),
+            mug: v(Some(NocsClass::Mug)),
+            mean: v(None),
+        }
+    }
+
+    fn table_of(&self, stat: Statistic) -> MetricTable {
+        let v = |m| self.class_values(stat, m);
+        MetricTable {
+            iou25: v(SummaryMetric::Iou25),
+            iou50: v(SummaryMetric::Iou50),
+            iou75: v(SummaryMetric::Iou75),
+            deg5cm2: v(SummaryMetric::Deg5Cm2),
+            deg5cm5: v(SummaryMetric::Deg5Cm5),
+            deg10cm2: v(SummaryMetric::Deg10Cm2),
+            deg10cm5: v(SummaryMetric::Deg10Cm5),
+            deg10cm10: (stat == Statistic::Ap).then(|| v(SummaryMetric::Deg10Cm10)),
+        }
+    }
+
+    /// The summary for `metrics.json` (serialise with `serde_json`).
+    pub fn to_metrics_json(&self) -> MetricsJson {
+        MetricsJson {
+            map: self.table_of(Statistic::Ap),
+            acc: self.table_of(Statistic::Acc),
+        }
+    }
+
+    /// Writes [`EvalResult::to_metrics_json`] pretty-printed to `path`, atomically
+    /// (a temporary file in the same folder, then a rename).
+    pub fn write_metrics_json(&self, path: &Path) -> Result<()> {
+        let mut text = serde_json::to_string_pretty(&self.to_metrics_json())
+            .map_err(|source| Error::Json { source })?;
+        text.push('\n');
+        write_atomic(path, text.as_bytes())
+    }
+
+    /// The summary as a text table: one row per metric (mAP rows, then Acc rows), one
+    /// column per class plus the mean; values in percent, `-` for a class without GT.
+    pub fn table(&self) -> String {
+        let mut out = String::new();
+        out.push_str(&format!("{:<14}", "metric"));
+        for c in NocsClass::ALL {
+            out.push_str(&format!("{:>8}", c.name()));
+        }
+        out.push_str(&format!("{:>8}\n", "mean"));
+        let rows = SummaryMetric::AP
+            .iter()
+            .map(|&m| (Statistic::Ap, m))
+            .chain(SummaryMetric::ACC.iter().map(|&m| (Statistic::Acc, m)));
+        for (stat, m) in rows {
+            let name = match stat {
+                Statistic::Ap => "mAP",
+                Statistic::Acc => "Acc",
+            };
+            out.push_str(&format!("{:<14}", format!("{name} {}", m.key())));
+            let vals = self.class_values(stat, m);
+            for c in NocsClass::ALL.map(Some).into_iter().chain([None]) {
+                match vals.get(c) {
+                    Some(v) => out.push_str(&format!("{v:>8.1}")),
+                    None => out.push_str(&format!("{:>8}", "-")),
+                }
+            }
+            out.push('\n');
+        }
+        out.push_str(&format!("{:<14}", "#GT"));
+        for c in NocsClass::ALL {
+            out.push_str(&format!("{:>8}", self.class(c).num_gt));
+        }
+        out.push_str(&format!(
+            "{:>8}\n",
+            self.classes.iter().map(|c| c.num_gt).sum::<usize>()
+        ));
+        out
+    }
+}
+
+fn pick(c: &Curves, t: &super::Thresholds, stat: Statistic, metric: SummaryMetric) -> Option<f64> {
+    if let Some(tau) = metric.iou() {
+        let k = t.iou_index(tau)?;
+        return Some(match stat {
+            Statistic::Ap => c.iou_ap[k],
+            Statistic::Acc => c.iou_acc[k],
+        });
+    }
+    let (deg, cm) = metric.pose()?;
+    let (d, s) = (t.degree_index(deg)?, t.cm_index(cm)?);
+    Some(match stat {
+        Statistic::Ap => c.pose_ap[d][s],
+        Statistic::Acc => c.pose_acc[d][s],
+    })
+}
+
+/// Writes `bytes` to `path` through a temporary sibling file and a rename, so readers
+/// never see a partial file.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::Format(format!("{} has no file name", path.display())))?;
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}-{n}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    std::fs::write(&tmp, bytes).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io(e)
+    })
+}
