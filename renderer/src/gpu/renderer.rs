@@ -113,6 +113,8 @@ impl Slot {
 struct InFlight {
     slot: usize,
     first: usize,
+    /// Tile of the batch's first frame.
+    tile0: u32,
     count: u32,
     outputs: Outputs,
     submission: wgpu::SubmissionIndex,
@@ -163,9 +165,31 @@ impl DepthRenderer {
     /// Renders many frames, handing each to `sink` in order. Frames are
     /// drawn as tiles of one target, up to 16 a pass, with the next pass
     /// rendering while the previous one is read back. All requests must
-    /// share one image size.
+    /// share one image size. Same as `render_indexed(0, …)`.
     pub fn render_batch<E>(
         &mut self,
+        requests: &[FrameRequest],
+        outputs: Outputs,
+        sink: impl FnMut(usize, Frame) -> Result<(), E>,
+    ) -> Result<RenderStats, E>
+    where
+        E: From<RenderError>,
+    {
+        self.render_indexed(0, requests, outputs, sink)
+    }
+
+    /// Renders frames whose global indices start at `first_index`: frame
+    /// with global index g is drawn in tile g mod (tiles per pass).
+    ///
+    /// Why: the rasterizer snaps vertices to a sub-pixel grid after adding
+    /// the tile's offset in float, so the same frame drawn in another tile
+    /// can differ in the last bits (µm in depth, rarely an edge pixel).
+    /// Tying the tile to the global index makes the bytes of a frame
+    /// depend only on the frame, however the work is split into calls.
+    /// `sink` gets indices relative to `requests`.
+    pub fn render_indexed<E>(
+        &mut self,
+        first_index: u64,
         requests: &[FrameRequest],
         outputs: Outputs,
         mut sink: impl FnMut(usize, Frame) -> Result<(), E>,
@@ -179,22 +203,54 @@ impl DepthRenderer {
         let (w, h) = (first.intrinsics.width, first.intrinsics.height);
         self.prepare(requests, w, h)?;
         let layout = self.targets.as_ref().map(|t| t.layout).ok_or_else(|| RenderError::Gpu("no targets".into()))?;
-        let per_pass = layout.capacity() as usize;
+        let cap = layout.capacity();
         let mut pending: Option<InFlight> = None;
-        for (b, chunk) in requests.chunks(per_pass).enumerate() {
-            let slot = b % 2;
-            let flight = self.submit(slot, b * per_pass, chunk, outputs, true)?;
+        let mut result = Ok(());
+        let mut tile0 = (first_index % u64::from(cap)) as u32;
+        let mut pos = 0usize;
+        let mut b = 0usize;
+        while pos < requests.len() {
+            let take = ((cap - tile0) as usize).min(requests.len() - pos);
+            let chunk = &requests[pos..pos + take];
+            let flight = self.submit(b % 2, pos, tile0, chunk, outputs, true);
+            pos += take;
+            tile0 = 0;
+            b += 1;
+            let flight = match flight {
+                Ok(f) => f,
+                Err(e) => {
+                    result = Err(E::from(e));
+                    break;
+                }
+            };
             stats.batches += 1;
-            if let Some(prev) = pending.take() {
-                self.finish(prev, &mut stats, &mut sink)?;
+            if let Some(prev) = pending.replace(flight) {
+                result = self.finish(prev, &mut stats, &mut sink);
+                if result.is_err() {
+                    break;
+                }
             }
-            pending = Some(flight);
         }
         if let Some(prev) = pending.take() {
-            self.finish(prev, &mut stats, &mut sink)?;
+            if result.is_ok() {
+                result = self.finish(prev, &mut stats, &mut sink);
+            } else {
+                // Leave no buffer mapped, so the renderer stays usable.
+                self.discard(prev);
+            }
         }
+        result?;
         stats.total = start.elapsed();
         Ok(stats)
+    }
+
+    /// Waits for a batch whose frames are not wanted and unmaps its buffers.
+    fn discard(&self, f: InFlight) {
+        let _ = self.wait(Some(f.submission));
+        let n = if f.outputs.nocs { 3 } else { 2 };
+        for buf in self.slots[f.slot].readback.iter().take(n) {
+            buf.unmap();
+        }
     }
 
     /// Renders the frames without reading them back and waits for the GPU:
@@ -207,7 +263,7 @@ impl DepthRenderer {
         let mut last = None;
         for (b, chunk) in requests.chunks(per_pass).enumerate() {
             // Alternate slots so uniforms are never rewritten while in use.
-            last = Some(self.submit(b % 2, 0, chunk, outputs, false)?.submission);
+            last = Some(self.submit(b % 2, 0, 0, chunk, outputs, false)?.submission);
             if b % 2 == 1 {
                 self.wait(last.clone())?;
             }
@@ -248,6 +304,7 @@ impl DepthRenderer {
         &mut self,
         slot_index: usize,
         first: usize,
+        tile0: u32,
         chunk: &[FrameRequest],
         outputs: Outputs,
         readback: bool,
@@ -291,7 +348,7 @@ impl DepthRenderer {
             pass.set_pipeline(if outputs.nocs { &self.pipelines.full } else { &self.pipelines.depth_mask });
             let mut draw = 0u64;
             for (i, r) in chunk.iter().enumerate() {
-                let (x, y) = layout.origin(i as u32);
+                let (x, y) = layout.origin(tile0 + i as u32);
                 pass.set_viewport(x as f32, y as f32, layout.width as f32, layout.height as f32, 0.0, 1.0);
                 pass.set_scissor_rect(x, y, layout.width, layout.height);
                 for item in &r.items {
@@ -306,7 +363,7 @@ impl DepthRenderer {
         let count = chunk.len() as u32;
         if readback {
             let (aw, _) = layout.atlas_size();
-            let rows = layout.rows_used(count);
+            let rows = layout.rows_used(tile0 + count);
             let mut copy = |tex: &wgpu::Texture, buf: &wgpu::Buffer, bpp| {
                 encoder.copy_texture_to_buffer(
                     wgpu::TexelCopyTextureInfo { texture: tex, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
@@ -327,14 +384,14 @@ impl DepthRenderer {
         self.ctx.take_error()?;
         if readback {
             let (aw, _) = layout.atlas_size();
-            let rows = u64::from(layout.rows_used(count));
+            let rows = u64::from(layout.rows_used(tile0 + count));
             let n = if outputs.nocs { 3 } else { 2 };
             for (k, buf) in slot.readback.iter().take(n).enumerate() {
                 let bpp = if k == 1 { 1 } else { 4 };
                 buf.slice(..u64::from(padded_row(aw, bpp)) * rows).map_async(wgpu::MapMode::Read, |_| {});
             }
         }
-        Ok(InFlight { slot: slot_index, first, count, outputs, submission })
+        Ok(InFlight { slot: slot_index, first, tile0, count, outputs, submission })
     }
 
     fn wait(&self, submission: Option<wgpu::SubmissionIndex>) -> Result<(), RenderError> {
@@ -359,7 +416,7 @@ impl DepthRenderer {
         let layout = self.targets.as_ref().ok_or_else(|| RenderError::Gpu("no targets".into()))?.layout;
         let slot = &self.slots[f.slot];
         let (aw, _) = layout.atlas_size();
-        let rows = u64::from(layout.rows_used(f.count));
+        let rows = u64::from(layout.rows_used(f.tile0 + f.count));
         let n = if f.outputs.nocs { 3 } else { 2 };
         let mut frames: Vec<Frame> = Vec::with_capacity(f.count as usize);
         {
@@ -374,7 +431,7 @@ impl DepthRenderer {
             }
             let (w, h) = (layout.width as usize, layout.height as usize);
             for i in 0..f.count {
-                let (ox, oy) = layout.origin(i);
+                let (ox, oy) = layout.origin(f.tile0 + i);
                 let (ox, oy) = (ox as usize, oy as usize);
                 let mut depth = vec![0f32; w * h];
                 let mut mask = vec![0u8; w * h];

@@ -1,0 +1,96 @@
+//! Batched rendering: frames come back in order, equal to one-by-one
+//! renders, across tiles and passes; a failing sink leaves the renderer
+//! usable.
+
+use sarnet_renderer::gpu::{DepthRenderer, DrawItem, FrameRequest, Outputs, RenderError};
+use sarnet_renderer::scene::model_matrix;
+use sarnet_renderer::{procedural, Category, Intrinsics};
+
+const I: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+#[test]
+fn batches_match_single_renders_in_order_and_survive_sink_errors() {
+    let mut r = DepthRenderer::new().unwrap();
+    let k = Intrinsics { width: 160, height: 120, fx: 150.0, fy: 150.0, cx: 79.5, cy: 59.5 };
+    let mug = r.upload(&procedural::generate(Category::Mug, 2).mesh);
+    // 40 frames: more than one pass of tiles. The mug moves right frame by frame.
+    let requests: Vec<FrameRequest> = (0..40)
+        .map(|i| FrameRequest {
+            intrinsics: k,
+            items: vec![DrawItem {
+                mesh: &mug,
+                model: model_matrix(&I, 0.15, &[-0.2 + 0.01 * f64::from(i), 0.0, 0.6]),
+                mask_id: 1,
+                nocs: true,
+            }],
+        })
+        .collect();
+    let mut frames = Vec::new();
+    let stats = r
+        .render_batch(&requests, Outputs { nocs: true }, |i, f| {
+            frames.push((i, f));
+            Ok::<(), RenderError>(())
+        })
+        .unwrap();
+    assert!(stats.batches >= 2, "{stats:?}");
+    assert_eq!(frames.iter().map(|(i, _)| *i).collect::<Vec<_>>(), (0..40).collect::<Vec<_>>());
+    // Mask centroids move right monotonically.
+    let cx: Vec<f64> = frames
+        .iter()
+        .map(|(_, f)| {
+            let (mut s, mut n) = (0.0, 0.0);
+            for (p, m) in f.mask.iter().enumerate() {
+                if *m == 1 {
+                    s += (p % 160) as f64;
+                    n += 1.0;
+                }
+            }
+            s / n
+        })
+        .collect();
+    assert!(cx.windows(2).all(|w| w[1] > w[0]), "{cx:?}");
+    for i in [0usize, 17, 39] {
+        // The same frame index gives the same tile, so the same bits.
+        let mut single = None;
+        r.render_indexed(i as u64, &requests[i..=i], Outputs { nocs: true }, |_, f| {
+            single = Some(f);
+            Ok::<(), RenderError>(())
+        })
+        .unwrap();
+        assert!(single.unwrap() == frames[i].1, "frame {i} differs between batch and single render");
+        // In another tile it may differ only in the last bits.
+        let tile0 = r.render(&requests[i], Outputs { nocs: true }).unwrap();
+        let (a, b) = (&tile0, &frames[i].1);
+        let flips = a.mask.iter().zip(&b.mask).filter(|(x, y)| x != y).count();
+        let object = a.count_mask(1);
+        assert!(flips * 200 <= object, "frame {i}: {flips} of {object} mask pixels differ between tiles");
+        let worst = a
+            .depth
+            .iter()
+            .zip(&b.depth)
+            .filter(|(x, y)| **x > 0.0 && **y > 0.0)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0f32, f32::max);
+        assert!(worst < 1e-5, "frame {i}: depth differs by {worst} m between tiles");
+    }
+    // A sink that fails stops the batch with its error ...
+    let err = r.render_batch(&requests, Outputs::default(), |i, _| if i == 20 { Err(Stop) } else { Ok(()) });
+    assert_eq!(err.unwrap_err(), Stop);
+    // ... and the renderer still works afterwards.
+    let mut again = Vec::new();
+    r.render_indexed(5, &requests[5..7], Outputs { nocs: true }, |_, f| {
+        again.push(f);
+        Ok::<(), RenderError>(())
+    })
+    .unwrap();
+    assert!(again[0] == frames[5].1 && again[1] == frames[6].1);
+}
+
+#[derive(Debug, PartialEq)]
+struct Stop;
+
+impl From<RenderError> for Stop {
+    fn from(e: RenderError) -> Self {
+        panic!("unexpected render error {e}")
+    }
+}
