@@ -2,7 +2,9 @@
 # Installs what sarnet needs on a Debian machine (run as root, or with sudo):
 #   - a Vulkan driver: Mesa's lavapipe (mesa-vulkan-drivers) when no Vulkan
 #     driver is installed, so the renderer works without a GPU;
-#   - checks that a Rust toolchain is there.
+#   - checks that a Rust toolchain is there;
+#   - the Blender cross-check's Python environment (.venv with bpy from PyPI,
+#     pinned; see scripts/setup_blender.sh). SARNET_SKIP_BLENDER=1 skips it.
 # Safe to run again: it installs only what is missing.
 set -euo pipefail
 
@@ -41,5 +43,8 @@ fi
 if ! command -v cargo >/dev/null; then
     log "cargo not found: install Rust 1.95 or newer (https://rustup.rs)"
     exit 1
+fi
+if [ "${SARNET_SKIP_BLENDER:-0}" != 1 ]; then
+    "$(dirname "${BASH_SOURCE[0]}")/setup_blender.sh"
 fi
 log "ready"

@@ -5,6 +5,7 @@ pub mod atomic_file;
 pub mod bench;
 pub mod camera;
 pub mod category;
+pub mod crosscheck;
 pub mod gpu;
 pub mod image_io;
 pub mod mesh;

@@ -15,10 +15,17 @@ pub struct RenderBenchArgs {
     /// Images rendered per case (after a warm-up).
     #[arg(long, default_value_t = 512)]
     frames: usize,
+    /// Instead: render the same 20 scenes with sarnet and with Blender
+    /// Cycles (one sample, the cross-check's settings) and print images per
+    /// second of each and the ratio. Needs the Blender Python (see `sarnet
+    /// crosscheck --help`; $SARNET_BLENDER_PYTHON or .venv/bin/python).
+    #[arg(long)]
+    vs_blender: bool,
 }
 
 pub fn run(c: BenchCommand) -> anyhow::Result<()> {
     match c {
+        BenchCommand::Render(a) if a.vs_blender => super::crosscheck::bench_vs_blender(),
         BenchCommand::Render(a) => {
             let result = sarnet_renderer::bench::bench_render(a.frames)?;
             println!("{}", serde_json::to_string_pretty(&result)?);

@@ -1,6 +1,7 @@
 //! Subcommands, one module each.
 
 mod bench;
+mod crosscheck;
 mod meshes;
 mod render;
 
@@ -25,6 +26,12 @@ enum Command {
     /// Benchmarks that print JSON figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Render scene files with sarnet and with Blender Cycles and compare
+    /// depth and masks (report.json, diff.png per scene).
+    Crosscheck(crosscheck::CrosscheckArgs),
+    /// Compare two depth EXRs (and optionally their masks): IoU, pixels
+    /// valid in one only, |Δdepth| statistics; report.json and diff.png.
+    CompareDepth(crosscheck::CompareDepthArgs),
 }
 
 /// Runs a parsed command line.
@@ -33,5 +40,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Render(a) => render::run(a),
         Command::Meshes(c) => meshes::run(c),
         Command::Bench(c) => bench::run(c),
+        Command::Crosscheck(a) => crosscheck::run_crosscheck(a),
+        Command::CompareDepth(a) => crosscheck::run_compare_depth(a),
     }
 }
