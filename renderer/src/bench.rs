@@ -100,7 +100,7 @@ pub fn bench_render(frames: usize) -> Result<RenderBench, RenderError> {
     let k = Intrinsics::preset("camera").expect("preset");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
 
-    let mug = renderer.upload(&procedural::generate(Category::Mug, 0).mesh);
+    let mug = renderer.upload_closed(&procedural::generate(Category::Mug, 0).mesh);
     let single: Vec<FrameRequest> = (0..frames)
         .map(|_| FrameRequest {
             intrinsics: k,
@@ -110,7 +110,7 @@ pub fn bench_render(frames: usize) -> Result<RenderBench, RenderError> {
     let mut cases = vec![run_case(&mut renderer, "mug_single", &single)?];
 
     let cats = [Category::Mug, Category::Bottle, Category::Bowl, Category::Laptop];
-    let meshes: Vec<GpuMesh> = cats.iter().map(|c| renderer.upload(&procedural::generate(*c, 1).mesh)).collect();
+    let meshes: Vec<GpuMesh> = cats.iter().map(|c| renderer.upload_closed(&procedural::generate(*c, 1).mesh)).collect();
     let plane = renderer.upload(&plane_mesh([0.0, 0.12, 0.7], [0.0, -1.0, 0.0], 20.0));
     let offsets = [[-0.12, -0.05], [0.12, -0.05], [-0.12, 0.07], [0.12, 0.07]];
     let scenes: Vec<FrameRequest> = (0..frames)

@@ -94,3 +94,26 @@ impl From<RenderError> for Stop {
         panic!("unexpected render error {e}")
     }
 }
+
+#[test]
+fn culling_back_faces_of_closed_meshes_changes_nothing_visible() {
+    let mut r = DepthRenderer::new().unwrap();
+    let k = Intrinsics::preset("camera").unwrap();
+    for c in Category::ALL {
+        let mesh = procedural::generate(c, 11).mesh;
+        let (open, closed) = (r.upload(&mesh), r.upload_closed(&mesh));
+        assert!(closed.closed() && !open.closed());
+        // A tilted view from above and one from below.
+        for rot in [[[1.0, 0.0, 0.0], [0.0, 0.6, -0.8], [0.0, 0.8, 0.6]], [[0.0, 0.0, 1.0], [0.8, 0.6, 0.0], [-0.6, 0.8, 0.0]]] {
+            let model = model_matrix(&rot, 0.25, &[0.01, -0.02, 0.5]);
+            let mut frame = |m| {
+                let item = DrawItem { mesh: m, model, mask_id: 1, nocs: true };
+                r.render(&FrameRequest { intrinsics: k, items: vec![item] }, Outputs { nocs: true }).unwrap()
+            };
+            let (a, b) = (frame(&open), frame(&closed));
+            assert_eq!(a.mask, b.mask, "{c}: masks differ");
+            let worst = a.depth.iter().zip(&b.depth).map(|(x, y)| (x - y).abs()).fold(0f32, f32::max);
+            assert!(worst < 1e-4, "{c}: depth differs by {worst} m with culling");
+        }
+    }
+}

@@ -100,7 +100,16 @@ pub fn bench_vs_blender(n: usize, repeats: usize, blender: &Blender, work: &Path
     let k: Intrinsics = loaded[0].intrinsics;
 
     // Our side: every scene's meshes on the GPU once, then timed batches.
-    let gpu: Vec<Vec<_>> = loaded.iter().map(|l| l.meshes.iter().map(|m| renderer.upload(m)).collect()).collect();
+    let gpu: Vec<Vec<_>> = loaded
+        .iter()
+        .map(|l| {
+            l.meshes
+                .iter()
+                .zip(&l.closed)
+                .map(|(m, &closed)| if closed { renderer.upload_closed(m) } else { renderer.upload(m) })
+                .collect()
+        })
+        .collect();
     let planes: Vec<_> = scenes
         .iter()
         .map(|s| s.plane.as_ref().map(|p| renderer.upload(&plane_mesh(p.point, p.normal, p.size))))

@@ -9,11 +9,20 @@ pub struct GpuMesh {
     pub(crate) vertices: wgpu::Buffer,
     pub(crate) indices: wgpu::Buffer,
     pub(crate) index_count: u32,
+    pub(crate) closed: bool,
 }
 
 impl GpuMesh {
-    /// Uploads a mesh.
+    /// Uploads a mesh whose faces are drawn from both sides.
     pub fn upload(ctx: &GpuContext, mesh: &TriMesh) -> GpuMesh {
+        Self::upload_with(ctx, mesh, false)
+    }
+
+    /// Uploads a mesh. `closed` promises a closed mesh wound
+    /// counter-clockwise seen from outside (as the procedural meshes are):
+    /// its back faces are culled, which draws faster and looks the same
+    /// from any viewpoint outside it.
+    pub fn upload_with(ctx: &GpuContext, mesh: &TriMesh, closed: bool) -> GpuMesh {
         let vertices = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("mesh vertices"),
             contents: bytemuck::cast_slice(&mesh.positions),
@@ -24,7 +33,12 @@ impl GpuMesh {
             contents: bytemuck::cast_slice(&mesh.indices),
             usage: wgpu::BufferUsages::INDEX,
         });
-        GpuMesh { vertices, indices, index_count: (mesh.indices.len() * 3) as u32 }
+        GpuMesh { vertices, indices, index_count: (mesh.indices.len() * 3) as u32, closed }
+    }
+
+    /// Whether back faces are culled.
+    pub fn closed(&self) -> bool {
+        self.closed
     }
 
     /// Number of triangles.

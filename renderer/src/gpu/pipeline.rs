@@ -39,11 +39,20 @@ impl DrawUniform {
     }
 }
 
-/// The two pipelines (with and without the NOCS target) and their layout.
+/// The pipelines: with and without the NOCS target, each drawing both
+/// faces (meshes from the wild) or culling back faces (closed meshes with
+/// outward winding, which look the same and draw faster).
 pub struct Pipelines {
     pub bind_group_layout: wgpu::BindGroupLayout,
-    pub depth_mask: wgpu::RenderPipeline,
-    pub full: wgpu::RenderPipeline,
+    /// Indexed by [nocs as usize][closed as usize].
+    pub variants: [[wgpu::RenderPipeline; 2]; 2],
+}
+
+impl Pipelines {
+    /// The pipeline for a pass with or without NOCS and a mesh that is closed or not.
+    pub fn get(&self, nocs: bool, closed: bool) -> &wgpu::RenderPipeline {
+        &self.variants[usize::from(nocs)][usize::from(closed)]
+    }
 }
 
 impl Pipelines {
@@ -70,7 +79,7 @@ impl Pipelines {
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
-        let make = |entry: &str, targets: &[Option<wgpu::ColorTargetState>]| {
+        let make = |entry: &str, targets: &[Option<wgpu::ColorTargetState>], closed: bool| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(entry),
                 layout: Some(&layout),
@@ -86,8 +95,9 @@ impl Pipelines {
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
-                    // Meshes from the wild are not consistently wound: draw both faces.
-                    cull_mode: None,
+                    // Meshes from the wild are not consistently wound: draw
+                    // both faces unless the mesh is known to be closed.
+                    cull_mode: closed.then_some(wgpu::Face::Back),
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
@@ -110,8 +120,12 @@ impl Pipelines {
             })
         };
         let t = |format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
-        let depth_mask = make("fs_depth_mask", &[t(DEPTH_FORMAT), t(MASK_FORMAT)]);
-        let full = make("fs_full", &[t(DEPTH_FORMAT), t(MASK_FORMAT), t(NOCS_FORMAT)]);
-        Pipelines { bind_group_layout, depth_mask, full }
+        let dm = [t(DEPTH_FORMAT), t(MASK_FORMAT)];
+        let full = [t(DEPTH_FORMAT), t(MASK_FORMAT), t(NOCS_FORMAT)];
+        let variants = [
+            [make("fs_depth_mask", &dm, false), make("fs_depth_mask", &dm, true)],
+            [make("fs_full", &full, false), make("fs_full", &full, true)],
+        ];
+        Pipelines { bind_group_layout, variants }
     }
 }

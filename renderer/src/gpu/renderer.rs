@@ -147,9 +147,14 @@ impl DepthRenderer {
         &self.ctx
     }
 
-    /// Uploads a mesh for drawing.
+    /// Uploads a mesh for drawing, both faces drawn.
     pub fn upload(&self, mesh: &TriMesh) -> GpuMesh {
         GpuMesh::upload(&self.ctx, mesh)
+    }
+
+    /// Uploads a closed, outward-wound mesh (see `GpuMesh::upload_with`).
+    pub fn upload_closed(&self, mesh: &TriMesh) -> GpuMesh {
+        GpuMesh::upload_with(&self.ctx, mesh, true)
     }
 
     /// Renders one frame.
@@ -345,13 +350,17 @@ impl DepthRenderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(if outputs.nocs { &self.pipelines.full } else { &self.pipelines.depth_mask });
+            let mut bound: Option<bool> = None;
             let mut draw = 0u64;
             for (i, r) in chunk.iter().enumerate() {
                 let (x, y) = layout.origin(tile0 + i as u32);
                 pass.set_viewport(x as f32, y as f32, layout.width as f32, layout.height as f32, 0.0, 1.0);
                 pass.set_scissor_rect(x, y, layout.width, layout.height);
                 for item in &r.items {
+                    if bound != Some(item.mesh.closed) {
+                        pass.set_pipeline(self.pipelines.get(outputs.nocs, item.mesh.closed));
+                        bound = Some(item.mesh.closed);
+                    }
                     pass.set_bind_group(0, &slot.bind_group, &[(draw * UNIFORM_SLOT) as u32]);
                     pass.set_vertex_buffer(0, item.mesh.vertices.slice(..));
                     pass.set_index_buffer(item.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);

@@ -24,6 +24,8 @@ pub struct LoadedScene {
     pub intrinsics: Intrinsics,
     /// Distinct meshes, normalized.
     pub meshes: Vec<TriMesh>,
+    /// Per mesh: closed and outward-wound (procedural), so back faces may be culled.
+    pub closed: Vec<bool>,
     pub objects: Vec<LoadedObject>,
     /// Warnings from the loaders (missing materials, dropped faces).
     pub warnings: Vec<String>,
@@ -60,6 +62,7 @@ impl LoadedScene {
             .map_err(|message| SceneError::Invalid { path: scene_path.to_path_buf(), message })?;
         let mut cache: HashMap<(String, UpAxis), (usize, [f32; 3])> = HashMap::new();
         let mut meshes = Vec::new();
+        let mut closed = Vec::new();
         let mut objects = Vec::new();
         let mut warnings = Vec::new();
         for (index, o) in scene.objects.iter().enumerate() {
@@ -68,11 +71,11 @@ impl LoadedScene {
                 Some(v) => *v,
                 None => {
                     let err = |source: MeshError| SceneError::Mesh { path: scene_path.to_path_buf(), index, source };
-                    let (mesh, extents) = match parse_procedural(&o.mesh) {
+                    let (mesh, extents, is_closed) = match parse_procedural(&o.mesh) {
                         Some(Ok((category, seed))) => {
                             let m = procedural::generate(category, seed).mesh;
                             let e = m.aabb().map(|b| b.extents()).unwrap_or_default();
-                            (m, e)
+                            (m, e, true)
                         }
                         Some(Err(message)) => {
                             return Err(SceneError::Invalid { path: scene_path.to_path_buf(), message: format!("object {index}: {message}") })
@@ -85,10 +88,11 @@ impl LoadedScene {
                             if n.dropped_degenerate > 0 {
                                 warnings.push(format!("{}: dropped {} zero-area faces", p.display(), n.dropped_degenerate));
                             }
-                            (n.mesh, n.info.extents)
+                            (n.mesh, n.info.extents, false)
                         }
                     };
                     meshes.push(mesh);
+                    closed.push(is_closed);
                     let v = (meshes.len() - 1, extents);
                     cache.insert(key, v);
                     v
@@ -96,7 +100,7 @@ impl LoadedScene {
             };
             objects.push(LoadedObject { mesh_index, extents });
         }
-        Ok(LoadedScene { scene, intrinsics, meshes, objects, warnings })
+        Ok(LoadedScene { scene, intrinsics, meshes, closed, objects, warnings })
     }
 }
 

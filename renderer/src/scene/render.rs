@@ -48,7 +48,12 @@ pub struct RenderedScene {
 impl LoadedScene {
     /// Renders the scene (depth, mask and, if asked, the NOCS map).
     pub fn render(&self, renderer: &mut DepthRenderer, outputs: Outputs) -> Result<RenderedScene, RenderError> {
-        let gpu: Vec<_> = self.meshes.iter().map(|m| renderer.upload(m)).collect();
+        let gpu: Vec<_> = self
+            .meshes
+            .iter()
+            .zip(&self.closed)
+            .map(|(m, &closed)| if closed { renderer.upload_closed(m) } else { renderer.upload(m) })
+            .collect();
         let plane = self.scene.plane.as_ref().map(|p| renderer.upload(&plane_mesh(p.point, p.normal, p.size)));
         let mut items: Vec<DrawItem> = self
             .scene
