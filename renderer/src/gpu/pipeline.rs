@@ -6,7 +6,6 @@ use super::RENDER_WGSL;
 /// is not drawn.
 pub const NEAR: f32 = 0.01;
 
-pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 pub const MASK_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Uint;
 pub const NOCS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 pub const ZBUF_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -79,13 +78,13 @@ impl Pipelines {
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
-        let make = |entry: &str, targets: &[Option<wgpu::ColorTargetState>], closed: bool| {
+        let make = |vs: &str, fs: &str, targets: &[Option<wgpu::ColorTargetState>], closed: bool| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(entry),
+                label: Some(fs),
                 layout: Some(&layout),
                 vertex: wgpu::VertexState {
                     module: &module,
-                    entry_point: Some("vs_main"),
+                    entry_point: Some(vs),
                     compilation_options: Default::default(),
                     buffers: &[Some(wgpu::VertexBufferLayout {
                         array_stride: 12,
@@ -111,7 +110,7 @@ impl Pipelines {
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
-                    entry_point: Some(entry),
+                    entry_point: Some(fs),
                     compilation_options: Default::default(),
                     targets,
                 }),
@@ -120,11 +119,12 @@ impl Pipelines {
             })
         };
         let t = |format| Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL });
-        let dm = [t(DEPTH_FORMAT), t(MASK_FORMAT)];
-        let full = [t(DEPTH_FORMAT), t(MASK_FORMAT), t(NOCS_FORMAT)];
+        let dm = [t(MASK_FORMAT)];
+        let full = [t(MASK_FORMAT), t(NOCS_FORMAT)];
+        let (vd, fd, vf, ff) = ("vs_depth_mask", "fs_depth_mask", "vs_full", "fs_full");
         let variants = [
-            [make("fs_depth_mask", &dm, false), make("fs_depth_mask", &dm, true)],
-            [make("fs_full", &full, false), make("fs_full", &full, true)],
+            [make(vd, fd, &dm, false), make(vd, fd, &dm, true)],
+            [make(vf, ff, &full, false), make(vf, ff, &full, true)],
         ];
         Pipelines { bind_group_layout, variants }
     }

@@ -1,7 +1,7 @@
 //! The depth renderer: targets and pipelines created once, frames rendered
 //! in tiled batches with two batches in flight.
 
-use super::pipeline::{DrawUniform, Pipelines, DEPTH_FORMAT, MASK_FORMAT, NOCS_FORMAT, ZBUF_FORMAT};
+use super::pipeline::{DrawUniform, Pipelines, MASK_FORMAT, NEAR, NOCS_FORMAT, ZBUF_FORMAT};
 use super::{Frame, FrameRequest, GpuContext, GpuMesh, Outputs, RenderError, TileLayout, MASK_BACKGROUND};
 use crate::mesh::TriMesh;
 use std::time::{Duration, Instant};
@@ -25,10 +25,12 @@ pub struct RenderStats {
 
 struct Targets {
     layout: TileLayout,
-    depth: wgpu::Texture,
+    /// Reversed-z depth buffer (near / z), read back as the depth image.
+    zbuf: wgpu::Texture,
     mask: wgpu::Texture,
     nocs: wgpu::Texture,
-    views: [wgpu::TextureView; 4],
+    /// Views of zbuf, mask, nocs.
+    views: [wgpu::TextureView; 3],
 }
 
 impl Targets {
@@ -47,13 +49,42 @@ impl Targets {
             })
         };
         let rt = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
-        let depth = make("depth", DEPTH_FORMAT, rt);
+        let zbuf = make("zbuf", ZBUF_FORMAT, rt);
         let mask = make("mask", MASK_FORMAT, rt);
         let nocs = make("nocs", NOCS_FORMAT, rt);
-        let zbuf = make("zbuf", ZBUF_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
-        let views = [view(&depth), view(&mask), view(&nocs), view(&zbuf)];
-        Targets { layout, depth, mask, nocs, views }
+        let views = [view(&zbuf), view(&mask), view(&nocs)];
+        Targets { layout, zbuf, mask, nocs, views }
+    }
+}
+
+/// Read-back buffers: 0 depth buffer (f32), 1 mask (u8), 2 NOCS (RGBA8).
+fn bytes_per_pixel(k: usize) -> u32 {
+    if k == 1 {
+        1
+    } else {
+        4
+    }
+}
+
+/// Atlas rows read back from target `k` for the first `tiles` tiles.
+/// Depth textures can only be copied whole.
+fn rows_read(k: usize, layout: &TileLayout, tiles: u32) -> u32 {
+    if k == 0 {
+        layout.atlas_size().1
+    } else {
+        layout.rows_used(tiles)
+    }
+}
+
+/// Camera z in metres from a reversed-z depth-buffer value (near / z);
+/// 0 where nothing was drawn.
+#[inline]
+fn depth_from_zbuf(d: f32) -> f32 {
+    if d > 0.0 {
+        NEAR / d
+    } else {
+        0.0
     }
 }
 
@@ -334,7 +365,7 @@ impl DepthRenderer {
         {
             let clear = |v: f64| wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r: v, g: 0.0, b: 0.0, a: 0.0 }), store: wgpu::StoreOp::Store };
             let attach = |view, v| Some(wgpu::RenderPassColorAttachment { view, depth_slice: None, resolve_target: None, ops: clear(v) });
-            let mut colors = vec![attach(&targets.views[0], 0.0), attach(&targets.views[1], f64::from(MASK_BACKGROUND))];
+            let mut colors = vec![attach(&targets.views[1], f64::from(MASK_BACKGROUND))];
             if outputs.nocs {
                 colors.push(attach(&targets.views[2], 0.0));
             }
@@ -342,8 +373,8 @@ impl DepthRenderer {
                 label: Some("frames"),
                 color_attachments: &colors,
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &targets.views[3],
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Discard }),
+                    view: &targets.views[0],
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: None,
@@ -372,32 +403,27 @@ impl DepthRenderer {
         let count = chunk.len() as u32;
         if readback {
             let (aw, _) = layout.atlas_size();
-            let rows = layout.rows_used(tile0 + count);
-            let mut copy = |tex: &wgpu::Texture, buf: &wgpu::Buffer, bpp| {
+            let textures = [(&targets.zbuf, wgpu::TextureAspect::DepthOnly), (&targets.mask, wgpu::TextureAspect::All), (&targets.nocs, wgpu::TextureAspect::All)];
+            let n = if outputs.nocs { 3 } else { 2 };
+            for (k, (tex, aspect)) in textures.into_iter().enumerate().take(n) {
                 encoder.copy_texture_to_buffer(
-                    wgpu::TexelCopyTextureInfo { texture: tex, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+                    wgpu::TexelCopyTextureInfo { texture: tex, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect },
                     wgpu::TexelCopyBufferInfo {
-                        buffer: buf,
-                        layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded_row(aw, bpp)), rows_per_image: None },
+                        buffer: &slot.readback[k],
+                        layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded_row(aw, bytes_per_pixel(k))), rows_per_image: None },
                     },
-                    wgpu::Extent3d { width: aw, height: rows, depth_or_array_layers: 1 },
+                    wgpu::Extent3d { width: aw, height: rows_read(k, &layout, tile0 + count), depth_or_array_layers: 1 },
                 );
-            };
-            copy(&targets.depth, &slot.readback[0], 4);
-            copy(&targets.mask, &slot.readback[1], 1);
-            if outputs.nocs {
-                copy(&targets.nocs, &slot.readback[2], 4);
             }
         }
         let submission = self.ctx.queue.submit([encoder.finish()]);
         self.ctx.take_error()?;
         if readback {
             let (aw, _) = layout.atlas_size();
-            let rows = u64::from(layout.rows_used(tile0 + count));
             let n = if outputs.nocs { 3 } else { 2 };
             for (k, buf) in slot.readback.iter().take(n).enumerate() {
-                let bpp = if k == 1 { 1 } else { 4 };
-                buf.slice(..u64::from(padded_row(aw, bpp)) * rows).map_async(wgpu::MapMode::Read, |_| {});
+                let len = u64::from(padded_row(aw, bytes_per_pixel(k))) * u64::from(rows_read(k, &layout, tile0 + count));
+                buf.slice(..len).map_async(wgpu::MapMode::Read, |_| {});
             }
         }
         Ok(InFlight { slot: slot_index, first, tile0, count, outputs, submission })
@@ -425,15 +451,14 @@ impl DepthRenderer {
         let layout = self.targets.as_ref().ok_or_else(|| RenderError::Gpu("no targets".into()))?.layout;
         let slot = &self.slots[f.slot];
         let (aw, _) = layout.atlas_size();
-        let rows = u64::from(layout.rows_used(f.tile0 + f.count));
         let n = if f.outputs.nocs { 3 } else { 2 };
         let mut frames: Vec<Frame> = Vec::with_capacity(f.count as usize);
         {
             let mut views = Vec::with_capacity(n);
             for (k, buf) in slot.readback.iter().take(n).enumerate() {
-                let bpp = if k == 1 { 1 } else { 4 };
+                let len = u64::from(padded_row(aw, bytes_per_pixel(k))) * u64::from(rows_read(k, &layout, f.tile0 + f.count));
                 let view = buf
-                    .slice(..u64::from(padded_row(aw, bpp)) * rows)
+                    .slice(..len)
                     .get_mapped_range()
                     .map_err(|e| RenderError::Gpu(format!("read-back map failed: {e}")))?;
                 views.push(view);
@@ -449,7 +474,9 @@ impl DepthRenderer {
                 let mrow = padded_row(aw, 1) as usize;
                 for y in 0..h {
                     let src = &views[0][(oy + y) * drow + ox * 4..(oy + y) * drow + (ox + w) * 4];
-                    bytemuck::cast_slice_mut::<f32, u8>(&mut depth[y * w..(y + 1) * w]).copy_from_slice(src);
+                    for (z, b) in depth[y * w..(y + 1) * w].iter_mut().zip(src.chunks_exact(4)) {
+                        *z = depth_from_zbuf(f32::from_ne_bytes([b[0], b[1], b[2], b[3]]));
+                    }
                     mask[y * w..(y + 1) * w].copy_from_slice(&views[1][(oy + y) * mrow + ox..(oy + y) * mrow + ox + w]);
                     if let Some(nocs) = nocs.as_mut() {
                         let src = &views[2][(oy + y) * drow + ox * 4..(oy + y) * drow + (ox + w) * 4];
