@@ -4,7 +4,8 @@
 #     driver is installed, so the renderer works without a GPU;
 #   - checks that a Rust toolchain is there;
 #   - the Blender cross-check's Python environment (.venv with bpy from PyPI,
-#     pinned; see scripts/setup_blender.sh). SARNET_SKIP_BLENDER=1 skips it.
+#     pinned; see scripts/setup_blender.sh). SARNET_SKIP_BLENDER=1 skips it;
+#   - numpy and safetensors (pinned) in that venv, for reading shards.
 # Safe to run again: it installs only what is missing.
 set -euo pipefail
 
@@ -44,7 +45,19 @@ if ! command -v cargo >/dev/null; then
     log "cargo not found: install Rust 1.95 or newer (https://rustup.rs)"
     exit 1
 fi
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 if [ "${SARNET_SKIP_BLENDER:-0}" != 1 ]; then
-    "$(dirname "${BASH_SOURCE[0]}")/setup_blender.sh"
+    "$root/scripts/setup_blender.sh"
+fi
+
+# numpy + safetensors in the same venv, for the Python tools that read
+# dataset shards (and the test that runs the README's loading lines).
+venv="$root/.venv"
+if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv" || { apt_install python3-venv && python3 -m venv "$venv"; }
+fi
+if ! "$venv/bin/python" -c "import numpy, safetensors" 2>/dev/null; then
+    log "installing numpy and safetensors into $venv"
+    "$venv/bin/pip" install -q "numpy==1.26.4" "safetensors==0.8.0"
 fi
 log "ready"

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod camera;
 pub mod category;
 pub mod crosscheck;
+pub mod dataset;
 pub mod gpu;
 pub mod image_io;
 pub mod mesh;

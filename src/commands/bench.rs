@@ -8,6 +8,9 @@ pub enum BenchCommand {
     /// triangles) and of a 4-object scene on a support plane; images per
     /// second, ms per image split into draw and read-back, peak memory.
     Render(RenderBenchArgs),
+    /// Dataset build throughput end to end (procedural meshes, rendering,
+    /// extraction, writing): instances per second and peak memory.
+    Dataset(super::dataset::DatasetBenchArgs),
 }
 
 #[derive(Args)]
@@ -31,5 +34,6 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
             println!("{}", serde_json::to_string_pretty(&result)?);
             Ok(())
         }
+        BenchCommand::Dataset(a) => super::dataset::bench(a),
     }
 }

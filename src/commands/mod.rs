@@ -2,6 +2,7 @@
 
 mod bench;
 mod crosscheck;
+mod dataset;
 mod meshes;
 mod render;
 
@@ -23,6 +24,9 @@ enum Command {
     /// Mesh tools: write procedural meshes, inspect a mesh file, write model-id lists.
     #[command(subcommand)]
     Meshes(meshes::MeshesCommand),
+    /// SAR-Net training sets: build, merge, check, preview, config.
+    #[command(subcommand)]
+    Dataset(dataset::DatasetCommand),
     /// Benchmarks that print JSON figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -39,6 +43,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Render(a) => render::run(a),
         Command::Meshes(c) => meshes::run(c),
+        Command::Dataset(c) => dataset::run(c),
         Command::Bench(c) => bench::run(c),
         Command::Crosscheck(a) => crosscheck::run_crosscheck(a),
         Command::CompareDepth(a) => crosscheck::run_compare_depth(a),

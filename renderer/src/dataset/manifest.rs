@@ -1,0 +1,261 @@
+//! `build.json` (what a build is: every option and the config, written
+//! when a build starts) and `manifest.json` (the build plus what it made:
+//! counts, skips and each shard's sample count and SHA-256, written once
+//! every shard file is there).
+//!
+//! Neither holds wall-clock times, host names or paths the command line
+//! did not name, so the same build gives byte-identical files.
+
+use super::config::DatasetConfig;
+use super::error::write_error;
+use super::extract::{empty_skip_counts, SkipCounts};
+use super::noise::NoiseKind;
+use super::shard::{shard_file_name, sha256_file, sidecar_file_name, ShardFile};
+use super::DatasetError;
+use crate::atomic_file::write_bytes_atomic;
+use crate::mesh::lists::Split;
+use crate::mesh::UpAxis;
+use crate::Category;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Name of the build description file.
+pub const BUILD_FILE: &str = "build.json";
+/// Name of the manifest.
+pub const MANIFEST_FILE: &str = "manifest.json";
+/// Folder of the templates used.
+pub const TEMPLATE_DIR: &str = "templates";
+/// Folder of the `--keep-images` files.
+pub const IMAGE_DIR: &str = "images";
+
+/// One template of the build.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TemplateEntry {
+    /// Path inside the dataset folder.
+    pub file: String,
+    /// Where it came from: the mesh it was sampled from, or the reference file.
+    pub from: String,
+    pub sha256: String,
+}
+
+/// Everything that determines a build's content.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BuildParams {
+    pub format_version: u32,
+    /// The command line as given, program name as `sarnet`, without
+    /// `--shard` (every shard of a build records the same line).
+    pub command_line: Vec<String>,
+    pub seed: u64,
+    pub source: String,
+    pub split: Split,
+    pub images: u64,
+    pub objects_per_image: [u32; 2],
+    /// Images per shard file: file k covers images [k·M, (k+1)·M).
+    pub images_per_file: u64,
+    pub files: usize,
+    pub noise: NoiseKind,
+    pub keep_images: bool,
+    pub up_axis: UpAxis,
+    /// Models available per category.
+    pub models: BTreeMap<Category, usize>,
+    /// How each category's models were selected.
+    pub model_selection: BTreeMap<Category, String>,
+    pub template_points: usize,
+    pub templates: BTreeMap<Category, TemplateEntry>,
+    pub config: DatasetConfig,
+}
+
+impl BuildParams {
+    /// Names of the fields that differ from `other`, the command line aside.
+    pub fn differences(&self, other: &BuildParams) -> Vec<String> {
+        let a = serde_json::to_value(self).expect("params serialize");
+        let b = serde_json::to_value(other).expect("params serialize");
+        let (serde_json::Value::Object(a), serde_json::Value::Object(b)) = (a, b) else { return vec![] };
+        a.iter()
+            .filter(|(k, v)| k.as_str() != "command_line" && b.get(k.as_str()) != Some(v))
+            .map(|(k, v)| {
+                let short = |v: &serde_json::Value| {
+                    let s = v.to_string();
+                    if s.len() > 60 { format!("{}…", &s[..s.char_indices().nth(57).map_or(s.len(), |c| c.0)]) } else { s }
+                };
+                format!("{k}: {} vs {}", short(v), b.get(k.as_str()).map_or("missing".into(), short))
+            })
+            .collect()
+    }
+}
+
+/// One shard of the manifest.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShardEntry {
+    pub file: String,
+    pub sidecar: String,
+    pub first_image: u64,
+    pub images: u64,
+    pub samples: usize,
+    pub sha256: String,
+    pub sidecar_sha256: String,
+}
+
+/// `manifest.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    #[serde(flatten)]
+    pub build: BuildParams,
+    pub samples: u64,
+    pub category_counts: BTreeMap<Category, u64>,
+    pub skipped: SkipCounts,
+    pub shards: Vec<ShardEntry>,
+}
+
+/// The command line to record: program name `sarnet`, `--shard I/N` (or
+/// `--shard=I/N`) removed, everything else as given.
+pub fn recorded_command_line(args: &[String]) -> Vec<String> {
+    let mut out = vec!["sarnet".to_string()];
+    let mut skip = false;
+    for a in args.iter().skip(1) {
+        if skip {
+            skip = false;
+            continue;
+        }
+        if a == "--shard" {
+            skip = true;
+            continue;
+        }
+        if a.starts_with("--shard=") {
+            continue;
+        }
+        out.push(a.clone());
+    }
+    out
+}
+
+/// Pretty JSON with a trailing newline.
+pub fn to_json_text<T: Serialize>(v: &T) -> String {
+    serde_json::to_string_pretty(v).expect("serializes") + "\n"
+}
+
+/// Reads `DIR/build.json`.
+pub fn read_build(dir: &Path) -> Result<BuildParams, DatasetError> {
+    let path = dir.join(BUILD_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => DatasetError::invalid(&path, "not found: not a sarnet dataset folder"),
+        _ => DatasetError::io(&path, e),
+    })?;
+    let params: BuildParams = serde_json::from_str(&text).map_err(|e| DatasetError::invalid(&path, format!("bad build description: {e}")))?;
+    if params.images_per_file == 0 || params.files as u64 != params.images.div_ceil(params.images_per_file) {
+        return Err(DatasetError::invalid(&path, format!("{} files of {} images do not cover {} images", params.files, params.images_per_file, params.images)));
+    }
+    Ok(params)
+}
+
+/// Reads `DIR/manifest.json`.
+pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
+    let path = dir.join(MANIFEST_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => DatasetError::invalid(&path, "not found: the dataset is unfinished (run the remaining shards, then sarnet dataset merge)"),
+        _ => DatasetError::io(&path, e),
+    })?;
+    serde_json::from_str(&text).map_err(|e| DatasetError::invalid(&path, format!("bad manifest: {e}")))
+}
+
+/// Writes `build.json` for a new build, or checks that an existing one
+/// describes the same build (a resumed or parallel run). Returns the
+/// description on disk.
+pub fn claim_build_dir(dir: &Path, params: &BuildParams) -> Result<BuildParams, DatasetError> {
+    let path = dir.join(BUILD_FILE);
+    if path.exists() {
+        let old = read_build(dir)?;
+        let diff = old.differences(params);
+        if !diff.is_empty() {
+            return Err(DatasetError::invalid(
+                &path,
+                format!("this folder holds a different build ({}); use a new --out, or the same options to resume", diff.join("; ")),
+            ));
+        }
+        return Ok(old);
+    }
+    write_bytes_atomic(&path, to_json_text(params).as_bytes()).map_err(|e| write_error(&path, e))?;
+    Ok(params.clone())
+}
+
+/// Builds the manifest from the shard files in `dir` and writes it. Fails
+/// naming the missing files when the build is incomplete.
+pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
+    let build = read_build(dir)?;
+    let missing: Vec<usize> = (0..build.files).filter(|&k| !dir.join(shard_file_name(k)).is_file()).collect();
+    if !missing.is_empty() {
+        let list: Vec<String> = missing.iter().take(10).map(|k| k.to_string()).collect();
+        let more = if missing.len() > 10 { format!(" and {} more", missing.len() - 10) } else { String::new() };
+        return Err(DatasetError::invalid(
+            dir,
+            format!("{} of {} shard files missing (files {}{more}); run the remaining --shard builds", missing.len(), build.files, list.join(", ")),
+        ));
+    }
+    let mut category_counts: BTreeMap<Category, u64> = build.models.keys().map(|&c| (c, 0)).collect();
+    let mut skipped = empty_skip_counts();
+    let mut shards = Vec::with_capacity(build.files);
+    let mut samples = 0u64;
+    for k in 0..build.files {
+        let path = dir.join(shard_file_name(k));
+        let file = ShardFile::open(&path)?;
+        let meta = file.meta()?;
+        let first = k as u64 * build.images_per_file;
+        let images = build.images_per_file.min(build.images - first);
+        if meta.file_index != k || meta.first_image != first || meta.images != images {
+            return Err(DatasetError::invalid(&path, format!("covers images {}..{} as file {}, expected file {k} with images {first}..{}", meta.first_image, meta.first_image + meta.images, meta.file_index, first + images)));
+        }
+        let sidecar = dir.join(sidecar_file_name(k));
+        let sidecar_sha = sha256_file(&sidecar)?;
+        if sidecar_sha != meta.sidecar_sha256 {
+            return Err(DatasetError::invalid(&sidecar, "SHA-256 differs from the one its shard file records"));
+        }
+        let st = file.tensors()?;
+        let cats = st.tensor("category").map_err(|e| DatasetError::invalid(&path, format!("tensor category: {e}")))?;
+        for &c in cats.data() {
+            let cat = Category::from_index(usize::from(c)).ok_or_else(|| DatasetError::invalid(&path, format!("category index {c} out of range")))?;
+            *category_counts.entry(cat).or_default() += 1;
+        }
+        for (reason, n) in &meta.skipped {
+            *skipped.entry(reason.clone()).or_default() += n;
+        }
+        samples += meta.samples as u64;
+        shards.push(ShardEntry {
+            file: shard_file_name(k),
+            sidecar: sidecar_file_name(k),
+            first_image: first,
+            images,
+            samples: meta.samples,
+            sha256: sha256_file(&path)?,
+            sidecar_sha256: sidecar_sha,
+        });
+    }
+    let manifest = Manifest { build, samples, category_counts, skipped, shards };
+    if manifest.build.keep_images {
+        let list: String = (0..manifest.build.images)
+            .map(|i| {
+                let (k, j) = (i / manifest.build.images_per_file, i % manifest.build.images_per_file);
+                format!("{k:05}/{j:04}\n")
+            })
+            .collect();
+        let path = dir.join(IMAGE_DIR).join("list.txt");
+        write_bytes_atomic(&path, list.as_bytes()).map_err(|e| write_error(&path, e))?;
+    }
+    let path = dir.join(MANIFEST_FILE);
+    write_bytes_atomic(&path, to_json_text(&manifest).as_bytes()).map_err(|e| write_error(&path, e))?;
+    Ok(manifest)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shard_option_is_left_out_of_the_recorded_command_line() {
+        let args: Vec<String> = ["/usr/bin/sarnet", "dataset", "build", "--shard", "1/4", "--seed", "3", "--shard=2/4", "--out", "d"].iter().map(|s| s.to_string()).collect();
+        assert_eq!(recorded_command_line(&args), ["sarnet", "dataset", "build", "--seed", "3", "--out", "d"]);
+    }
+}

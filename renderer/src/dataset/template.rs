@@ -1,0 +1,185 @@
+//! Category templates (SARNET_SPEC.md §1.2): a template mesh sampled
+//! densely and deterministically on its surface, reduced by farthest-point
+//! sampling (start at index 0, greedy max-min distance) to 36 (or 16, 128)
+//! points, then normalized to centroid 0 and max radius 1. Reference
+//! templates (`{category}_fps_{n}_normalized.obj`, `v x y z` lines) can be
+//! read instead.
+
+use super::rng::{Purpose, Stream};
+use super::DatasetError;
+use crate::{Category, TriMesh};
+use std::path::{Path, PathBuf};
+
+/// Template sizes the builder accepts.
+pub const TEMPLATE_SIZES: [usize; 3] = [16, 36, 128];
+
+/// File name of a template: `{category}_fps_{n}_normalized.obj`.
+pub fn template_file_name(category: Category, n: usize) -> String {
+    format!("{}_fps_{n}_normalized.obj", category.name())
+}
+
+/// `n` points on the surface of `mesh`, area-weighted, from a fixed
+/// stream of `seed` (the same mesh and seed always give the same points).
+pub fn sample_surface(mesh: &TriMesh, n: usize, seed: u64, category: Category) -> Vec<[f64; 3]> {
+    let p = |i: u32| mesh.positions[i as usize].map(f64::from);
+    let mut cumulative = Vec::with_capacity(mesh.indices.len());
+    let mut total = 0.0;
+    for t in &mesh.indices {
+        let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
+        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let cr = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        total += 0.5 * (cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]).sqrt();
+        cumulative.push(total);
+    }
+    let mut rng = Stream::new(seed, category.index() as u64, Purpose::Template, 0);
+    (0..n)
+        .map(|_| {
+            let x = rng.unit() * total;
+            let k = cumulative.partition_point(|&c| c <= x).min(cumulative.len() - 1);
+            let t = mesh.indices[k];
+            let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
+            // Uniform on the triangle: fold the unit square onto it.
+            let (mut r1, mut r2) = (rng.unit(), rng.unit());
+            if r1 + r2 > 1.0 {
+                (r1, r2) = (1.0 - r1, 1.0 - r2);
+            }
+            std::array::from_fn(|i| a[i] + r1 * (b[i] - a[i]) + r2 * (c[i] - a[i]))
+        })
+        .collect()
+}
+
+/// Farthest-point sampling: index 0 first, then repeatedly the point
+/// farthest from those chosen (ties: the lowest index). Returns `k`
+/// indices (all points if there are fewer).
+pub fn farthest_point_sampling(points: &[[f64; 3]], k: usize) -> Vec<usize> {
+    let k = k.min(points.len());
+    if k == 0 {
+        return Vec::new();
+    }
+    let d2 = |a: &[f64; 3], b: &[f64; 3]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2);
+    let mut chosen = vec![0usize];
+    let mut nearest: Vec<f64> = points.iter().map(|p| d2(p, &points[0])).collect();
+    while chosen.len() < k {
+        let mut best = 0;
+        for (i, &d) in nearest.iter().enumerate() {
+            if d > nearest[best] {
+                best = i;
+            }
+        }
+        chosen.push(best);
+        let b = points[best];
+        for (d, p) in nearest.iter_mut().zip(points) {
+            *d = d.min(d2(p, &b));
+        }
+    }
+    chosen
+}
+
+/// Moves the centroid to 0 and scales the largest radius to 1.
+pub fn normalize_cloud(points: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let n = points.len().max(1) as f64;
+    let c: [f64; 3] = std::array::from_fn(|a| points.iter().map(|p| p[a]).sum::<f64>() / n);
+    let r = points.iter().map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt()).fold(0.0, f64::max);
+    let r = if r > 0.0 { r } else { 1.0 };
+    points.iter().map(|p| std::array::from_fn(|a| (p[a] - c[a]) / r)).collect()
+}
+
+/// The template of a mesh: `samples` surface points, FPS to `n`, normalized.
+pub fn template_from_mesh(mesh: &TriMesh, category: Category, n: usize, samples: usize, seed: u64) -> Vec<[f32; 3]> {
+    let cloud = sample_surface(mesh, samples, seed, category);
+    let picked: Vec<[f64; 3]> = farthest_point_sampling(&cloud, n).into_iter().map(|i| cloud[i]).collect();
+    normalize_cloud(&picked).into_iter().map(|p| p.map(|v| v as f32)).collect()
+}
+
+/// Text of a template file: one `v x y z` line a point.
+pub fn template_obj_text(points: &[[f32; 3]]) -> String {
+    points.iter().map(|p| format!("v {} {} {}\n", p[0], p[1], p[2])).collect()
+}
+
+/// Reads a template file (`v x y z` lines; other lines ignored) and checks
+/// it has `n` points, centroid 0 and max radius 1 (within 1e-3).
+pub fn read_template(path: &Path, n: usize) -> Result<Vec<[f32; 3]>, DatasetError> {
+    let text = std::fs::read_to_string(path).map_err(|e| DatasetError::io(path, format!("cannot read template: {e}")))?;
+    let mut points = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let mut f = line.split_whitespace();
+        if f.next() != Some("v") {
+            continue;
+        }
+        let xyz: Vec<f32> = f.take(3).filter_map(|s| s.parse().ok()).collect();
+        if xyz.len() != 3 || !xyz.iter().all(|v| v.is_finite()) {
+            return Err(DatasetError::invalid(path, format!("line {}: expected 'v x y z'", i + 1)));
+        }
+        points.push([xyz[0], xyz[1], xyz[2]]);
+    }
+    if points.len() != n {
+        return Err(DatasetError::invalid(path, format!("{} points, expected {n}", points.len())));
+    }
+    let c: [f64; 3] = std::array::from_fn(|a| points.iter().map(|p| f64::from(p[a])).sum::<f64>() / n as f64);
+    let r = points.iter().map(|p| (0..3).map(|a| (f64::from(p[a]) - c[a]).powi(2)).sum::<f64>().sqrt()).fold(0.0, f64::max);
+    if c.iter().any(|v| v.abs() > 1e-3) || (r - 1.0).abs() > 1e-3 {
+        return Err(DatasetError::invalid(path, format!("not normalized: centroid {c:?}, max radius {r}")));
+    }
+    Ok(points)
+}
+
+/// The template file of `category` in a `--templates` folder.
+pub fn template_path(dir: &Path, category: Category, n: usize) -> PathBuf {
+    dir.join(template_file_name(category, n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fps_starts_at_zero_and_takes_the_farthest_point_each_time() {
+        let pts = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [5.0, 0.0, 0.0], [2.0, 0.0, 0.0], [-3.0, 0.0, 0.0]];
+        assert_eq!(farthest_point_sampling(&pts, 4), vec![0, 2, 4, 3]);
+        assert_eq!(farthest_point_sampling(&pts, 9).len(), 5);
+    }
+
+    #[test]
+    fn templates_are_normalized_deterministic_and_on_the_surface() {
+        let mesh = crate::procedural::generate(Category::Can, 3).mesh;
+        let a = template_from_mesh(&mesh, Category::Can, 36, 4000, 0);
+        assert_eq!(a, template_from_mesh(&mesh, Category::Can, 36, 4000, 0));
+        assert_eq!(a.len(), 36);
+        let pts: Vec<[f64; 3]> = a.iter().map(|p| p.map(f64::from)).collect();
+        let c: [f64; 3] = std::array::from_fn(|k| pts.iter().map(|p| p[k]).sum::<f64>() / 36.0);
+        let r = pts.iter().map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()).fold(0.0, f64::max);
+        assert!(c.iter().all(|v| v.abs() < 1e-6) && (r - 1.0).abs() < 1e-6, "{c:?} {r}");
+        // Spread: FPS points are far apart (a 36-point cover of a can).
+        let min_gap = (0..36).flat_map(|i| (0..i).map(move |j| (i, j))).map(|(i, j)| (0..3).map(|k| (pts[i][k] - pts[j][k]).powi(2)).sum::<f64>().sqrt()).fold(f64::MAX, f64::min);
+        assert!(min_gap > 0.15, "{min_gap}");
+        // Surface samples lie on the can: its side is a cylinder of radius ext_x/2.
+        let s = sample_surface(&mesh, 500, 1, Category::Can);
+        let e = mesh.aabb().unwrap().extents();
+        for p in s {
+            let rho = (p[0] * p[0] + p[2] * p[2]).sqrt();
+            let on_side = (rho - f64::from(e[0]) / 2.0).abs() < 0.01;
+            let on_cap = (p[1].abs() - f64::from(e[1]) / 2.0).abs() < 0.05;
+            assert!(on_side || on_cap || rho < f64::from(e[0]) / 2.0 + 1e-6, "{p:?}");
+        }
+    }
+
+    #[test]
+    fn reference_templates_read_and_bad_files_are_named() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/template_FPS");
+        let mug = template_path(&dir, Category::Mug, 36);
+        assert!(mug.is_file(), "reference template missing: {}", mug.display());
+        let k = read_template(&mug, 36).unwrap();
+        // The mug template's handle reaches x = +0.94 (SARNET_SPEC.md §1.2).
+        let xmax = k.iter().map(|p| p[0]).fold(f32::MIN, f32::max);
+        assert!((xmax - 0.9444).abs() < 1e-3, "{xmax}");
+        let e = read_template(&mug, 16).unwrap_err().to_string();
+        assert!(e.contains("mug_fps_36_normalized.obj") && e.contains("36 points, expected 16"), "{e}");
+        let tmp = tempfile::tempdir().unwrap();
+        let bad = tmp.path().join("x.obj");
+        std::fs::write(&bad, "v 1 2\n").unwrap();
+        assert!(read_template(&bad, 1).unwrap_err().to_string().contains("line 1"));
+        std::fs::write(&bad, template_obj_text(&[[2.0, 0.0, 0.0], [4.0, 0.0, 0.0]])).unwrap();
+        assert!(read_template(&bad, 2).unwrap_err().to_string().contains("not normalized"));
+    }
+}
