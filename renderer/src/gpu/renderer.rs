@@ -464,6 +464,9 @@ impl DepthRenderer {
                 views.push(view);
             }
             let (w, h) = (layout.width as usize, layout.height as usize);
+            // Mapped ranges start at offset 0 of their buffer, which is aligned.
+            let zbuf: &[f32] = bytemuck::try_cast_slice(&views[0][..])
+                .map_err(|e| RenderError::Gpu(format!("depth read-back is not f32-aligned: {e}")))?;
             for i in 0..f.count {
                 let (ox, oy) = layout.origin(f.tile0 + i);
                 let (ox, oy) = (ox as usize, oy as usize);
@@ -473,9 +476,9 @@ impl DepthRenderer {
                 let drow = padded_row(aw, 4) as usize;
                 let mrow = padded_row(aw, 1) as usize;
                 for y in 0..h {
-                    let src = &views[0][(oy + y) * drow + ox * 4..(oy + y) * drow + (ox + w) * 4];
-                    for (z, b) in depth[y * w..(y + 1) * w].iter_mut().zip(src.chunks_exact(4)) {
-                        *z = depth_from_zbuf(f32::from_ne_bytes([b[0], b[1], b[2], b[3]]));
+                    let row = (oy + y) * drow / 4 + ox;
+                    for (z, &d) in depth[y * w..(y + 1) * w].iter_mut().zip(&zbuf[row..row + w]) {
+                        *z = depth_from_zbuf(d);
                     }
                     mask[y * w..(y + 1) * w].copy_from_slice(&views[1][(oy + y) * mrow + ox..(oy + y) * mrow + ox + w]);
                     if let Some(nocs) = nocs.as_mut() {
