@@ -7,8 +7,14 @@
 //!   metric size.
 //! * [`metrics`]: the NOCS evaluation with SAR-Net's fixed 3D IoU (spec §5), its
 //!   `metrics.json`, text table and PNG plots.
+//! * [`model`]: the SAR-Net network in burn (spec §3), losses, model files and inference.
+//! * [`torch_import`]: reference PyTorch checkpoints → model files.
+//! * [`train`]: the dataset reader, training loop, checkpoints and benchmark.
 
 pub mod align;
 pub mod frames;
 pub mod metrics;
+pub mod model;
 pub mod pose;
+pub mod torch_import;
+pub mod train;

@@ -1,0 +1,63 @@
+//! Feature extractors: the point encoder (spec §3.1) and the template branch (spec §3.2).
+
+use burn::module::Module;
+use burn::nn::Linear;
+use burn::tensor::activation::relu;
+use burn::tensor::Tensor;
+
+use super::layers::{instance_norm, mlp};
+
+/// Point encoder (`posefeat` on P, `transfeat` on G): five per-point layers
+/// 3→64→64→128→256→512, each Linear → InstanceNorm (no affine) → ReLU. The global feature is
+/// the max over points of layers 3, 4 and 5, concatenated: 896 channels.
+#[derive(Module, Debug)]
+pub struct PointEncoder {
+    /// The five per-point layers.
+    pub layers: Vec<Linear>,
+}
+
+impl PointEncoder {
+    /// `points` `[B, N, 3]` → global feature `[B, 896]`.
+    pub fn forward(&self, points: Tensor<3>) -> Tensor<2> {
+        let mut x = points;
+        let mut pooled = Vec::with_capacity(3);
+        for (i, layer) in self.layers.iter().enumerate() {
+            x = relu(instance_norm(layer.forward(x)));
+            if i >= 2 {
+                pooled.push(x.clone().max_dim(1));
+            }
+        }
+        Tensor::cat(pooled, 2).squeeze_dim(1)
+    }
+}
+
+/// Template branch: `category_local` (3→64→64→64, ReLU after each) gives per-point features;
+/// `category_global` (64→128→1024, ReLU after each) then the **mean** over the 36 points gives
+/// the template's global feature.
+#[derive(Module, Debug)]
+pub struct TemplateBranch {
+    /// `category_local`, three layers.
+    pub local: Vec<Linear>,
+    /// `category_global`, two layers.
+    pub global: Vec<Linear>,
+}
+
+/// Outputs of [`TemplateBranch::forward`].
+#[derive(Debug, Clone)]
+pub struct TemplateFeatures {
+    /// Per-point local feature `[B, 36, 64]`.
+    pub local: Tensor<3>,
+    /// Global feature `[B, 1024]`.
+    pub global: Tensor<2>,
+}
+
+impl TemplateBranch {
+    /// `template` `[B, 36, 3]` → local and global features.
+    pub fn forward(&self, template: Tensor<3>) -> TemplateFeatures {
+        let local = mlp(&self.local, template, false);
+        let global = mlp(&self.global, local.clone(), false)
+            .mean_dim(1)
+            .squeeze_dim(1);
+        TemplateFeatures { local, global }
+    }
+}

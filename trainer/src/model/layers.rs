@@ -1,0 +1,102 @@
+//! Building blocks shared by the SAR-Net sub-networks (spec §3).
+//!
+//! Every PyTorch `Conv1d(a, b, 1)` of the reference is a per-point linear layer. Here points
+//! are rows: activations are `[B, N, C]` and a layer is a burn [`Linear`] whose weight is
+//! `[C_in, C_out]`, so each layer is one batched matrix product on every backend.
+
+use burn::module::Param;
+use burn::nn::Linear;
+use burn::tensor::activation::relu;
+use burn::tensor::module::linear;
+use burn::tensor::{Device, Tensor, TensorData};
+
+/// Epsilon of PyTorch's `InstanceNorm1d` (and of burn's `InstanceNorm`).
+pub const INSTANCE_NORM_EPS: f64 = 1e-5;
+
+/// Number of object categories; every head has `3 * CATEGORIES` outputs (spec §3.3).
+pub const CATEGORIES: usize = 6;
+
+/// `InstanceNorm1d(affine = False, track_running_stats = False)` over the point axis of a
+/// `[B, N, C]` activation: per sample and channel, subtract the mean over the N points and
+/// divide by `sqrt(biased variance + 1e-5)`. It has no parameters.
+pub fn instance_norm(x: Tensor<3>) -> Tensor<3> {
+    let (var, mean) = x.clone().var_mean_bias(1);
+    (x - mean) / (var + INSTANCE_NORM_EPS).sqrt()
+}
+
+/// Builds a [`Linear`] from host data: `weight` row-major `[d_in, d_out]`, `bias` `[d_out]`.
+pub fn linear_from_host(
+    weight: Vec<f32>,
+    bias: Vec<f32>,
+    d_in: usize,
+    d_out: usize,
+    device: &Device,
+) -> Linear {
+    debug_assert_eq!(weight.len(), d_in * d_out);
+    debug_assert_eq!(bias.len(), d_out);
+    Linear {
+        weight: Param::from_tensor(Tensor::from_data(
+            TensorData::new(weight, [d_in, d_out]),
+            device,
+        )),
+        bias: Some(Param::from_tensor(Tensor::from_data(
+            TensorData::new(bias, [d_out]),
+            device,
+        ))),
+    }
+}
+
+/// Applies `layers` in order with a ReLU after each one except, when `last_linear` is set,
+/// the final layer (the linear output of a head).
+pub fn mlp<const D: usize>(layers: &[Linear], mut x: Tensor<D>, last_linear: bool) -> Tensor<D> {
+    let count = layers.len();
+    for (i, layer) in layers.iter().enumerate() {
+        x = layer.forward(x);
+        if !(last_linear && i + 1 == count) {
+            x = relu(x);
+        }
+    }
+    x
+}
+
+/// First layer of a per-point head whose input is `[per-point features ; per-sample features]`
+/// (spec §3.3: xyz and local features, then global features broadcast to every point).
+///
+/// The result equals the reference's concatenate-then-Conv1d, but the weight rows that see the
+/// per-sample part are applied once per sample instead of once per point:
+/// `relu(x_i · W_point + (g · W_global + b))`. `point` is `[B, M, k]` and `global` is
+/// `[B, d_in - k]`; the output is `[B, M, d_out]`, after the ReLU.
+pub fn split_first_layer(layer: &Linear, point: Tensor<3>, global: Tensor<2>) -> Tensor<3> {
+    let weight = layer.weight.val();
+    let [d_in, d_out] = weight.dims();
+    let k = point.dims()[2];
+    let w_point = weight.clone().slice([0..k, 0..d_out]);
+    let w_global = weight.slice([k..d_in, 0..d_out]);
+    let bias = layer.bias.as_ref().map(|b| b.val());
+    let per_sample = linear(global, w_global, bias).unsqueeze_dim::<3>(1);
+    relu(linear(point, w_point, None) + per_sample)
+}
+
+/// Picks, for each sample, the 3 output channels of its category from a head output of
+/// `3 * CATEGORIES` channels: channels `3c .. 3c + 2` for category `c` (spec §3.3).
+/// `x` is `[B, M, 18]`, `one_hot` is `[B, 1, 6, 1]` (see [`category_one_hot`]); the result is
+/// `[B, M, 3]`.
+pub fn select_category(x: Tensor<3>, one_hot: Tensor<4>) -> Tensor<3> {
+    let [b, m, _] = x.dims();
+    (x.reshape([b, m, CATEGORIES, 3]) * one_hot)
+        .sum_dim(2)
+        .reshape([b, m, 3])
+}
+
+/// The `[B, 1, 6, 1]` one-hot mask used by [`select_category`]. Categories must be `< 6`
+/// (callers validate input first).
+pub fn category_one_hot(categories: &[usize], device: &Device) -> Tensor<4> {
+    let mut data = vec![0.0f32; categories.len() * CATEGORIES];
+    for (b, &c) in categories.iter().enumerate() {
+        data[b * CATEGORIES + c] = 1.0;
+    }
+    Tensor::from_data(
+        TensorData::new(data, [categories.len(), 1, CATEGORIES, 1]),
+        device,
+    )
+}

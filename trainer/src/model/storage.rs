@@ -1,0 +1,192 @@
+//! File helpers shared by model files, checkpoints and forward outputs: atomic writes and
+//! checked reads of f32 tensors from safetensors.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use safetensors::tensor::TensorView;
+use safetensors::{Dtype, SafeTensors};
+
+use super::error::{Error, Result};
+
+/// Writes `bytes` to `path` through a temporary sibling file, fsync and a rename, so readers
+/// never see a partial file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    use std::io::Write;
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::format(path, "no file name"))?;
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}-{n}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let mut file = std::fs::File::create(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path)(e)
+    })
+}
+
+/// One f32 tensor to write: name, shape, values (row-major).
+pub type NamedF32 = (String, Vec<usize>, Vec<f32>);
+
+/// Serialises f32 tensors and one metadata entry (`sarnet` → `metadata_json`) to safetensors
+/// bytes. Only one metadata key is used so the bytes do not depend on hash-map order; the
+/// tensor order in the file is fixed by the safetensors writer (sorted), so equal inputs give
+/// equal bytes.
+pub fn safetensors_bytes(
+    tensors: &[NamedF32],
+    metadata_json: &str,
+    path: &Path,
+) -> Result<Vec<u8>> {
+    let mut views = Vec::with_capacity(tensors.len());
+    for (name, shape, values) in tensors {
+        let view = TensorView::new(Dtype::F32, shape.clone(), f32_bytes(values))
+            .map_err(|e| Error::format(path, format!("tensor `{name}`: {e}")))?;
+        views.push((name.clone(), view));
+    }
+    let metadata = HashMap::from([("sarnet".to_string(), metadata_json.to_string())]);
+    safetensors::serialize(views, Some(metadata))
+        .map_err(|e| Error::format(path, format!("cannot serialise: {e}")))
+}
+
+/// Views f32 values as little-endian bytes (the crate targets little-endian machines; this
+/// is checked at compile time below).
+fn f32_bytes(values: &[f32]) -> &[u8] {
+    // SAFETY: f32 has no padding and any byte pattern is a valid u8; the slice length is
+    // exact and the lifetime is tied to `values`.
+    unsafe {
+        std::slice::from_raw_parts(values.as_ptr().cast::<u8>(), std::mem::size_of_val(values))
+    }
+}
+
+#[cfg(not(target_endian = "little"))]
+compile_error!("sarnet-trainer reads and writes little-endian tensor files only");
+
+/// Reads a whole file, naming it in the error.
+pub fn read_file(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(Error::io(path))
+}
+
+/// Parses safetensors bytes, naming `path` in the error.
+pub fn parse<'a>(bytes: &'a [u8], path: &Path) -> Result<SafeTensors<'a>> {
+    SafeTensors::deserialize(bytes)
+        .map_err(|e| Error::format(path, format!("not a valid safetensors file: {e}")))
+}
+
+/// The `sarnet` metadata entry of a safetensors file, if any.
+pub fn metadata_entry(bytes: &[u8], path: &Path) -> Result<Option<String>> {
+    let (_, meta) = SafeTensors::read_metadata(bytes)
+        .map_err(|e| Error::format(path, format!("not a valid safetensors file: {e}")))?;
+    Ok(meta
+        .metadata()
+        .as_ref()
+        .and_then(|m| m.get("sarnet").cloned()))
+}
+
+/// Reads tensor `name` as f32 values, checking that it exists, is F32 and has `shape`
+/// (`None` in `shape` accepts any extent on that axis). Returns the shape and the values.
+pub fn read_f32(
+    st: &SafeTensors<'_>,
+    name: &str,
+    shape: &[Option<usize>],
+    path: &Path,
+) -> Result<(Vec<usize>, Vec<f32>)> {
+    let view = st
+        .tensor(name)
+        .map_err(|_| Error::format(path, format!("missing tensor `{name}`")))?;
+    if view.dtype() != Dtype::F32 {
+        return Err(Error::format(
+            path,
+            format!("tensor `{name}` has dtype {:?}, expected F32", view.dtype()),
+        ));
+    }
+    check_shape(view.shape(), shape, name, path)?;
+    let values = view
+        .data()
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
+    Ok((view.shape().to_vec(), values))
+}
+
+/// Checks a shape against a pattern (`None` = any extent).
+pub fn check_shape(
+    actual: &[usize],
+    expected: &[Option<usize>],
+    name: &str,
+    path: &Path,
+) -> Result<()> {
+    let ok = actual.len() == expected.len()
+        && actual
+            .iter()
+            .zip(expected)
+            .all(|(a, e)| e.is_none_or(|e| e == *a));
+    if ok {
+        Ok(())
+    } else {
+        let want: Vec<String> = expected
+            .iter()
+            .map(|e| e.map_or("*".to_string(), |e| e.to_string()))
+            .collect();
+        Err(Error::format(
+            path,
+            format!(
+                "tensor `{name}` has shape {actual:?}, expected [{}]",
+                want.join(", ")
+            ),
+        ))
+    }
+}
+
+/// Reads an integer tensor (I64, I32, U8 or ...) as `i64` values with its shape.
+pub fn read_ints(st: &SafeTensors<'_>, name: &str, path: &Path) -> Result<(Vec<usize>, Vec<i64>)> {
+    let view = st
+        .tensor(name)
+        .map_err(|_| Error::format(path, format!("missing tensor `{name}`")))?;
+    let data = view.data();
+    let values: Vec<i64> = match view.dtype() {
+        Dtype::I64 => data
+            .chunks_exact(8)
+            .map(|b| i64::from_le_bytes(b.try_into().expect("8 bytes")))
+            .collect(),
+        Dtype::I32 => data
+            .chunks_exact(4)
+            .map(|b| i32::from_le_bytes(b.try_into().expect("4 bytes")) as i64)
+            .collect(),
+        Dtype::U32 => data
+            .chunks_exact(4)
+            .map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")) as i64)
+            .collect(),
+        Dtype::I16 => data
+            .chunks_exact(2)
+            .map(|b| i16::from_le_bytes(b.try_into().expect("2 bytes")) as i64)
+            .collect(),
+        Dtype::U16 => data
+            .chunks_exact(2)
+            .map(|b| u16::from_le_bytes(b.try_into().expect("2 bytes")) as i64)
+            .collect(),
+        Dtype::U8 => data.iter().map(|&b| b as i64).collect(),
+        Dtype::I8 => data.iter().map(|&b| b as i8 as i64).collect(),
+        other => {
+            return Err(Error::format(
+                path,
+                format!("tensor `{name}` has dtype {other:?}, expected an integer type"),
+            ))
+        }
+    };
+    Ok((view.shape().to_vec(), values))
+}

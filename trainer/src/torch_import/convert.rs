@@ -1,0 +1,146 @@
+//! Checkpoint reading and key/shape checking for [`import_torch`].
+
+use std::collections::{BTreeSet, HashMap};
+use std::path::Path;
+
+use pytorch_reader::{DType, PytorchReader, Tensor as TorchTensor};
+
+use crate::model::architecture::LAYERS;
+use crate::model::error::{Error, Result};
+use crate::model::file::save_model;
+use crate::model::weights::{HostLayer, HostWeights};
+
+/// Prefix of every state-dict key of a `DataParallel` save, stripped when present.
+const KEY_PREFIX_DATA_PARALLEL: &str = "module.";
+
+/// What [`import_torch`] read.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct ImportReport {
+    /// Tensors read (68).
+    pub tensors: usize,
+    /// Parameters read (4,620,872).
+    pub parameters: usize,
+    /// The key prefix that was stripped (`"net."` for a training checkpoint, `""` for a bare
+    /// state dict).
+    pub stripped_prefix: String,
+}
+
+/// Reads a reference checkpoint into host weights, checking that every key of spec §3.4 is
+/// present with its exact shape, that no other tensor is present, and that all values are
+/// finite. Float64/16 tensors are converted to f32.
+pub fn read_torch_checkpoint(path: &Path) -> Result<(HostWeights, ImportReport)> {
+    // A training checkpoint keeps the weights under `net` (next to e.g. `epoch` or an
+    // optimizer state, which are not read); otherwise the file is the state dict itself.
+    let (reader, mut stripped) = match PytorchReader::with_top_level_key(path, "net") {
+        Ok(reader) if !reader.is_empty() => (reader, "net.".to_string()),
+        _ => (
+            PytorchReader::new(path).map_err(|e| {
+                Error::format(path, format!("not a readable PyTorch checkpoint: {e}"))
+            })?,
+            String::new(),
+        ),
+    };
+    let mut tensors: HashMap<String, TorchTensor> = reader.into_tensors();
+    // A `DataParallel` model prefixes every key with `module.`.
+    let prefix = KEY_PREFIX_DATA_PARALLEL;
+    if !tensors.is_empty() && tensors.keys().all(|k| k.starts_with(prefix)) {
+        tensors = tensors
+            .into_iter()
+            .map(|(k, v)| (k[prefix.len()..].to_string(), v))
+            .collect();
+        stripped.push_str(prefix);
+    }
+    // Non-tensor entries (e.g. `epoch`) never appear as tensors; anything left that is not a
+    // known key means a different network.
+    let expected: BTreeSet<String> = LAYERS
+        .iter()
+        .flat_map(|s| [format!("{}.weight", s.key), format!("{}.bias", s.key)])
+        .collect();
+    let unexpected: Vec<&String> = tensors.keys().filter(|k| !expected.contains(*k)).collect();
+    if !unexpected.is_empty() {
+        let mut names: Vec<&str> = unexpected.iter().map(|s| s.as_str()).collect();
+        names.sort_unstable();
+        return Err(Error::format(
+            path,
+            format!(
+                "unexpected tensors (not a SAR-Net state dict?): {}",
+                names.join(", ")
+            ),
+        ));
+    }
+    let mut layers = Vec::with_capacity(LAYERS.len());
+    let mut count = 0;
+    for spec in &LAYERS {
+        let weight = take(
+            &tensors,
+            &format!("{}.weight", spec.key),
+            &spec.torch_weight_shape(),
+            path,
+        )?;
+        let bias = take(&tensors, &format!("{}.bias", spec.key), &[spec.d_out], path)?;
+        count += weight.len() + bias.len();
+        layers.push(HostLayer { weight, bias });
+    }
+    let report = ImportReport {
+        tensors: 2 * LAYERS.len(),
+        parameters: count,
+        stripped_prefix: stripped,
+    };
+    Ok((HostWeights { layers }, report))
+}
+
+/// Reads one tensor as f32, checking its presence, shape and values.
+fn take(
+    tensors: &HashMap<String, TorchTensor>,
+    name: &str,
+    shape: &[usize],
+    path: &Path,
+) -> Result<Vec<f32>> {
+    let tensor = tensors
+        .get(name)
+        .ok_or_else(|| Error::format(path, format!("missing tensor `{name}`")))?;
+    if tensor.shape() != shape {
+        return Err(Error::format(
+            path,
+            format!(
+                "tensor `{name}` has shape {:?}, expected {shape:?}",
+                tensor.shape()
+            ),
+        ));
+    }
+    let bytes = tensor
+        .read()
+        .map_err(|e| Error::format(path, format!("cannot read tensor `{name}`: {e}")))?;
+    let values: Vec<f32> =
+        match tensor.dtype() {
+            DType::F32 => bytes
+                .chunks_exact(4)
+                .map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]))
+                .collect(),
+            DType::F64 => bytes
+                .chunks_exact(8)
+                .map(|b| f64::from_ne_bytes(b.try_into().expect("8 bytes")) as f32)
+                .collect(),
+            other => return Err(Error::format(
+                path,
+                format!(
+                    "tensor `{name}` has dtype {other:?}; only float32 and float64 are supported"
+                ),
+            )),
+        };
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        return Err(Error::format(
+            path,
+            format!("tensor `{name}` has a non-finite value at flat index {i}"),
+        ));
+    }
+    Ok(values)
+}
+
+/// `sarnet import-torch --checkpoint FILE --out MODEL`: converts a reference checkpoint to a
+/// model file (written atomically).
+pub fn import_torch(checkpoint: &Path, out: &Path) -> Result<ImportReport> {
+    let (weights, report) = read_torch_checkpoint(checkpoint)?;
+    save_model(out, &weights)?;
+    Ok(report)
+}

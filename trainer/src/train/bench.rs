@@ -1,0 +1,162 @@
+//! `sarnet bench train`: training throughput (forward + backward + Adam step) and test-mode
+//! inference latency on synthetic data, printed as JSON with the same keys as
+//! `scripts/bench_torch_reference.py`.
+
+use std::time::Instant;
+
+use burn::module::Module;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::adam::{Adam, AdamConfig};
+use super::loader::HostBatch;
+use super::step::{train_step, DEFAULT_MICRO_BATCH};
+use crate::model::architecture::TEMPLATE_POINTS;
+use crate::model::backend::Backend;
+use crate::model::error::{Error, Result};
+use crate::model::inference::{HostInput, HostOutput};
+use crate::model::layers::CATEGORIES;
+use crate::model::loss::SA_CANDIDATES;
+use crate::model::network::CoarseShape;
+use crate::model::weights::HostWeights;
+
+/// Options of the benchmark.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchOptions {
+    /// Backend to measure.
+    pub backend: Backend,
+    /// Training batch (32).
+    pub batch: usize,
+    /// Points per sample (1024).
+    pub points: usize,
+    /// Untimed training steps first (1).
+    pub warmup: usize,
+    /// Timed training steps (3).
+    pub steps: usize,
+    /// Timed single-instance inference runs (10).
+    pub infer_runs: usize,
+    /// Samples per forward/backward pass (see [`train_step`]).
+    pub micro_batch: usize,
+}
+
+impl Default for BenchOptions {
+    fn default() -> Self {
+        BenchOptions {
+            backend: Backend::Cpu,
+            batch: 32,
+            points: 1024,
+            warmup: 1,
+            steps: 3,
+            infer_runs: 10,
+            micro_batch: DEFAULT_MICRO_BATCH,
+        }
+    }
+}
+
+/// The benchmark's result.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct BenchReport {
+    /// `"burn"`.
+    pub implementation: String,
+    /// The backend measured.
+    pub backend: Backend,
+    /// CPU threads available to the process.
+    pub threads: usize,
+    /// Training batch.
+    pub batch: usize,
+    /// Points per sample.
+    pub points: usize,
+    /// Timed training steps.
+    pub train_steps: usize,
+    /// Samples per forward/backward pass.
+    pub micro_batch: usize,
+    /// Samples per second through forward, backward and the Adam step.
+    pub train_samples_per_second: f64,
+    /// Milliseconds per instance of a test-mode forward at batch 1 (outputs read back).
+    pub infer_ms_per_instance: f64,
+}
+
+/// A synthetic batch with the shapes of real data (uniform values; the loss value does not
+/// matter for timing).
+pub fn synthetic_batch(batch: usize, points: usize, seed: u64) -> HostBatch {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut uniform =
+        |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect() };
+    HostBatch {
+        indices: (0..batch).collect(),
+        points_per_sample: points,
+        points: uniform(batch * points * 3),
+        sym_points: uniform(batch * points * 3),
+        template: uniform(batch * TEMPLATE_POINTS * 3),
+        categories: (0..batch).map(|b| b % CATEGORIES).collect(),
+        sa_targets: uniform(batch * SA_CANDIDATES * TEMPLATE_POINTS * 3),
+        center: uniform(batch * 3),
+        size: uniform(batch * 3).into_iter().map(f32::abs).collect(),
+    }
+}
+
+/// Runs the benchmark.
+pub fn bench_train(opts: &BenchOptions) -> Result<BenchReport> {
+    if opts.batch == 0 || opts.steps == 0 || opts.infer_runs == 0 || opts.points < 32 {
+        return Err(Error::Invalid(
+            "bench needs batch, steps and runs ≥ 1 and points ≥ 32".into(),
+        ));
+    }
+    let device = opts.backend.training_device()?;
+    let mut model = HostWeights::reference_init(0).to_model(&device);
+    let mut adam = Adam::new(AdamConfig::default(), &device);
+    let batch = synthetic_batch(opts.batch, opts.points, 1);
+    let mut step = |model: crate::model::network::SarNet| {
+        train_step(model, &mut adam, &batch, opts.micro_batch, 4e-4, &device).0
+    };
+    for _ in 0..opts.warmup {
+        model = step(model);
+    }
+    sync(&device)?;
+    let start = Instant::now();
+    for _ in 0..opts.steps {
+        model = step(model);
+    }
+    sync(&device)?;
+    let train_sps = (opts.steps * opts.batch) as f64 / start.elapsed().as_secs_f64();
+
+    let plain = model.valid();
+    let one = synthetic_batch(1, opts.points, 2);
+    let input = HostInput {
+        batch: 1,
+        points_per_sample: opts.points,
+        points: one.points,
+        template: one.template,
+        categories: one.categories,
+    };
+    let inner = device.inner();
+    let run = || {
+        let x = input.to_device(0, 1, &inner);
+        HostOutput::from_output(plain.forward(&x, CoarseShape::Predicted))
+    };
+    for _ in 0..2 {
+        run();
+    }
+    let start = Instant::now();
+    for _ in 0..opts.infer_runs {
+        run();
+    }
+    let infer_ms = start.elapsed().as_secs_f64() * 1000.0 / opts.infer_runs as f64;
+    Ok(BenchReport {
+        implementation: "burn".to_string(),
+        backend: opts.backend,
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        batch: opts.batch,
+        points: opts.points,
+        train_steps: opts.steps,
+        micro_batch: opts.micro_batch.min(opts.batch),
+        train_samples_per_second: train_sps,
+        infer_ms_per_instance: infer_ms,
+    })
+}
+
+fn sync(device: &burn::tensor::Device) -> Result<()> {
+    device
+        .sync()
+        .map_err(|e| Error::Invalid(format!("device error: {e:?}")))
+}

@@ -1,0 +1,157 @@
+//! Training checkpoints `RUN/checkpoints/epoch-NNNN.safetensors` (NNNN = epochs completed).
+//!
+//! One safetensors file holds the model (`model.{key}.weight|bias`, layout of the model file),
+//! Adam's moments (`adam.m.…`, `adam.v.…`, same layout) and, in the `sarnet` metadata entry,
+//! the step count, the schedule, the RNG state (seed and next epoch: every draw is keyed by
+//! them, see [`sampling`](super::sampling)) and the options that must not change on resume.
+//! Written atomically; equal state gives equal bytes.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::adam::{AdamConfig, AdamHostState};
+use super::schedule::StepLr;
+use crate::model::error::{Error, Result};
+use crate::model::file::{named_tensors, weights_from_safetensors};
+use crate::model::storage::{metadata_entry, parse, read_file, safetensors_bytes, write_atomic};
+use crate::model::weights::HostWeights;
+
+/// `format` of a checkpoint's metadata.
+pub const CHECKPOINT_FORMAT: &str = "sarnet-checkpoint";
+/// Current checkpoint version.
+pub const CHECKPOINT_VERSION: u32 = 1;
+
+/// The options a resumed run must share with the run that wrote the checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunIdentity {
+    /// Samples per batch.
+    pub batch: usize,
+    /// Points drawn per sample.
+    pub points: usize,
+    /// Seed of initialisation, shuffles and point subsets.
+    pub seed: u64,
+    /// Point subsets redrawn every epoch.
+    pub resample: bool,
+    /// Samples per forward/backward pass (affects float rounding).
+    pub micro_batch: usize,
+    /// Training samples.
+    pub train_samples: usize,
+}
+
+/// RNG state: all randomness is keyed by `(seed, epoch, sample)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RngState {
+    /// The run's seed.
+    pub seed: u64,
+    /// The epoch the next draws belong to.
+    pub next_epoch: u64,
+}
+
+/// The metadata entry of a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckpointMeta {
+    /// [`CHECKPOINT_FORMAT`].
+    pub format: String,
+    /// [`CHECKPOINT_VERSION`].
+    pub version: u32,
+    /// Epochs completed.
+    pub epochs_done: u64,
+    /// Adam steps taken.
+    pub adam_step: u64,
+    /// Adam's hyper-parameters.
+    pub adam: AdamConfig,
+    /// The schedule (its state is `epochs_done`).
+    pub scheduler: StepLr,
+    /// RNG state.
+    pub rng: RngState,
+    /// Options fixed for the run.
+    pub run: RunIdentity,
+}
+
+/// A checkpoint in memory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checkpoint {
+    /// Metadata.
+    pub meta: CheckpointMeta,
+    /// Model weights.
+    pub model: HostWeights,
+    /// Adam's state.
+    pub adam: AdamHostState,
+}
+
+/// The folder of a run's checkpoints.
+pub fn checkpoint_dir(run: &Path) -> PathBuf {
+    run.join("checkpoints")
+}
+
+/// The checkpoint file after `epochs_done` epochs.
+pub fn checkpoint_path(run: &Path, epochs_done: u64) -> PathBuf {
+    checkpoint_dir(run).join(format!("epoch-{epochs_done:04}.safetensors"))
+}
+
+/// The checkpoint with the most completed epochs, if any.
+pub fn latest_checkpoint(run: &Path) -> Result<Option<(u64, PathBuf)>> {
+    let dir = checkpoint_dir(run);
+    let entries = match std::fs::read_dir(&dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(Error::io(&dir)(e)),
+    };
+    let mut best: Option<(u64, PathBuf)> = None;
+    for entry in entries {
+        let entry = entry.map_err(Error::io(&dir))?;
+        let name = entry.file_name().to_string_lossy().to_string();
+        let Some(n) = name
+            .strip_prefix("epoch-")
+            .and_then(|s| s.strip_suffix(".safetensors"))
+            .and_then(|s| s.parse::<u64>().ok())
+        else {
+            continue;
+        };
+        if best.as_ref().is_none_or(|(b, _)| n > *b) {
+            best = Some((n, entry.path()));
+        }
+    }
+    Ok(best)
+}
+
+impl Checkpoint {
+    /// Writes the checkpoint atomically to `path`.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let mut tensors = named_tensors(&self.model, "model.");
+        tensors.extend(named_tensors(&self.adam.m, "adam.m."));
+        tensors.extend(named_tensors(&self.adam.v, "adam.v."));
+        let json = serde_json::to_string(&self.meta).expect("checkpoint metadata serialises");
+        let bytes = safetensors_bytes(&tensors, &json, path)?;
+        write_atomic(path, &bytes)
+    }
+
+    /// Reads a checkpoint, checking its format and every tensor.
+    pub fn load(path: &Path) -> Result<Self> {
+        let bytes = read_file(path)?;
+        let meta = metadata_entry(&bytes, path)?
+            .ok_or_else(|| Error::format(path, "not a sarnet checkpoint (no `sarnet` metadata)"))?;
+        let meta: CheckpointMeta = serde_json::from_str(&meta)
+            .map_err(|e| Error::format(path, format!("bad checkpoint metadata: {e}")))?;
+        if meta.format != CHECKPOINT_FORMAT || meta.version != CHECKPOINT_VERSION {
+            return Err(Error::format(
+                path,
+                format!(
+                    "format `{}` version {}, expected `{CHECKPOINT_FORMAT}` version {CHECKPOINT_VERSION}",
+                    meta.format, meta.version
+                ),
+            ));
+        }
+        let st = parse(&bytes, path)?;
+        let model = weights_from_safetensors(&st, "model.", path)?;
+        let m = weights_from_safetensors(&st, "adam.m.", path)?;
+        let v = weights_from_safetensors(&st, "adam.v.", path)?;
+        let adam = AdamHostState {
+            step: meta.adam_step,
+            m,
+            v,
+        };
+        Ok(Checkpoint { meta, model, adam })
+    }
+}

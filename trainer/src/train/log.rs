@@ -1,0 +1,82 @@
+//! The per-epoch training log `RUN/log.jsonl`: one JSON object per epoch, rewritten atomically
+//! after every epoch.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::model::error::{Error, Result};
+use crate::model::storage::write_atomic;
+
+/// The five losses of spec §3.5, averaged over samples.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LossRecord {
+    /// `sa + sc + oc + os`.
+    pub total: f64,
+    /// Shape alignment.
+    pub sa: f64,
+    /// Symmetric cloud.
+    pub sc: f64,
+    /// Centre votes.
+    pub oc: f64,
+    /// Size.
+    pub os: f64,
+}
+
+impl LossRecord {
+    /// From `[total, sa, sc, oc, os]`.
+    pub fn from_array(v: [f64; 5]) -> Self {
+        LossRecord {
+            total: v[0],
+            sa: v[1],
+            sc: v[2],
+            oc: v[3],
+            os: v[4],
+        }
+    }
+}
+
+/// One line of `log.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpochRecord {
+    /// 0-based epoch.
+    pub epoch: u64,
+    /// Learning rate used in the epoch.
+    pub lr: f64,
+    /// Mean training losses (teacher forcing).
+    pub train: LossRecord,
+    /// Mean validation losses (same definition, no gradient), when a validation set is given.
+    pub val: Option<LossRecord>,
+    /// Training samples seen.
+    pub samples: usize,
+    /// Wall-clock seconds of the training pass.
+    pub seconds: f64,
+    /// Training throughput (forward, backward, step).
+    pub samples_per_second: f64,
+}
+
+/// Reads `log.jsonl`, naming the file and line on error. A missing file is an empty log.
+pub fn read_log(path: &Path) -> Result<Vec<EpochRecord>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(Error::io(path)(e)),
+    };
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            serde_json::from_str(l).map_err(|e| Error::format(path, format!("line {}: {e}", i + 1)))
+        })
+        .collect()
+}
+
+/// Writes the whole log atomically, one record per line.
+pub fn write_log(path: &Path, records: &[EpochRecord]) -> Result<()> {
+    let mut text = String::new();
+    for r in records {
+        text.push_str(&serde_json::to_string(r).expect("log records serialise"));
+        text.push('\n');
+    }
+    write_atomic(path, text.as_bytes())
+}

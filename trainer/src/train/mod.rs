@@ -1,0 +1,19 @@
+//! Training of SAR-Net (spec §2.2, §3.5, §3.6): the shard reader, seeded sampling, batch
+//! workers, Adam, the StepLR schedule, checkpoints, the epoch log, the training loop and the
+//! benchmark.
+
+pub mod adam;
+pub mod bench;
+pub mod checkpoint;
+pub mod dataset;
+pub mod loader;
+pub mod log;
+pub mod run;
+pub mod sampling;
+pub mod schedule;
+pub mod step;
+
+pub use bench::{bench_train, BenchOptions, BenchReport};
+pub use dataset::{Dataset, Sample};
+pub use log::{EpochRecord, LossRecord};
+pub use run::{dataset_losses, train, TrainOptions, TrainSummary};

@@ -1,0 +1,247 @@
+//! Training end to end on small synthetic datasets written in the shard layout: overfitting,
+//! determinism, checkpoints and resume, and data errors.
+
+mod model_common;
+
+use std::path::Path;
+use std::sync::Arc;
+
+use burn::tensor::Device;
+use model_common::write_dataset;
+use sarnet_trainer::model::HostWeights;
+use sarnet_trainer::train::checkpoint::{latest_checkpoint, Checkpoint};
+use sarnet_trainer::train::log::read_log;
+use sarnet_trainer::train::{dataset_losses, train, Dataset, TrainOptions};
+
+fn options(data: &Path, out: &Path, epochs: u64, batch: usize, points: usize) -> TrainOptions {
+    let mut o = TrainOptions::new(data, Some(data.to_path_buf()), out);
+    o.epochs = epochs;
+    o.batch = batch;
+    o.points = points;
+    o.checkpoint_every = 2;
+    o
+}
+
+/// Overfits 64 samples (64 of 128 stored points each) on the CPU.
+///
+/// With the reference initialisation N(0, 0.02) the per-point heads (shape alignment,
+/// symmetric cloud, votes) sit on a plateau for thousands of steps: their output depends on
+/// the point coordinates through five small weight matrices. The PyTorch network of
+/// `scripts/bench_torch_reference.py` on the same 64 samples stays there too (sa ≈ 0.40,
+/// sc ≈ 0.33, oc ≈ 0.99 after 1,600 Adam steps). What a short run does drive down is the
+/// size loss, which dominates the initial total; so this test asserts that the total falls
+/// at least 2.5× and the size loss at least 10× within 30 epochs, and that no loss rises.
+#[test]
+fn overfits_64_samples() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    write_dataset(&data, 2, 32, 128, 11);
+    let mut opts = options(&data, &tmp.path().join("run"), 30, 16, 64);
+    opts.val = None;
+    opts.lr = Some(1e-3);
+    opts.checkpoint_every = 1000;
+
+    let set = Arc::new(Dataset::open(&data).unwrap());
+    assert_eq!(set.len(), 64);
+    let device = Device::flex();
+    let initial = dataset_losses(
+        &HostWeights::reference_init(0).to_model(&device),
+        &set,
+        64,
+        16,
+        0,
+        2,
+        &device,
+    )
+    .unwrap();
+
+    let start = std::time::Instant::now();
+    let summary = train(&opts, |r| {
+        eprintln!(
+            "epoch {} {:?} ({:.1} samples/s)",
+            r.epoch, r.train, r.samples_per_second
+        )
+    })
+    .unwrap();
+    let trained = sarnet_trainer::model::load_model(&summary.model)
+        .unwrap()
+        .to_model(&device);
+    let last = dataset_losses(&trained, &set, 64, 16, 0, 2, &device).unwrap();
+    eprintln!(
+        "initial {initial:?}\nfinal   {last:?}\ntotal fell {:.1}x, size {:.1}x in {:.0} s",
+        initial.total / last.total,
+        initial.os / last.os,
+        start.elapsed().as_secs_f64()
+    );
+    assert!(
+        last.total * 2.5 <= initial.total,
+        "total loss fell from {} to {} only",
+        initial.total,
+        last.total
+    );
+    assert!(
+        last.os * 10.0 <= initial.os,
+        "size loss fell from {} to {} only",
+        initial.os,
+        last.os
+    );
+    for (name, before, after) in [
+        ("sa", initial.sa, last.sa),
+        ("sc", initial.sc, last.sc),
+        ("oc", initial.oc, last.oc),
+    ] {
+        assert!(
+            after <= before * 1.01,
+            "{name} rose from {before} to {after}"
+        );
+    }
+    assert_eq!(read_log(&opts.out.join("log.jsonl")).unwrap().len(), 30);
+}
+
+#[test]
+fn resume_reproduces_the_uninterrupted_run_bit_for_bit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    write_dataset(&data, 2, 8, 64, 3);
+    let full = tmp.path().join("full");
+    let again = tmp.path().join("again");
+    let split = tmp.path().join("split");
+
+    train(&options(&data, &full, 4, 6, 32), |_| {}).unwrap();
+    train(&options(&data, &again, 4, 6, 32), |_| {}).unwrap();
+    // Interrupted after 3 epochs (checkpoints after 2 and 3), then resumed from 3... but
+    // first drop the last checkpoint to resume from epoch 2, redoing a logged epoch.
+    train(&options(&data, &split, 3, 6, 32), |_| {}).unwrap();
+    std::fs::remove_file(split.join("checkpoints/epoch-0003.safetensors")).unwrap();
+    assert_eq!(read_log(&split.join("log.jsonl")).unwrap().len(), 3);
+    let mut resumed = options(&data, &split, 4, 6, 32);
+    resumed.resume = true;
+    let summary = train(&resumed, |_| {}).unwrap();
+    assert_eq!(summary.start_epoch, 2);
+
+    let losses = |run: &Path| -> Vec<(f64, f64, Option<f64>)> {
+        read_log(&run.join("log.jsonl"))
+            .unwrap()
+            .iter()
+            .map(|r| (r.lr, r.train.total, r.val.map(|v| v.total)))
+            .collect()
+    };
+    let reference = losses(&full);
+    assert_eq!(reference.len(), 4);
+    assert_eq!(losses(&again), reference, "same seed, same losses");
+    assert_eq!(losses(&split), reference, "resumed run differs");
+    assert!(
+        (reference[0].0 - 1e-4 * 6.0 / 8.0).abs() < 1e-12,
+        "lr0 = 1e-4 * batch / 8"
+    );
+    for run in [&again, &split] {
+        assert_eq!(
+            std::fs::read(full.join("model.safetensors")).unwrap(),
+            std::fs::read(run.join("model.safetensors")).unwrap(),
+            "model bytes differ for {}",
+            run.display()
+        );
+        assert_eq!(
+            std::fs::read(full.join("checkpoints/epoch-0004.safetensors")).unwrap(),
+            std::fs::read(run.join("checkpoints/epoch-0004.safetensors")).unwrap()
+        );
+    }
+    let (epochs, path) = latest_checkpoint(&full).unwrap().unwrap();
+    assert_eq!(epochs, 4);
+    let ck = Checkpoint::load(&path).unwrap();
+    assert_eq!(ck.meta.epochs_done, 4);
+    assert_eq!(
+        ck.meta.adam_step, 12,
+        "3 batches (6, 6, 4 of 16 samples) per epoch"
+    );
+    assert_eq!(ck.meta.rng.next_epoch, 4);
+}
+
+#[test]
+fn a_run_folder_with_checkpoints_needs_resume() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    write_dataset(&data, 1, 4, 40, 5);
+    let run = tmp.path().join("run");
+    train(&options(&data, &run, 1, 4, 32), |_| {}).unwrap();
+    let err = train(&options(&data, &run, 2, 4, 32), |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("--resume"), "{err}");
+    let mut other = options(&data, &run, 2, 2, 32);
+    other.resume = true;
+    let err = train(&other, |_| {}).unwrap_err().to_string();
+    assert!(
+        err.contains("epoch-0001.safetensors") && err.contains("same options"),
+        "{err}"
+    );
+}
+
+fn expect_error(data: &Path, out: &Path, needles: &[&str]) {
+    let err = train(&options(data, out, 1, 4, 32), |_| {})
+        .unwrap_err()
+        .to_string();
+    for n in needles {
+        assert!(err.contains(n), "`{n}` not in: {err}");
+    }
+}
+
+#[test]
+fn data_errors_name_the_shard_and_the_sample() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    write_dataset(&data, 2, 4, 40, 7);
+    let shard = data.join("shard-00001.safetensors");
+    let original = std::fs::read(&shard).unwrap();
+
+    // A bad checksum.
+    let mut flipped = original.clone();
+    let last = flipped.len() - 1;
+    flipped[last] ^= 1;
+    std::fs::write(&shard, &flipped).unwrap();
+    expect_error(
+        &data,
+        &tmp.path().join("r1"),
+        &["shard-00001.safetensors", "SHA-256"],
+    );
+
+    // A NaN in sample 2 of the second shard (checksum updated so only the NaN is wrong).
+    let st = safetensors::SafeTensors::deserialize(&original).unwrap();
+    let view = st.tensor("points").unwrap();
+    let offset = view.data().as_ptr() as usize - original.as_ptr() as usize;
+    let mut nan = original.clone();
+    let at = offset + (2 * 40 * 3 + 5) * 4;
+    nan[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+    std::fs::write(&shard, &nan).unwrap();
+    let manifest = std::fs::read_to_string(data.join("manifest.json")).unwrap();
+    let old_sha = sarnet_trainer::train::dataset::hex(&sha2_digest(&original));
+    let new_sha = sarnet_trainer::train::dataset::sha256_file(&shard).unwrap();
+    std::fs::write(
+        data.join("manifest.json"),
+        manifest.replace(&old_sha, &new_sha),
+    )
+    .unwrap();
+    expect_error(
+        &data,
+        &tmp.path().join("r2"),
+        &[
+            "shard-00001.safetensors",
+            "sample 2",
+            "points",
+            "non-finite",
+        ],
+    );
+
+    // A missing shard.
+    std::fs::remove_file(&shard).unwrap();
+    expect_error(
+        &data,
+        &tmp.path().join("r3"),
+        &["shard-00001.safetensors", "cannot be opened"],
+    );
+}
+
+fn sha2_digest(bytes: &[u8]) -> Vec<u8> {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes).to_vec()
+}
