@@ -11,6 +11,25 @@ pub enum BenchCommand {
     /// Dataset build throughput end to end (procedural meshes, rendering,
     /// extraction, writing): instances per second and peak memory.
     Dataset(super::dataset::DatasetBenchArgs),
+    /// Training throughput of SAR-Net (forward + backward + Adam step at
+    /// the given batch and points) and single-instance inference time.
+    Train(TrainBenchArgs),
+}
+
+#[derive(Args)]
+pub struct TrainBenchArgs {
+    /// Backend: cpu, wgpu or cuda.
+    #[arg(long, default_value = "cpu")]
+    backend: String,
+    /// Samples per training step.
+    #[arg(long, default_value_t = 32)]
+    batch: usize,
+    /// Points per sample.
+    #[arg(long, default_value_t = 1024)]
+    points: usize,
+    /// Timed training steps (after one warm-up step).
+    #[arg(long, default_value_t = 3)]
+    steps: usize,
 }
 
 #[derive(Args)]
@@ -35,5 +54,17 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
             Ok(())
         }
         BenchCommand::Dataset(a) => super::dataset::bench(a),
+        BenchCommand::Train(a) => {
+            let opts = sarnet_trainer::train::BenchOptions {
+                backend: a.backend.parse()?,
+                batch: a.batch,
+                points: a.points,
+                steps: a.steps,
+                ..Default::default()
+            };
+            let report = sarnet_trainer::train::bench_train(&opts)?;
+            println!("{}", serde_json::to_string_pretty(&report)?);
+            Ok(())
+        }
     }
 }

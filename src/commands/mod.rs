@@ -5,6 +5,7 @@ mod crosscheck;
 mod dataset;
 mod meshes;
 mod render;
+mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -27,6 +28,12 @@ enum Command {
     /// SAR-Net training sets: build, merge, check, preview, config.
     #[command(subcommand)]
     Dataset(dataset::DatasetCommand),
+    /// Train SAR-Net on a dataset (checkpoints, resume, log.jsonl).
+    Train(train::TrainArgs),
+    /// Convert a reference PyTorch SAR-Net checkpoint into a sarnet model file.
+    ImportTorch(train::ImportArgs),
+    /// Run the network in test mode on points, templates and categories from a safetensors file.
+    Forward(train::ForwardArgs),
     /// Benchmarks that print JSON figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -45,6 +52,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Meshes(c) => meshes::run(c),
         Command::Dataset(c) => dataset::run(c),
         Command::Bench(c) => bench::run(c),
+        Command::Train(a) => train::train(a),
+        Command::ImportTorch(a) => train::import_torch(a),
+        Command::Forward(a) => train::forward(a),
         Command::Crosscheck(a) => crosscheck::run_crosscheck(a),
         Command::CompareDepth(a) => crosscheck::run_compare_depth(a),
     }

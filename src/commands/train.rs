@@ -1,0 +1,113 @@
+//! `sarnet train`, `sarnet import-torch` and `sarnet forward`: the SAR-Net
+//! network of the trainer crate.
+
+use clap::Args;
+use sarnet_trainer::model::{self, Backend};
+use sarnet_trainer::train::{self, TrainOptions};
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct TrainArgs {
+    /// Training set: a folder written by `sarnet dataset build` (manifest.json, shards, templates).
+    #[arg(long)]
+    data: PathBuf,
+    /// Validation set (same format); its losses are logged every epoch.
+    #[arg(long)]
+    val: Option<PathBuf>,
+    /// Run folder (created): log.jsonl, checkpoints/, model.safetensors.
+    #[arg(long)]
+    out: PathBuf,
+    /// Epochs to train.
+    #[arg(long, default_value_t = 100)]
+    epochs: u64,
+    /// Samples per batch.
+    #[arg(long, default_value_t = 32)]
+    batch: usize,
+    /// Initial learning rate (default 1e-4 · batch / 8, as the reference);
+    /// multiplied by 0.75 every 4 epochs.
+    #[arg(long)]
+    lr: Option<f64>,
+    /// Points drawn per sample from the stored 2048 (fixed per sample, as the reference does).
+    #[arg(long, default_value_t = 1024)]
+    points: usize,
+    /// Redraw the points of every sample each epoch instead.
+    #[arg(long)]
+    resample: bool,
+    /// Backend: cpu, wgpu or cuda (the GPU ones need the cargo features `wgpu` / `cuda`).
+    #[arg(long, default_value = "cpu")]
+    backend: String,
+    /// Continue from the last checkpoint of --out (reproduces the uninterrupted run).
+    #[arg(long)]
+    resume: bool,
+    /// Seed of initialisation, shuffling and point draws.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Write a checkpoint every this many epochs.
+    #[arg(long, default_value_t = 2)]
+    checkpoint_every: u64,
+    /// Threads preparing batches.
+    #[arg(long, default_value_t = 2)]
+    workers: usize,
+}
+
+pub fn train(a: TrainArgs) -> anyhow::Result<()> {
+    let mut opts = TrainOptions::new(a.data, a.val, a.out);
+    opts.epochs = a.epochs;
+    opts.batch = a.batch;
+    opts.lr = a.lr;
+    opts.points = a.points;
+    opts.resample = a.resample;
+    opts.backend = a.backend.parse::<Backend>()?;
+    opts.resume = a.resume;
+    opts.seed = a.seed;
+    opts.checkpoint_every = a.checkpoint_every;
+    opts.workers = a.workers;
+    let summary = train::train(&opts, |e| {
+        let val = e.val.as_ref().map_or(String::new(), |v| format!(", val {:.4}", v.total));
+        eprintln!(
+            "epoch {}: loss {:.4} (sa {:.4} sc {:.4} oc {:.4} os {:.4}){val}, lr {:.2e}, {:.1} samples/s",
+            e.epoch, e.train.total, e.train.sa, e.train.sc, e.train.oc, e.train.os, e.lr, e.samples_per_second
+        );
+    })?;
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct ImportArgs {
+    /// Reference PyTorch checkpoint (torch.save zip): a dict with the state dict under `net`, or a bare state dict.
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// Model file to write (safetensors).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+pub fn import_torch(a: ImportArgs) -> anyhow::Result<()> {
+    let report = sarnet_trainer::torch_import::import_torch(&a.checkpoint, &a.out)?;
+    println!("{}", serde_json::to_string_pretty(&report)?);
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct ForwardArgs {
+    /// Model file (from `sarnet train` or `sarnet import-torch`).
+    #[arg(long)]
+    model: PathBuf,
+    /// safetensors with `points` [B, N, 3] (N ≥ 32), `template` [B, 36, 3], `category` [B].
+    #[arg(long)]
+    input: PathBuf,
+    /// safetensors to write: `pred_sa` [B, 36, 3], `pred_sc` [B, N, 3], `pred_oc` [B, 2N, 3], `pred_os` [B, 3].
+    #[arg(long)]
+    out: PathBuf,
+    /// Backend: cpu, wgpu or cuda.
+    #[arg(long, default_value = "cpu")]
+    backend: String,
+}
+
+pub fn forward(a: ForwardArgs) -> anyhow::Result<()> {
+    let device = a.backend.parse::<Backend>()?.device()?;
+    let summary = model::forward_file(&a.model, &a.input, &a.out, &device)?;
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    Ok(())
+}

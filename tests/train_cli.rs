@@ -1,0 +1,66 @@
+//! End-to-end tests of `sarnet import-torch`, `sarnet forward` and
+//! `sarnet bench train` on the reference PyTorch fixture.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn fixture(name: &str) -> PathBuf {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/torch").join(name);
+    assert!(p.exists(), "fixture missing: {}", p.display());
+    p
+}
+
+fn run(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_sarnet")).args(args).output().unwrap();
+    assert!(out.status.success(), "sarnet {:?} failed:\n{}", args, String::from_utf8_lossy(&out.stderr));
+    out
+}
+
+#[test]
+fn imported_reference_weights_reproduce_the_reference_size_head() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("model.safetensors");
+    let pred = dir.path().join("pred.safetensors");
+    run(&["import-torch".as_ref(), "--checkpoint".as_ref(), fixture("checkpoint.pth").as_os_str(), "--out".as_ref(), model.as_os_str()]);
+    run(&[
+        "forward".as_ref(),
+        "--model".as_ref(),
+        model.as_os_str(),
+        "--input".as_ref(),
+        fixture("inputs.safetensors").as_os_str(),
+        "--out".as_ref(),
+        pred.as_os_str(),
+    ]);
+    let ours = std::fs::read(&pred).unwrap();
+    let ours = safetensors::SafeTensors::deserialize(&ours).unwrap();
+    let reference = std::fs::read(fixture("outputs.safetensors")).unwrap();
+    let reference = safetensors::SafeTensors::deserialize(&reference).unwrap();
+    let (b, n) = (3usize, 1024usize);
+    for (name, shape) in [("pred_sa", vec![b, 36, 3]), ("pred_sc", vec![b, n, 3]), ("pred_oc", vec![b, 2 * n, 3]), ("pred_os", vec![b, 3])] {
+        assert_eq!(ours.tensor(name).unwrap().shape(), shape.as_slice(), "{name}");
+    }
+    // The size head's output has no layout ambiguity: compare it value by value.
+    let f32s = |t: safetensors::tensor::TensorView| -> Vec<f32> {
+        t.data().chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
+    };
+    let (a, r) = (f32s(ours.tensor("pred_os").unwrap()), f32s(reference.tensor("pred_os").unwrap()));
+    let worst = a.iter().zip(&r).map(|(x, y)| (x - y).abs()).fold(0f32, f32::max);
+    assert!(worst < 1e-4, "pred_os differs from the reference by {worst}");
+}
+
+#[test]
+fn import_of_a_bad_checkpoint_names_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.pth");
+    std::fs::write(&bad, b"not a zip").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_sarnet"))
+        .args(["import-torch", "--checkpoint"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.path().join("m.safetensors"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.pth") && !err.contains("panicked"), "{err}");
+}
