@@ -27,8 +27,12 @@ apt_install() {
 }
 
 have_vulkan_driver() {
-    ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json >/dev/null 2>&1 &&
-        ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1'
+    # Read ldconfig's list once: `ldconfig -p | grep -q` fails under pipefail
+    # when grep stops early and ldconfig gets SIGPIPE.
+    local libs
+    libs="$(ldconfig -p 2>/dev/null || true)"
+    compgen -G '/usr/share/vulkan/icd.d/*.json' >/dev/null || compgen -G '/etc/vulkan/icd.d/*.json' >/dev/null || return 1
+    grep -qF 'libvulkan.so.1 ' <<<"$libs"
 }
 
 if have_vulkan_driver; then
