@@ -4,6 +4,7 @@ mod bench;
 mod crosscheck;
 mod dataset;
 mod meshes;
+mod metrics;
 mod render;
 mod train;
 
@@ -34,6 +35,9 @@ enum Command {
     ImportTorch(train::ImportArgs),
     /// Run the network in test mode on points, templates and categories from a safetensors file.
     Forward(train::ForwardArgs),
+    /// Score a results file with the NOCS metrics (mAP at IoU 25/50/75 and
+    /// degree/cm thresholds, accuracies): table, metrics.json, PNG plots.
+    Metrics(metrics::MetricsArgs),
     /// Benchmarks that print JSON figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -52,6 +56,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Meshes(c) => meshes::run(c),
         Command::Dataset(c) => dataset::run(c),
         Command::Bench(c) => bench::run(c),
+        Command::Metrics(a) => metrics::run(a),
         Command::Train(a) => train::train(a),
         Command::ImportTorch(a) => train::import_torch(a),
         Command::Forward(a) => train::forward(a),
