@@ -12,6 +12,7 @@
 //! * [`train`]: the dataset reader, training loop, checkpoints and benchmark.
 
 pub mod align;
+pub mod atomic_file;
 pub mod frames;
 pub mod metrics;
 pub mod model;

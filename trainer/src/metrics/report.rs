@@ -4,7 +4,6 @@ use super::evaluate::{Curves, EvalResult};
 use super::{Error, NocsClass, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// A summary metric: an IoU threshold or a (degrees, cm) pair.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -294,30 +293,7 @@ fn pick(c: &Curves, t: &super::Thresholds, stat: Statistic, metric: SummaryMetri
     })
 }
 
-/// Writes `bytes` to `path` through a temporary sibling file and a rename, so readers
-/// never see a partial file.
+/// Writes `bytes` to `path` atomically (see `crate::atomic_file`).
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io = |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::Format(format!("{} has no file name", path.display())))?;
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}-{n}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(e)
-    })
+    crate::atomic_file::write_atomic(path, bytes).map_err(|source| Error::Io { path: path.to_path_buf(), source })
 }
