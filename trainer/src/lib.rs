@@ -10,9 +10,11 @@
 //! * [`model`]: the SAR-Net network in burn (spec §3), losses, model files and inference.
 //! * [`torch_import`]: reference PyTorch checkpoints → model files.
 //! * [`train`]: the dataset reader, training loop, checkpoints and benchmark.
+//! * [`eval`]: dataset evaluation, prediction from depth and mask, overlays.
 
 pub mod align;
 pub mod atomic_file;
+pub mod eval;
 pub mod frames;
 pub mod metrics;
 pub mod model;

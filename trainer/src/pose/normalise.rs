@@ -13,6 +13,12 @@ pub struct Normalisation {
 }
 
 impl Normalisation {
+    /// The identity frame (centre 0, scale 1): for a cloud that was not normalised first.
+    pub const IDENTITY: Normalisation = Normalisation {
+        centre: Vector3::new(0.0, 0.0, 0.0),
+        scale: 1.0,
+    };
+
     /// Computes the frame of `points`. `None` for an empty cloud, a cloud whose points are
     /// all equal (`s = 0`) or non-finite values.
     pub fn fit(points: &[Vector3<f64>]) -> Option<Self> {

@@ -83,6 +83,30 @@ pub struct Sample {
     pub category: usize,
 }
 
+/// What evaluation needs of a sample beyond the training targets: the normalisation frame
+/// of its cloud and the ground-truth pose, size and image it came from (tensors `centroid`,
+/// `radius`, `pose_cv`, `nocs_scale`, `extents`, `handle_visible`, `image_index`,
+/// `instance_id` of the builder's shards).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroundTruth {
+    /// Centroid `c` of the observed cloud, GL metres.
+    pub centroid: [f32; 3],
+    /// Max radius `s` of the observed cloud about `c`, metres.
+    pub radius: f32,
+    /// Object to OpenCV camera, unit-scale rotation and metres, row-major 4x4.
+    pub pose_cv: [f32; 16],
+    /// Metric NOCS scale (bounding-box diagonal), metres.
+    pub nocs_scale: f32,
+    /// Extents of the NOCS-normalised model along the object axes.
+    pub extents: [f32; 3],
+    /// Whether a mug's handle is visible (always true for other categories).
+    pub handle_visible: bool,
+    /// Image the instance was rendered in.
+    pub image_index: u32,
+    /// Instance id in that image's mask.
+    pub instance_id: u8,
+}
+
 /// An opened dataset: shards, templates and the global sample index.
 #[derive(Debug)]
 pub struct Dataset {
@@ -180,6 +204,21 @@ impl Dataset {
         let shard_index = self.starts.partition_point(|&s| s <= index) - 1;
         let shard = &self.shards[shard_index];
         shard.sample(index - self.starts[shard_index])
+    }
+
+    /// Reads the evaluation ground truth of global sample `index`. Fails with a message
+    /// naming the shard when it lacks the tensors (a dataset not made by `sarnet dataset
+    /// build`) or holds non-finite values.
+    pub fn ground_truth(&self, index: usize) -> Result<GroundTruth> {
+        if index >= self.len() {
+            return Err(Error::Invalid(format!(
+                "{}: sample {index} does not exist ({} samples)",
+                self.dir.display(),
+                self.len()
+            )));
+        }
+        let shard_index = self.starts.partition_point(|&s| s <= index) - 1;
+        self.shards[shard_index].ground_truth(index - self.starts[shard_index])
     }
 }
 
@@ -316,6 +355,94 @@ impl Shard {
         }
     }
 
+    fn ground_truth(&self, sample: usize) -> Result<GroundTruth> {
+        let st = SafeTensors::deserialize(&self.map)
+            .map_err(|e| Error::format(&self.path, format!("not a valid safetensors shard: {e}")))?;
+        let read = |name: &str, per_sample: usize| -> Result<Vec<f64>> {
+            let view = st.tensor(name).map_err(|_| {
+                Error::format(
+                    &self.path,
+                    format!(
+                        "missing tensor `{name}`: evaluation needs the ground truth that \
+                         `sarnet dataset build` stores"
+                    ),
+                )
+            })?;
+            let width = match view.dtype() {
+                Dtype::F32 | Dtype::I32 | Dtype::U32 => 4,
+                Dtype::U8 => 1,
+                other => {
+                    return Err(Error::format(
+                        &self.path,
+                        format!("tensor `{name}` has unsupported dtype {other:?}"),
+                    ))
+                }
+            };
+            let data = view.data();
+            if view.shape().first() != Some(&self.samples)
+                || data.len() != self.samples * per_sample * width
+            {
+                return Err(Error::format(
+                    &self.path,
+                    format!(
+                        "tensor `{name}` has shape {:?}, expected [{}, {per_sample}]",
+                        view.shape(),
+                        self.samples
+                    ),
+                ));
+            }
+            let bytes = &data[sample * per_sample * width..(sample + 1) * per_sample * width];
+            Ok(match view.dtype() {
+                Dtype::U8 => bytes.iter().map(|&b| b as f64).collect(),
+                dtype => bytes
+                    .chunks_exact(4)
+                    .map(|b| {
+                        let b = [b[0], b[1], b[2], b[3]];
+                        match dtype {
+                            Dtype::F32 => f32::from_le_bytes(b) as f64,
+                            Dtype::I32 => i32::from_le_bytes(b) as f64,
+                            _ => u32::from_le_bytes(b) as f64,
+                        }
+                    })
+                    .collect(),
+            })
+        };
+        let f32s = |v: Vec<f64>| v.into_iter().map(|x| x as f32).collect::<Vec<f32>>();
+        let centroid = f32s(read("centroid", 3)?);
+        let radius = read("radius", 1)?[0] as f32;
+        let pose_cv = f32s(read("pose_cv", 16)?);
+        let nocs_scale = read("nocs_scale", 1)?[0] as f32;
+        let extents = f32s(read("extents", 3)?);
+        let handle_visible = read("handle_visible", 1)?[0] != 0.0;
+        let image_index = read("image_index", 1)?[0] as u32;
+        let instance_id = read("instance_id", 1)?[0] as u8;
+        let finite = centroid
+            .iter()
+            .chain(&pose_cv)
+            .chain(&extents)
+            .chain([&radius, &nocs_scale])
+            .all(|v| v.is_finite());
+        if !finite || radius <= 0.0 {
+            return Err(Error::Sample {
+                shard: self.path.clone(),
+                sample,
+                message: "non-finite or non-positive ground truth (centroid, radius, pose_cv, \
+                          nocs_scale or extents)"
+                    .into(),
+            });
+        }
+        Ok(GroundTruth {
+            centroid: centroid.try_into().expect("3 values"),
+            radius,
+            pose_cv: pose_cv.try_into().expect("16 values"),
+            nocs_scale,
+            extents: extents.try_into().expect("3 values"),
+            handle_visible,
+            image_index,
+            instance_id,
+        })
+    }
+
     fn sample(&self, sample: usize) -> Result<Sample> {
         let bad = |message: String| Error::Sample {
             shard: self.path.clone(),
@@ -370,7 +497,9 @@ pub fn sha256_file(path: &Path) -> Result<String> {
     Ok(hex(&Sha256::digest(&bytes)))
 }
 
-fn read_templates(dir: &Path) -> Result<[[[f32; 3]; TEMPLATE_POINTS]; CATEGORIES]> {
+/// Reads the six templates of a dataset folder (`DIR/templates/…`) or of a folder of
+/// `{category}_fps_36_normalized.obj` files.
+pub fn read_templates(dir: &Path) -> Result<[[[f32; 3]; TEMPLATE_POINTS]; CATEGORIES]> {
     let mut out = [[[0.0f32; 3]; TEMPLATE_POINTS]; CATEGORIES];
     for (c, name) in CATEGORY_NAMES.iter().enumerate() {
         let candidates = [

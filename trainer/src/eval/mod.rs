@@ -1,0 +1,25 @@
+//! Evaluation and prediction: network outputs to metric poses, scored against ground truth.
+//!
+//! * [`set`]: predict every instance of a dataset folder ([`evaluate_set`], `sarnet eval`);
+//! * [`instance`]: one evaluated instance with its errors;
+//! * [`outputs`]: the files of an evaluation folder;
+//! * [`summary`]: per-class error statistics (`errors.json`);
+//! * [`observation`]: depth image + mask → network input cloud (spec §4 steps 1–7);
+//! * [`predict`]: one instance of a depth image (`sarnet predict`);
+//! * [`overlay`]: posed boxes and axes drawn over an image.
+
+pub mod instance;
+pub mod outputs;
+pub mod observation;
+pub mod overlay;
+pub mod predict;
+pub mod set;
+pub mod summary;
+
+pub use instance::InstanceResult;
+pub use outputs::write_evaluation;
+pub use observation::{DepthAndMask, ObservationError, PinholeCamera};
+pub use overlay::{BoxStyle, Picture};
+pub use predict::{predict_depth_instance, Prediction};
+pub use set::{evaluate_set, image_records, EvalSetOptions, SetEvaluation};
+pub use summary::{summarise, ErrorStats, ErrorSummary};

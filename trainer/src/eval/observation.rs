@@ -1,0 +1,245 @@
+//! From a depth image and an instance mask to the network's input cloud (spec §4 steps 1–4
+//! and 7), for `sarnet predict`.
+//!
+//! Deviation from the reference: it segments the points of a Mask R-CNN mask again with a
+//! 3D-GCN (step 5) to drop background pixels inside the mask. `predict` takes the mask as
+//! given (rendered, annotated or from any segmenter), so that step is skipped and the
+//! second normalisation runs on the first one's output.
+
+use nalgebra::Vector3;
+use rand::Rng;
+
+use crate::frames::cv_to_gl;
+use crate::pose::Normalisation;
+
+/// Fewest valid pixels the reference accepts for an instance.
+pub const MIN_PIXELS: usize = 32;
+/// Points the reference resamples every instance to.
+pub const INPUT_POINTS: usize = 2048;
+/// Largest crop window side in pixels.
+pub const MAX_WINDOW: usize = 440;
+
+/// Pinhole intrinsics (pixels; integer pixel indices are pixel centres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PinholeCamera {
+    /// Focal length along image columns.
+    pub fx: f64,
+    /// Focal length along image rows.
+    pub fy: f64,
+    /// Principal point column.
+    pub cx: f64,
+    /// Principal point row.
+    pub cy: f64,
+}
+
+impl PinholeCamera {
+    /// Projects a CV-frame point to (column, row); `None` behind the camera.
+    pub fn project(&self, p: &Vector3<f64>) -> Option<(f64, f64)> {
+        (p.z > 1e-9).then(|| (self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy))
+    }
+}
+
+/// A depth image (metres, 0 = invalid) with its instance mask, row-major.
+#[derive(Debug, Clone, Copy)]
+pub struct DepthAndMask<'a> {
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// Depth in metres, `width · height` values.
+    pub depth_m: &'a [f32],
+    /// Instance ids, `width · height` values.
+    pub mask: &'a [u16],
+}
+
+/// Why an instance cannot be predicted.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ObservationError {
+    /// No pixel of the mask has the id.
+    #[error("the mask has no pixel with instance id {id} (ids present: {present:?})")]
+    MaskIdAbsent {
+        /// Requested id.
+        id: u16,
+        /// Ids in the mask, background included.
+        present: Vec<u16>,
+    },
+    /// Too few pixels with the id and a valid depth.
+    #[error(
+        "instance {id} has {found} pixels with a valid depth inside its crop window; at least \
+         {MIN_PIXELS} are needed"
+    )]
+    TooFewPoints {
+        /// Requested id.
+        id: u16,
+        /// Valid pixels found.
+        found: usize,
+    },
+}
+
+/// The cloud of one instance and its normalisation frames.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObservedCloud {
+    /// Network input: the resampled cloud after both normalisations (frame P).
+    pub points: Vec<Vector3<f64>>,
+    /// Frame of the first normalisation (`c_seg`, `s_seg`).
+    pub seg: Normalisation,
+    /// Frame of the second normalisation (`c`, `s`).
+    pub obs: Normalisation,
+    /// Distinct valid pixels used.
+    pub valid_pixels: usize,
+    /// Mask bounding box (row min, column min, row max, column max), inclusive.
+    pub bbox: (usize, usize, usize, usize),
+    /// Crop window (row, column, side).
+    pub window: (usize, usize, usize),
+}
+
+/// The reference crop window of a bounding box: a square of side
+/// `(max(h, w) / 40 + 1) · 40` (at most 440 and the image), centred on the box and shifted
+/// inside the image. Returns (row, column, side).
+pub fn crop_window(
+    bbox: (usize, usize, usize, usize),
+    width: usize,
+    height: usize,
+) -> (usize, usize, usize) {
+    let (r0, c0, r1, c1) = bbox;
+    let (h, w) = (r1 - r0 + 1, c1 - c0 + 1);
+    let side = ((h.max(w) / 40 + 1) * 40).min(MAX_WINDOW).min(width).min(height);
+    let place = |centre: usize, extent: usize| -> usize {
+        (centre as i64 - side as i64 / 2).clamp(0, (extent - side) as i64) as usize
+    };
+    (place((r0 + r1) / 2, height), place((c0 + c1) / 2, width), side)
+}
+
+/// Spec §4 steps 1–4 and 7 for instance `id`: pixels of the id with depth > 0 inside the
+/// crop window, a random subset of `points` (or wrap padding), back-projected to GL metres
+/// and normalised twice.
+pub fn observe_instance<R: Rng + ?Sized>(
+    image: &DepthAndMask<'_>,
+    id: u16,
+    camera: &PinholeCamera,
+    points: usize,
+    rng: &mut R,
+) -> Result<ObservedCloud, ObservationError> {
+    let (w, h) = (image.width, image.height);
+    let mut bbox: Option<(usize, usize, usize, usize)> = None;
+    for (i, &m) in image.mask.iter().enumerate() {
+        if m == id {
+            let (r, c) = (i / w, i % w);
+            bbox = Some(match bbox {
+                None => (r, c, r, c),
+                Some((r0, c0, r1, c1)) => (r0.min(r), c0.min(c), r1.max(r), c1.max(c)),
+            });
+        }
+    }
+    let Some(bbox) = bbox else {
+        let mut present: Vec<u16> = image.mask.to_vec();
+        present.sort_unstable();
+        present.dedup();
+        return Err(ObservationError::MaskIdAbsent { id, present });
+    };
+    let window = crop_window(bbox, w, h);
+    let (wr, wc, side) = window;
+    let mut pixels = Vec::new();
+    for r in wr..wr + side {
+        for c in wc..wc + side {
+            let i = r * w + c;
+            let d = image.depth_m[i];
+            if image.mask[i] == id && d > 0.0 && d.is_finite() {
+                pixels.push((r, c, d as f64));
+            }
+        }
+    }
+    if pixels.len() < MIN_PIXELS {
+        return Err(ObservationError::TooFewPoints {
+            id,
+            found: pixels.len(),
+        });
+    }
+    let valid_pixels = pixels.len();
+    let chosen: Vec<usize> = if pixels.len() > points {
+        let mut idx: Vec<usize> = (0..pixels.len()).collect();
+        for i in 0..points {
+            let j = rng.random_range(i..idx.len());
+            idx.swap(i, j);
+        }
+        idx.truncate(points);
+        idx
+    } else {
+        (0..points).map(|i| i % pixels.len()).collect()
+    };
+    let cloud_gl: Vec<Vector3<f64>> = chosen
+        .iter()
+        .map(|&i| {
+            let (r, c, z) = pixels[i];
+            cv_to_gl(&Vector3::new(
+                (c as f64 - camera.cx) * z / camera.fx,
+                (r as f64 - camera.cy) * z / camera.fy,
+                z,
+            ))
+        })
+        .collect();
+    let seg = Normalisation::fit(&cloud_gl).ok_or(ObservationError::TooFewPoints {
+        id,
+        found: 1,
+    })?;
+    let first = seg.normalise_all(&cloud_gl);
+    let obs = Normalisation::fit(&first).ok_or(ObservationError::TooFewPoints { id, found: 1 })?;
+    Ok(ObservedCloud {
+        points: obs.normalise_all(&first),
+        seg,
+        obs,
+        valid_pixels,
+        bbox,
+        window,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn crop_window_matches_the_reference_rule() {
+        // 100x60 box at rows 100..199, cols 300..359: side (100/40+1)*40 = 120.
+        assert_eq!(crop_window((100, 300, 199, 359), 640, 480), (89, 269, 120));
+        // At the border the window is shifted inside the image.
+        assert_eq!(crop_window((0, 0, 9, 9), 640, 480), (0, 0, 40));
+        // Huge boxes are capped at 440.
+        assert_eq!(crop_window((0, 0, 479, 639), 640, 480).2, 440);
+    }
+
+    #[test]
+    fn plane_instance_back_projects_to_its_depth() {
+        let (w, h) = (64, 48);
+        let depth = vec![0.8f32; w * h];
+        let mut mask = vec![255u16; w * h];
+        for r in 10..30 {
+            for c in 20..40 {
+                mask[r * w + c] = 3;
+            }
+        }
+        let cam = PinholeCamera { fx: 50.0, fy: 50.0, cx: 31.5, cy: 23.5 };
+        let img = DepthAndMask { width: w, height: h, depth_m: &depth, mask: &mask };
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let obs = observe_instance(&img, 3, &cam, 256, &mut rng).unwrap();
+        assert_eq!(obs.valid_pixels, 400);
+        assert_eq!(obs.points.len(), 256);
+        // All points lie at GL z = −0.8 after undoing both frames.
+        for p in &obs.points {
+            let q = obs.seg.denormalise(&obs.obs.denormalise(p));
+            assert!((q.z + 0.8).abs() < 1e-6);
+        }
+        let err = observe_instance(&img, 4, &cam, 256, &mut rng).unwrap_err();
+        assert_eq!(err, ObservationError::MaskIdAbsent { id: 4, present: vec![3, 255] });
+        let mut tiny = mask.clone();
+        tiny.iter_mut().for_each(|m| *m = 255);
+        tiny[0] = 3;
+        let img = DepthAndMask { mask: &tiny, ..img };
+        assert_eq!(
+            observe_instance(&img, 3, &cam, 256, &mut rng).unwrap_err(),
+            ObservationError::TooFewPoints { id: 3, found: 1 }
+        );
+    }
+}
