@@ -1,6 +1,9 @@
 //! `sarnet bench …`: benchmark commands printing one JSON object.
 
+use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
 
 #[derive(Subcommand)]
 pub enum BenchCommand {
@@ -12,7 +15,9 @@ pub enum BenchCommand {
     /// extraction, writing): instances per second and peak memory.
     Dataset(super::dataset::DatasetBenchArgs),
     /// Training throughput of SAR-Net (forward + backward + Adam step at
-    /// the given batch and points) and single-instance inference time.
+    /// the given batch and points) and single-instance inference time;
+    /// `--vs-torch` also runs the PyTorch version of the network
+    /// (scripts/bench_torch_reference.py) and prints the ratios.
     Train(TrainBenchArgs),
 }
 
@@ -30,6 +35,83 @@ pub struct TrainBenchArgs {
     /// Timed training steps (after one warm-up step).
     #[arg(long, default_value_t = 3)]
     steps: usize,
+    /// Timed single-instance inference runs (after two warm-up runs).
+    #[arg(long, default_value_t = 10)]
+    infer_runs: usize,
+    /// Then run scripts/bench_torch_reference.py (PyTorch, written from the
+    /// spec) with the same batch, points, steps and runs on this machine
+    /// (device cpu, or cuda for a GPU backend) and print
+    /// {"sarnet": .., "torch": .., "ratio": ..}; a ratio above 1 means
+    /// sarnet is faster (train: ours/torch samples/s, infer: torch/ours ms).
+    #[arg(long)]
+    vs_torch: bool,
+    /// Python with torch for --vs-torch [default: ~/.cache/sarnet-torch-venv/bin/python,
+    /// the venv the script's docstring says how to create].
+    #[arg(long, requires = "vs_torch")]
+    torch_python: Option<PathBuf>,
+}
+
+/// The PyTorch benchmark script, relative to the repository root.
+const TORCH_SCRIPT: &str = "scripts/bench_torch_reference.py";
+/// Its venv's Python, relative to the home folder.
+const TORCH_VENV_PYTHON: &str = ".cache/sarnet-torch-venv/bin/python";
+
+/// The checkout holding the script: an ancestor of the executable (target/…/sarnet), else
+/// the folder this crate was built from.
+fn repo_root() -> PathBuf {
+    if let Ok(exe) = std::env::current_exe() {
+        if let Some(root) = exe.ancestors().skip(1).find(|d| d.join(TORCH_SCRIPT).is_file()) {
+            return root.to_path_buf();
+        }
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn torch_python(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
+    if let Some(python) = given {
+        if !python.is_file() {
+            bail!("--torch-python {}: no such file", python.display());
+        }
+        return Ok(python);
+    }
+    let home = std::env::var_os("HOME").filter(|h| !h.is_empty()).map(PathBuf::from);
+    let python = home.map(|h| h.join(TORCH_VENV_PYTHON)).unwrap_or_else(|| PathBuf::from("~").join(TORCH_VENV_PYTHON));
+    if !python.is_file() {
+        bail!(
+            "the PyTorch venv for --vs-torch is missing ({} not found). Create it with\n  \
+             python3 -m venv ~/.cache/sarnet-torch-venv\n  \
+             ~/.cache/sarnet-torch-venv/bin/pip install torch==2.15.0 numpy safetensors\n\
+             (see {TORCH_SCRIPT}), or pass --torch-python PATH",
+            python.display()
+        );
+    }
+    Ok(python)
+}
+
+/// Runs the PyTorch script and returns the JSON object it prints last.
+fn run_torch(python: &Path, opts: &sarnet_trainer::train::BenchOptions) -> anyhow::Result<serde_json::Value> {
+    let script = repo_root().join(TORCH_SCRIPT);
+    if !script.is_file() {
+        bail!("{} not found", script.display());
+    }
+    let device = if opts.backend == sarnet_trainer::model::Backend::Cpu { "cpu" } else { "cuda" };
+    let mut cmd = Command::new(python);
+    cmd.arg(&script)
+        .args(["--device", device])
+        .args(["--batch", &opts.batch.to_string()])
+        .args(["--points", &opts.points.to_string()])
+        .args(["--warmup", &opts.warmup.to_string()])
+        .args(["--steps", &opts.steps.to_string()])
+        .args(["--infer-runs", &opts.infer_runs.to_string()])
+        .stdin(Stdio::null())
+        .stderr(Stdio::inherit());
+    let out = cmd.output().with_context(|| format!("cannot run {}", python.display()))?;
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    if !out.status.success() {
+        bail!("{} {} failed ({}): {stdout}", python.display(), script.display(), out.status);
+    }
+    let line = stdout.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
+    serde_json::from_str(line).with_context(|| format!("{} printed no JSON object: {stdout}", script.display()))
 }
 
 #[derive(Args)]
@@ -60,10 +142,17 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
                 batch: a.batch,
                 points: a.points,
                 steps: a.steps,
+                infer_runs: a.infer_runs,
                 ..Default::default()
             };
+            // Before our run, so a missing venv fails at once.
+            let python = if a.vs_torch { Some(torch_python(a.torch_python)?) } else { None };
             let report = sarnet_trainer::train::bench_train(&opts)?;
-            println!("{}", serde_json::to_string_pretty(&report)?);
+            let json = match python {
+                Some(python) => sarnet_trainer::train::torch_comparison(&report, run_torch(&python, &opts)?)?,
+                None => serde_json::to_value(&report)?,
+            };
+            println!("{}", serde_json::to_string_pretty(&json)?);
             Ok(())
         }
     }

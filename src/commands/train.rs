@@ -42,6 +42,11 @@ pub struct TrainArgs {
     /// Seed of initialisation, shuffling and point draws.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Weight initialisation of a fresh run: reference (SAR-Net's N(0, 0.02)
+    /// weights) or torch (PyTorch's default Conv1d/Linear init, U(±1/√fan_in)
+    /// weights and biases).
+    #[arg(long, default_value = "reference")]
+    init: String,
     /// Write a checkpoint every this many epochs.
     #[arg(long, default_value_t = 2)]
     checkpoint_every: u64,
@@ -60,10 +65,14 @@ pub fn train(a: TrainArgs) -> anyhow::Result<()> {
     opts.backend = a.backend.parse::<Backend>()?;
     opts.resume = a.resume;
     opts.seed = a.seed;
+    opts.init = a.init.parse::<train::Init>()?;
     opts.checkpoint_every = a.checkpoint_every;
     opts.workers = a.workers;
     let summary = train::train(&opts, |e| {
-        let val = e.val.as_ref().map_or(String::new(), |v| format!(", val {:.4}", v.total));
+        let mut val = e.val.as_ref().map_or(String::new(), |v| format!(", val {:.4}", v.total));
+        if let Some(p) = &e.val_pose {
+            val += &format!(" ({:.1}°, {:.2} cm median)", p.rotation_deg_median, p.translation_cm_median);
+        }
         eprintln!(
             "epoch {}: loss {:.4} (sa {:.4} sc {:.4} oc {:.4} os {:.4}){val}, lr {:.2e}, {:.1} samples/s",
             e.epoch, e.train.total, e.train.sa, e.train.sc, e.train.oc, e.train.os, e.lr, e.samples_per_second

@@ -1,5 +1,5 @@
 //! Training end to end on small synthetic datasets written in the shard layout: overfitting,
-//! determinism, checkpoints and resume, and data errors.
+//! determinism, checkpoints and resume, `curves.png`, and data errors.
 
 mod model_common;
 
@@ -10,6 +10,7 @@ use burn::tensor::Device;
 use model_common::write_dataset;
 use sarnet_trainer::model::HostWeights;
 use sarnet_trainer::train::checkpoint::{latest_checkpoint, Checkpoint};
+use sarnet_trainer::train::curves::CURVES_SIZE;
 use sarnet_trainer::train::log::read_log;
 use sarnet_trainer::train::{dataset_losses, train, Dataset, TrainOptions};
 
@@ -114,10 +115,16 @@ fn resume_reproduces_the_uninterrupted_run_bit_for_bit() {
     train(&options(&data, &split, 3, 6, 32), |_| {}).unwrap();
     std::fs::remove_file(split.join("checkpoints/epoch-0003.safetensors")).unwrap();
     assert_eq!(read_log(&split.join("log.jsonl")).unwrap().len(), 3);
+    let curves = split.join("curves.png");
+    assert_eq!(png_size(&curves), CURVES_SIZE);
+    // A stale file in its place must be redrawn by the resumed run.
+    std::fs::write(&curves, b"stale").unwrap();
     let mut resumed = options(&data, &split, 4, 6, 32);
     resumed.resume = true;
     let summary = train(&resumed, |_| {}).unwrap();
     assert_eq!(summary.start_epoch, 2);
+    assert_eq!(png_size(&curves), CURVES_SIZE, "curves.png not redrawn on resume");
+    assert_eq!(png_size(&full.join("curves.png")), CURVES_SIZE);
 
     let losses = |run: &Path| -> Vec<(f64, f64, Option<f64>)> {
         read_log(&run.join("log.jsonl"))
@@ -239,6 +246,17 @@ fn data_errors_name_the_shard_and_the_sample() {
         &tmp.path().join("r3"),
         &["shard-00001.safetensors", "cannot be opened"],
     );
+}
+
+/// Width and height of a PNG file; panics unless it decodes.
+fn png_size(path: &Path) -> (u32, u32) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    (info.width, info.height)
 }
 
 fn sha2_digest(bytes: &[u8]) -> Vec<u8> {

@@ -87,7 +87,7 @@ pub fn write_plots(dir: &Path, result: &EvalResult) -> Result<Vec<PathBuf>> {
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
-fn render(
+pub(crate) fn render(
     w: u32,
     h: u32,
     path: &Path,

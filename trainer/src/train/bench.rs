@@ -155,6 +155,34 @@ pub fn bench_train(opts: &BenchOptions) -> Result<BenchReport> {
     })
 }
 
+/// `sarnet bench train --vs-torch`: our report and the PyTorch script's JSON side by side with
+/// their ratios, each > 1 where ours is faster:
+/// `{"sarnet": {..}, "torch": {..}, "ratio": {"train_samples_per_second": ours / torch,
+/// "infer_ms_per_instance": torch / ours}}`.
+pub fn torch_comparison(ours: &BenchReport, torch: serde_json::Value) -> Result<serde_json::Value> {
+    let value = |key: &str| -> Result<f64> {
+        torch
+            .get(key)
+            .and_then(serde_json::Value::as_f64)
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .ok_or_else(|| {
+                Error::Invalid(format!(
+                    "the PyTorch benchmark printed no positive `{key}`: {torch}"
+                ))
+            })
+    };
+    let train = ours.train_samples_per_second / value("train_samples_per_second")?;
+    let infer = value("infer_ms_per_instance")? / ours.infer_ms_per_instance;
+    Ok(serde_json::json!({
+        "sarnet": ours,
+        "torch": torch,
+        "ratio": {
+            "train_samples_per_second": train,
+            "infer_ms_per_instance": infer,
+        },
+    }))
+}
+
 fn sync(device: &burn::tensor::Device) -> Result<()> {
     device
         .sync()

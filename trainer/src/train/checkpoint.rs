@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::adam::{AdamConfig, AdamHostState};
+use super::init::Init;
 use super::schedule::StepLr;
 use crate::model::error::{Error, Result};
 use crate::model::file::{named_tensors, weights_from_safetensors};
@@ -37,6 +38,9 @@ pub struct RunIdentity {
     pub micro_batch: usize,
     /// Training samples.
     pub train_samples: usize,
+    /// Initialisation of the fresh run (`reference` in checkpoints that predate the option).
+    #[serde(default)]
+    pub init: Init,
 }
 
 /// RNG state: all randomness is keyed by `(seed, epoch, sample)`.

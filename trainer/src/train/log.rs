@@ -36,6 +36,22 @@ impl LossRecord {
     }
 }
 
+/// Validation pose errors of one epoch, over the first [`VAL_POSE_LIMIT`] instances.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ValPose {
+    /// Instances evaluated.
+    pub instances: usize,
+    /// Median rotation error, degrees (about y only for symmetric classes).
+    pub rotation_deg_median: f64,
+    /// Median translation error, cm.
+    pub translation_cm_median: f64,
+    /// Share within 10° and 5 cm, percent.
+    pub within_10deg_5cm_percent: f64,
+}
+
+/// Validation instances whose pose errors are logged each epoch, at most.
+pub const VAL_POSE_LIMIT: usize = 512;
+
 /// One line of `log.jsonl`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpochRecord {
@@ -47,6 +63,10 @@ pub struct EpochRecord {
     pub train: LossRecord,
     /// Mean validation losses (same definition, no gradient), when a validation set is given.
     pub val: Option<LossRecord>,
+    /// Pose errors of the validation set (test mode, RANSAC + voting as `sarnet eval`), when
+    /// it holds the ground truth of `sarnet dataset build`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub val_pose: Option<ValPose>,
     /// Training samples seen.
     pub samples: usize,
     /// Wall-clock seconds of the training pass.

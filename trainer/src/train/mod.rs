@@ -5,7 +5,9 @@
 pub mod adam;
 pub mod bench;
 pub mod checkpoint;
+pub mod curves;
 pub mod dataset;
+pub mod init;
 pub mod loader;
 pub mod log;
 pub mod run;
@@ -13,7 +15,8 @@ pub mod sampling;
 pub mod schedule;
 pub mod step;
 
-pub use bench::{bench_train, BenchOptions, BenchReport};
+pub use bench::{bench_train, torch_comparison, BenchOptions, BenchReport};
 pub use dataset::{Dataset, Sample};
+pub use init::Init;
 pub use log::{EpochRecord, LossRecord};
 pub use run::{dataset_losses, train, TrainOptions, TrainSummary};

@@ -1,8 +1,9 @@
 //! The training loop (`sarnet train`): epochs of teacher-forced training with Adam and StepLR,
 //! validation, `log.jsonl`, checkpoints and `--resume`.
 //!
-//! Run folder `RUN`: `log.jsonl`, `checkpoints/epoch-NNNN.safetensors` and, when training
-//! ends, `model.safetensors` (a model file for `sarnet forward`).
+//! Run folder `RUN`: `log.jsonl` and `curves.png` (both rewritten after every epoch),
+//! `checkpoints/epoch-NNNN.safetensors` and, when training ends, `model.safetensors` (a model
+//! file for `sarnet forward`).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -16,9 +17,13 @@ use super::checkpoint::{
     checkpoint_path, latest_checkpoint, Checkpoint, CheckpointMeta, RngState, RunIdentity,
     CHECKPOINT_FORMAT, CHECKPOINT_VERSION,
 };
+use super::curves::{write_curves, CURVES_FILE};
 use super::dataset::Dataset;
+use super::init::Init;
 use super::loader::{BatchSpec, BatchStream};
-use super::log::{read_log, write_log, EpochRecord, LossRecord};
+use super::log::{read_log, write_log, EpochRecord, LossRecord, ValPose, VAL_POSE_LIMIT};
+use crate::eval::summary::error_stats;
+use crate::eval::{evaluate_set, EvalSetOptions};
 use super::sampling::epoch_order;
 use super::schedule::StepLr;
 use super::step::{train_step, DEFAULT_MICRO_BATCH};
@@ -52,6 +57,8 @@ pub struct TrainOptions {
     pub resume: bool,
     /// Seed of initialisation, shuffles and point subsets (`--seed`, 0).
     pub seed: u64,
+    /// Weight initialisation of a fresh run (`--init`, reference).
+    pub init: Init,
     /// Redraw each sample's point subset every epoch (`--resample`); by default it is fixed
     /// per sample, as in the reference loader.
     pub resample: bool,
@@ -79,6 +86,7 @@ impl TrainOptions {
             backend: Backend::Cpu,
             resume: false,
             seed: 0,
+            init: Init::Reference,
             resample: false,
             checkpoint_every: 2,
             workers: 2,
@@ -143,7 +151,10 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
         }
         None => None,
     };
+    // Pose errors need the ground truth the dataset builder stores; other sets log losses only.
+    let val_has_truth = val_set.as_ref().is_some_and(|set| set.ground_truth(0).is_ok());
     std::fs::create_dir_all(opts.out.join("checkpoints")).map_err(Error::io(&opts.out))?;
+    write_templates(&opts.out, &train_set)?;
     let device = opts.backend.training_device()?;
     let schedule = StepLr::reference(opts.batch, opts.lr);
     let identity = RunIdentity {
@@ -153,6 +164,7 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
         resample: opts.resample,
         micro_batch: opts.micro_batch.min(opts.batch),
         train_samples: train_set.len(),
+        init: opts.init,
     };
     let log_path = opts.out.join("log.jsonl");
 
@@ -166,7 +178,7 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
             path.display()
         ))),
         None => (
-            HostWeights::reference_init(opts.seed).to_model(&device),
+            opts.init.weights(opts.seed).to_model(&device),
             Adam::new(AdamConfig::default(), &device),
             0,
             Vec::new(),
@@ -222,17 +234,23 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
             )?),
             None => None,
         };
+        let val_pose = match &val_set {
+            Some(set) if val_has_truth => Some(val_pose_errors(&model, set, opts)?),
+            _ => None,
+        };
         let record = EpochRecord {
             epoch,
             lr,
             train: train_losses,
             val,
+            val_pose,
             samples,
             seconds,
             samples_per_second: samples as f64 / seconds.max(1e-9),
         };
         log.push(record.clone());
         write_log(&log_path, &log)?;
+        write_curves(&opts.out.join(CURVES_FILE), &log)?;
         on_epoch(&record);
         let done = epoch + 1;
         if done % opts.checkpoint_every == 0 || done == opts.epochs {
@@ -264,6 +282,44 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
         epochs_done: opts.epochs.max(start_epoch),
         last: log.last().cloned(),
         model: model_path,
+    })
+}
+
+/// Writes the training set's six templates to `RUN/templates/`, so `sarnet predict` finds
+/// the templates the model was trained with next to the model file.
+fn write_templates(out: &Path, set: &Dataset) -> Result<()> {
+    let dir = out.join("templates");
+    std::fs::create_dir_all(&dir).map_err(Error::io(&dir))?;
+    for (c, name) in super::dataset::CATEGORY_NAMES.iter().enumerate() {
+        let text: String = set
+            .template(c)
+            .iter()
+            .map(|p| format!("v {} {} {}\n", p[0], p[1], p[2]))
+            .collect();
+        let path = dir.join(format!("{name}_fps_36_normalized.obj"));
+        crate::atomic_file::write_atomic(&path, text.as_bytes()).map_err(Error::io(&path))?;
+    }
+    Ok(())
+}
+
+/// Pose errors of the current weights on the first [`VAL_POSE_LIMIT`] validation instances,
+/// in test mode on the inference device (as `sarnet eval` computes them).
+fn val_pose_errors(model: &SarNet, set: &Dataset, opts: &TrainOptions) -> Result<ValPose> {
+    let device = opts.backend.device()?;
+    let eval_model = HostWeights::from_model(model).to_model(&device);
+    let eval_opts = EvalSetOptions {
+        points: opts.points,
+        seed: opts.seed,
+        limit: Some(VAL_POSE_LIMIT),
+        batch: 16,
+    };
+    let evaluation = evaluate_set(&eval_model, set, &eval_opts, |_, _| {})?;
+    let stats = error_stats(&evaluation.instances.iter().collect::<Vec<_>>());
+    Ok(ValPose {
+        instances: stats.instances,
+        rotation_deg_median: stats.rotation_deg_median,
+        translation_cm_median: stats.translation_cm_median,
+        within_10deg_5cm_percent: stats.within_10deg_5cm_percent,
     })
 }
 

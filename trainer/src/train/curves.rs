@@ -1,0 +1,279 @@
+//! `RUN/curves.png`: the per-epoch curves of `log.jsonl`, redrawn after every epoch.
+//!
+//! Left panel: the training losses (total, sa, sc, oc, os; solid) and, when the run has a
+//! validation set, the validation losses (dashed, same colours), on a log scale. Right panel:
+//! the learning rate (log scale, left axis) and the training throughput in samples/s
+//! (linear, right axis). Drawn with the metrics plots' renderer (embedded font, no system
+//! fonts) and written atomically.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::{register_font, FontStyle};
+
+use super::log::{EpochRecord, LossRecord};
+use crate::model::error::{Error, Result};
+use crate::model::storage::write_atomic;
+
+/// Width and height of `curves.png` in pixels (two 640×480 panels side by side).
+pub const CURVES_SIZE: (u32, u32) = (1280, 480);
+
+/// The file name inside the run folder.
+pub const CURVES_FILE: &str = "curves.png";
+
+const FONT: &str = "sarnet-sans";
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+type DrawResult = std::result::Result<(), String>;
+
+fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The embedded font is a valid TTF; a failure would only lose text.
+        let _ = register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT);
+    });
+}
+
+/// The five losses, their names and colours (matplotlib's first five).
+const LOSSES: [(&str, RGBColor); 5] = [
+    ("total", RGBColor(0, 0, 0)),
+    ("sa", RGBColor(31, 119, 180)),
+    ("sc", RGBColor(255, 127, 14)),
+    ("oc", RGBColor(44, 160, 44)),
+    ("os", RGBColor(214, 39, 40)),
+];
+
+fn loss_value(l: &LossRecord, k: usize) -> f64 {
+    [l.total, l.sa, l.sc, l.oc, l.os][k]
+}
+
+/// Draws the curves of `log` and writes them to `path` as a PNG of [`CURVES_SIZE`].
+pub fn write_curves(path: &Path, log: &[EpochRecord]) -> Result<()> {
+    register_fonts();
+    let (w, h) = CURVES_SIZE;
+    let png = crate::metrics::plots::render(w, h, path, |root| {
+        let (left, right) = root.split_horizontally(w / 2);
+        draw_losses(&left, log)?;
+        draw_rates(&right, log)
+    })
+    .map_err(|e| Error::format(path, e.to_string()))?;
+    write_atomic(path, &png)
+}
+
+/// The x range: epochs are drawn 1-based (the value after epoch e is at e + 1).
+fn x_range(log: &[EpochRecord]) -> std::ops::Range<f64> {
+    let first = log.first().map_or(1, |r| r.epoch + 1) as f64;
+    let last = log.last().map_or(1, |r| r.epoch + 1) as f64;
+    if last > first {
+        first..last
+    } else {
+        first - 0.5..first + 0.5
+    }
+}
+
+/// A log-scale range covering the positive, finite `values`, with some margin.
+fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    if lo > hi {
+        return 1e-3..1.0;
+    }
+    let (lo, hi) = if hi / lo < 10.0 {
+        let mid = (lo * hi).sqrt();
+        (lo.min(mid / 3.2), hi.max(mid * 3.2))
+    } else {
+        (lo, hi)
+    };
+    lo / 1.2..hi * 1.2
+}
+
+fn points(log: &[EpochRecord], f: impl Fn(&EpochRecord) -> Option<f64>) -> Vec<(f64, f64)> {
+    log.iter()
+        .filter_map(|r| f(r).map(|v| ((r.epoch + 1) as f64, v)))
+        .filter(|(_, v)| v.is_finite() && *v > 0.0)
+        .collect()
+}
+
+fn sci(v: &f64) -> String {
+    format!("{v:.0e}")
+}
+
+fn draw_losses(area: &Area, log: &[EpochRecord]) -> DrawResult {
+    let s = |e: &dyn std::fmt::Display| e.to_string();
+    let all = log.iter().flat_map(|r| {
+        let val = r.val.iter().flat_map(|v| (0..5).map(move |k| loss_value(v, k)));
+        (0..5).map(|k| loss_value(&r.train, k)).chain(val).collect::<Vec<_>>()
+    });
+    let mut chart = ChartBuilder::on(area)
+        .caption("Losses", (FONT, 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .build_cartesian_2d(x_range(log), log_range(all).log_scale())
+        .map_err(|e| s(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("epoch")
+        .y_desc("loss (log scale)")
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .x_labels(10)
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.3}"))
+        .light_line_style(RGBColor(245, 245, 245))
+        .draw()
+        .map_err(|e| s(&e))?;
+    let has_val = log.iter().any(|r| r.val.is_some());
+    for (k, (name, color)) in LOSSES.iter().enumerate() {
+        let width = if k == 0 { 3 } else { 2 };
+        let train = points(log, |r| Some(loss_value(&r.train, k)));
+        chart
+            .draw_series(LineSeries::new(train.clone(), color.stroke_width(width)))
+            .map_err(|e| s(&e))?
+            .label(format!("train {name}"))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(width))
+            });
+        chart
+            .draw_series(train.iter().map(|&p| Circle::new(p, 2, color.filled())))
+            .map_err(|e| s(&e))?;
+        if has_val {
+            let val = points(log, |r| r.val.map(|v| loss_value(&v, k)));
+            chart
+                .draw_series(DashedLineSeries::new(
+                    val.clone(),
+                    6,
+                    4,
+                    color.stroke_width(width),
+                ))
+                .map_err(|e| s(&e))?
+                .label(format!("val {name}"))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 7, y)], color.stroke_width(width))
+                });
+            chart
+                .draw_series(val.iter().map(|&p| Cross::new(p, 3, color.stroke_width(1))))
+                .map_err(|e| s(&e))?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .label_font((FONT, 12))
+        .draw()
+        .map_err(|e| s(&e))?;
+    Ok(())
+}
+
+fn draw_rates(area: &Area, log: &[EpochRecord]) -> DrawResult {
+    let s = |e: &dyn std::fmt::Display| e.to_string();
+    let lr_color = RGBColor(148, 103, 189);
+    let sps_color = RGBColor(140, 86, 75);
+    let sps_max = log
+        .iter()
+        .map(|r| r.samples_per_second)
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let mut chart = ChartBuilder::on(area)
+        .caption("Learning rate and throughput", (FONT, 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .right_y_label_area_size(56)
+        .build_cartesian_2d(x_range(log), log_range(log.iter().map(|r| r.lr)).log_scale())
+        .map_err(|e| s(&e))?
+        .set_secondary_coord(x_range(log), 0.0..(sps_max * 1.15).max(1e-6));
+    chart
+        .configure_mesh()
+        .x_desc("epoch")
+        .y_desc("learning rate (log scale)")
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .x_labels(10)
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&sci)
+        .light_line_style(RGBColor(245, 245, 245))
+        .draw()
+        .map_err(|e| s(&e))?;
+    chart
+        .configure_secondary_axes()
+        .y_desc("samples/s")
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .y_label_formatter(&|v| format!("{v:.1}"))
+        .draw()
+        .map_err(|e| s(&e))?;
+    let lr = points(log, |r| Some(r.lr));
+    chart
+        .draw_series(LineSeries::new(lr.clone(), lr_color.stroke_width(2)))
+        .map_err(|e| s(&e))?
+        .label("learning rate")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], lr_color.stroke_width(2)));
+    chart
+        .draw_series(lr.iter().map(|&p| Circle::new(p, 2, lr_color.filled())))
+        .map_err(|e| s(&e))?;
+    let sps = points(log, |r| Some(r.samples_per_second));
+    chart
+        .draw_secondary_series(DashedLineSeries::new(sps.clone(), 6, 4, sps_color.stroke_width(2)))
+        .map_err(|e| s(&e))?
+        .label("samples/s (right axis)")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 7, y)], sps_color.stroke_width(2)));
+    chart
+        .draw_secondary_series(sps.iter().map(|&p| Circle::new(p, 2, sps_color.filled())))
+        .map_err(|e| s(&e))?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .label_font((FONT, 12))
+        .draw()
+        .map_err(|e| s(&e))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A log line, built from JSON so fields added to the record later keep their defaults.
+    fn record(epoch: u64, val: bool) -> EpochRecord {
+        let l = |f: f64| serde_json::json!({"total": 4.0 * f, "sa": f, "sc": f, "oc": f, "os": f});
+        serde_json::from_value(serde_json::json!({
+            "epoch": epoch,
+            "lr": 4e-4 * 0.75f64.powi((epoch / 4) as i32),
+            "train": l(1.0 / (epoch + 1) as f64),
+            "val": if val { l(1.2 / (epoch + 1) as f64) } else { serde_json::Value::Null },
+            "samples": 64,
+            "seconds": 2.0,
+            "samples_per_second": 32.0 + epoch as f64,
+        }))
+        .unwrap()
+    }
+
+    #[test]
+    fn writes_a_png_of_the_documented_size_with_and_without_validation() {
+        let dir = tempfile::tempdir().unwrap();
+        for (n, val) in [(1, false), (1, true), (12, true), (12, false)] {
+            let path = dir.path().join(format!("c{n}{val}.png"));
+            let log: Vec<_> = (0..n).map(|e| record(e, val)).collect();
+            write_curves(&path, &log).unwrap();
+            let decoder = png::Decoder::new(std::io::BufReader::new(
+                std::fs::File::open(&path).unwrap(),
+            ));
+            let reader = decoder.read_info().unwrap();
+            assert_eq!((reader.info().width, reader.info().height), CURVES_SIZE);
+        }
+        // An empty log or non-positive values still draw.
+        write_curves(&dir.path().join("empty.png"), &[]).unwrap();
+        let mut odd = record(0, true);
+        odd.train.oc = 0.0;
+        odd.train.sa = f64::NAN;
+        write_curves(&dir.path().join("odd.png"), &[odd]).unwrap();
+    }
+}
