@@ -3,8 +3,11 @@
 mod bench;
 mod crosscheck;
 mod dataset;
+mod demo;
+mod eval;
 mod meshes;
 mod metrics;
+mod predict;
 mod render;
 mod train;
 
@@ -35,6 +38,16 @@ enum Command {
     ImportTorch(train::ImportArgs),
     /// Run the network in test mode on points, templates and categories from a safetensors file.
     Forward(train::ForwardArgs),
+    /// Predict every instance of a dataset folder with a model and score it:
+    /// results.json, per-instance errors, metrics.json, plots.
+    Eval(eval::EvalArgs),
+    /// Pose and size of one instance of a depth image and its mask (pose.json,
+    /// optional overlay PNG).
+    Predict(predict::PredictArgs),
+    /// The whole product on the built-in procedural meshes: build train and
+    /// validation sets, train a reduced SAR-Net, evaluate it against the
+    /// untrained network, write report.md and metrics.json.
+    Demo(demo::DemoArgs),
     /// Score a results file with the NOCS metrics (mAP at IoU 25/50/75 and
     /// degree/cm thresholds, accuracies): table, metrics.json, PNG plots.
     Metrics(metrics::MetricsArgs),
@@ -57,6 +70,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Dataset(c) => dataset::run(c),
         Command::Bench(c) => bench::run(c),
         Command::Metrics(a) => metrics::run(a),
+        Command::Eval(a) => eval::run(a),
+        Command::Predict(a) => predict::run(a),
+        Command::Demo(a) => demo::run(a),
         Command::Train(a) => train::train(a),
         Command::ImportTorch(a) => train::import_torch(a),
         Command::Forward(a) => train::forward(a),
