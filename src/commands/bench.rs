@@ -149,10 +149,13 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
             let python = if a.vs_torch { Some(torch_python(a.torch_python)?) } else { None };
             let report = sarnet_trainer::train::bench_train(&opts)?;
             let json = match python {
-                Some(python) => sarnet_trainer::train::torch_comparison(&report, run_torch(&python, &opts)?)?,
-                None => serde_json::to_value(&report)?,
+                Some(python) => {
+                    let torch = run_torch(&python, &opts)?;
+                    serde_json::to_string_pretty(&sarnet_trainer::train::torch_comparison(&report, torch)?)?
+                }
+                None => serde_json::to_string_pretty(&report)?,
             };
-            println!("{}", serde_json::to_string_pretty(&json)?);
+            println!("{json}");
             Ok(())
         }
     }

@@ -24,9 +24,12 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 32)]
     batch: usize,
     /// Initial learning rate (default 1e-4 · batch / 8, as the reference);
-    /// multiplied by 0.75 every 4 epochs.
+    /// multiplied by 0.75 every --lr-step-epochs epochs.
     #[arg(long)]
     lr: Option<f64>,
+    /// Epochs between the ×0.75 learning-rate decays (4, as the reference).
+    #[arg(long, default_value_t = 4)]
+    lr_step_epochs: u64,
     /// Points drawn per sample from the stored 2048 (fixed per sample, as the reference does).
     #[arg(long, default_value_t = 1024)]
     points: usize,
@@ -43,8 +46,9 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Weight initialisation of a fresh run: reference (SAR-Net's N(0, 0.02)
-    /// weights) or torch (PyTorch's default Conv1d/Linear init, U(±1/√fan_in)
-    /// weights and biases).
+    /// weights), torch (PyTorch's default Conv1d/Linear init, U(±1/√fan_in)
+    /// weights and biases) or kaiming (He N(0, 2/fan_in) weights, zero weights
+    /// in each head's output layer; the per-point heads learn from the first steps).
     #[arg(long, default_value = "reference")]
     init: String,
     /// Write a checkpoint every this many epochs.
@@ -60,6 +64,7 @@ pub fn train(a: TrainArgs) -> anyhow::Result<()> {
     opts.epochs = a.epochs;
     opts.batch = a.batch;
     opts.lr = a.lr;
+    opts.lr_step_epochs = a.lr_step_epochs;
     opts.points = a.points;
     opts.resample = a.resample;
     opts.backend = a.backend.parse::<Backend>()?;

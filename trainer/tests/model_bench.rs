@@ -1,9 +1,9 @@
-//! The training benchmark: a quick run that checks the report, and (ignored) the full
-//! `sarnet bench train` measurement, printed as JSON:
+//! The training benchmark: a quick run that checks the report, the `--vs-torch` ratios, and
+//! (ignored) the full `sarnet bench train` measurement, printed as JSON:
 //! `cargo test -p sarnet-trainer --release --test model_bench -- --ignored --nocapture`.
 
 use sarnet_trainer::model::Backend;
-use sarnet_trainer::train::{bench_train, BenchOptions};
+use sarnet_trainer::train::{bench_train, torch_comparison, BenchOptions};
 
 #[test]
 fn bench_reports_positive_rates_for_a_small_run() {
@@ -24,6 +24,37 @@ fn bench_reports_positive_rates_for_a_small_run() {
         json.get("train_samples_per_second").is_some()
             && json.get("infer_ms_per_instance").is_some()
     );
+}
+
+#[test]
+fn torch_comparison_puts_ratios_above_one_where_ours_is_faster() {
+    let ours = bench_train(&BenchOptions {
+        backend: Backend::Cpu,
+        batch: 1,
+        points: 32,
+        warmup: 0,
+        steps: 1,
+        infer_runs: 1,
+        micro_batch: 1,
+    })
+    .unwrap();
+    let torch = serde_json::json!({
+        "implementation": "pytorch",
+        "train_samples_per_second": ours.train_samples_per_second / 2.0,
+        "infer_ms_per_instance": ours.infer_ms_per_instance * 4.0,
+    });
+    let cmp = torch_comparison(&ours, torch.clone()).unwrap();
+    assert!((cmp.ratio.train_samples_per_second - 2.0).abs() < 1e-9);
+    assert!((cmp.ratio.infer_ms_per_instance - 4.0).abs() < 1e-9);
+    let json = serde_json::to_value(&cmp).unwrap();
+    assert_eq!(json["torch"], torch);
+    assert_eq!(json["sarnet"]["implementation"], "burn");
+    assert!(json["ratio"]["train_samples_per_second"].is_number());
+
+    let err = torch_comparison(&ours, serde_json::json!({"train_samples_per_second": 1.0}))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("infer_ms_per_instance"), "{err}");
 }
 
 #[test]

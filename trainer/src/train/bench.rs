@@ -156,10 +156,29 @@ pub fn bench_train(opts: &BenchOptions) -> Result<BenchReport> {
 }
 
 /// `sarnet bench train --vs-torch`: our report and the PyTorch script's JSON side by side with
-/// their ratios, each > 1 where ours is faster:
-/// `{"sarnet": {..}, "torch": {..}, "ratio": {"train_samples_per_second": ours / torch,
-/// "infer_ms_per_instance": torch / ours}}`.
-pub fn torch_comparison(ours: &BenchReport, torch: serde_json::Value) -> Result<serde_json::Value> {
+/// their ratios.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TorchComparison {
+    /// Our report.
+    pub sarnet: BenchReport,
+    /// What `scripts/bench_torch_reference.py` printed.
+    pub torch: serde_json::Value,
+    /// Each above 1 where ours is faster.
+    pub ratio: SpeedRatio,
+}
+
+/// Speed of ours relative to PyTorch.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SpeedRatio {
+    /// Our training samples/s over PyTorch's.
+    pub train_samples_per_second: f64,
+    /// PyTorch's inference ms per instance over ours.
+    pub infer_ms_per_instance: f64,
+}
+
+/// Pairs our report with the PyTorch script's output (which must hold positive
+/// `train_samples_per_second` and `infer_ms_per_instance`).
+pub fn torch_comparison(ours: &BenchReport, torch: serde_json::Value) -> Result<TorchComparison> {
     let value = |key: &str| -> Result<f64> {
         torch
             .get(key)
@@ -171,16 +190,16 @@ pub fn torch_comparison(ours: &BenchReport, torch: serde_json::Value) -> Result<
                 ))
             })
     };
-    let train = ours.train_samples_per_second / value("train_samples_per_second")?;
-    let infer = value("infer_ms_per_instance")? / ours.infer_ms_per_instance;
-    Ok(serde_json::json!({
-        "sarnet": ours,
-        "torch": torch,
-        "ratio": {
-            "train_samples_per_second": train,
-            "infer_ms_per_instance": infer,
-        },
-    }))
+    let ratio = SpeedRatio {
+        train_samples_per_second: ours.train_samples_per_second
+            / value("train_samples_per_second")?,
+        infer_ms_per_instance: value("infer_ms_per_instance")? / ours.infer_ms_per_instance,
+    };
+    Ok(TorchComparison {
+        sarnet: ours.clone(),
+        torch,
+        ratio,
+    })
 }
 
 fn sync(device: &burn::tensor::Device) -> Result<()> {

@@ -5,8 +5,15 @@
 //! * `torch`: PyTorch's default `Conv1d`/`Linear` initialisation without SAR-Net's
 //!   override: weights from kaiming-uniform with a = √5, which is U(±1/√fan_in), and biases
 //!   from U(±1/√fan_in). Kernel size is 1, so fan_in is the input channel count.
+//! * `kaiming`: He initialisation for ReLU networks, weights from N(0, 2/fan_in), except the
+//!   output layer of each head (the 18-channel layers), whose weights start at zero; biases
+//!   from U(±1/√fan_in). Hidden activations keep their scale through the heads, so each
+//!   head's output depends on its per-point input from the first step, while the outputs
+//!   start as constants (the biases), as with the reference: the initial losses match.
+//!   With N(0, 0.02) the heads' sensitivity to a point's coordinates starts near 4e-4, and
+//!   the per-point heads sit on a plateau for hundreds of steps.
 //!
-//! Both draw from a ChaCha20 stream seeded by the run's seed, so a seed gives the same weights
+//! All draw from a ChaCha20 stream seeded by the run's seed, so a seed gives the same weights
 //! on every machine and backend.
 
 use rand::{Rng, SeedableRng};
@@ -26,8 +33,8 @@ pub enum Init {
     Reference,
     /// PyTorch's default U(±1/√fan_in) weights and biases.
     Torch,
-    /// He (kaiming-normal, ReLU gain) hidden weights N(0, 2/fan_in), zero weights in the last
-    /// layer of each head, PyTorch's default biases.
+    /// He (kaiming-normal, ReLU gain) weights N(0, 2/fan_in), zero weights in each head's
+    /// output layer, PyTorch's default biases.
     Kaiming,
 }
 
@@ -60,7 +67,7 @@ impl std::str::FromStr for Init {
             "torch" => Ok(Init::Torch),
             "kaiming" => Ok(Init::Kaiming),
             other => Err(Error::Invalid(format!(
-                "--init must be reference or torch, got {other:?}"
+                "--init must be reference, torch or kaiming, got {other:?}"
             ))),
         }
     }
@@ -93,22 +100,26 @@ pub fn torch_default_init(seed: u64) -> HostWeights {
     HostWeights { layers }
 }
 
-/// He-normal hidden layers, zero-weight output layers (d_out = 18 or the size head's last).
+/// Whether `spec` is a head's output layer (3 channels per category).
+fn is_output_layer(spec: &crate::model::LayerSpec) -> bool {
+    spec.d_out == 3 * crate::model::layers::CATEGORIES
+}
+
+/// He-normal weights N(0, 2/fan_in), zero weights in the heads' output layers, biases from
+/// U(±1/√fan_in), layer by layer in [`LAYERS`] order (weights, then biases).
 pub fn kaiming_init(seed: u64) -> HostWeights {
     let mut rng = ChaCha20Rng::seed_from_u64(seed);
     let layers = LAYERS
         .iter()
         .map(|spec| {
-            let last = spec.d_out == 3 * crate::model::layers::CATEGORIES;
             let std = (2.0 / spec.d_in as f64).sqrt();
-            let weight = (0..spec.d_in * spec.d_out)
-                .map(|_| {
-                    let u1: f64 = 1.0 - rng.random::<f64>();
-                    let u2: f64 = rng.random::<f64>();
-                    let z = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-                    if last { 0.0 } else { (z * std) as f32 }
-                })
-                .collect();
+            let weight = if is_output_layer(spec) {
+                vec![0.0; spec.d_in * spec.d_out]
+            } else {
+                (0..spec.d_in * spec.d_out)
+                    .map(|_| (standard_normal(&mut rng) * std) as f32)
+                    .collect()
+            };
             let bound = 1.0 / (spec.d_in as f64).sqrt();
             let bias = (0..spec.d_out)
                 .map(|_| rng.random_range(-bound..bound) as f32)
@@ -117,6 +128,13 @@ pub fn kaiming_init(seed: u64) -> HostWeights {
         })
         .collect();
     HostWeights { layers }
+}
+
+/// One N(0, 1) draw by the Box–Muller transform (two uniforms per draw, no caching).
+fn standard_normal(rng: &mut ChaCha20Rng) -> f64 {
+    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
+    let u2: f64 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 #[cfg(test)]
@@ -142,11 +160,33 @@ mod tests {
     }
 
     #[test]
+    fn kaiming_init_has_he_hidden_layers_and_zero_output_layers() {
+        let a = Init::Kaiming.weights(3);
+        assert_eq!(a, Init::Kaiming.weights(3));
+        assert_ne!(a, Init::Kaiming.weights(4));
+        assert_eq!(a.num_params(), crate::model::PARAMETER_COUNT);
+        let outputs: Vec<_> = a.iter().filter(|(s, _)| is_output_layer(s)).collect();
+        assert_eq!(outputs.len(), 4, "deformation, sym, vote, reg_size");
+        for (spec, layer) in a.iter() {
+            let bound = 1.0 / (spec.d_in as f32).sqrt();
+            assert!(layer.bias.iter().all(|v| v.abs() <= bound), "{}", spec.key);
+            let n = layer.weight.len() as f64;
+            let std = (layer.weight.iter().map(|v| (*v as f64).powi(2)).sum::<f64>() / n).sqrt();
+            if is_output_layer(spec) {
+                assert_eq!(std, 0.0, "{}", spec.key);
+            } else if n > 10_000.0 {
+                let expected = (2.0 / spec.d_in as f64).sqrt();
+                assert!((std / expected - 1.0).abs() < 0.03, "{}: std {std}", spec.key);
+            }
+        }
+    }
+
+    #[test]
     fn init_names_round_trip() {
-        for init in [Init::Reference, Init::Torch] {
+        for init in [Init::Reference, Init::Torch, Init::Kaiming] {
             assert_eq!(init.name().parse::<Init>().unwrap(), init);
         }
-        assert!("kaiming".parse::<Init>().unwrap_err().to_string().contains("--init"));
+        assert!("xavier".parse::<Init>().unwrap_err().to_string().contains("--init"));
         assert_eq!(Init::default(), Init::Reference);
     }
 }

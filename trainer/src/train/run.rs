@@ -49,6 +49,8 @@ pub struct TrainOptions {
     pub batch: usize,
     /// Initial learning rate (`--lr`); default `1e-4 · batch / 8`.
     pub lr: Option<f64>,
+    /// Epochs between the ×0.75 learning-rate decays (`--lr-step-epochs`, 4 as the reference).
+    pub lr_step_epochs: u64,
     /// Points drawn per sample (`--points`, 1024).
     pub points: usize,
     /// Compute backend (`--backend`, cpu).
@@ -82,6 +84,7 @@ impl TrainOptions {
             epochs: 100,
             batch: 32,
             lr: None,
+            lr_step_epochs: 4,
             points: 1024,
             backend: Backend::Cpu,
             resume: false,
@@ -98,11 +101,12 @@ impl TrainOptions {
         if self.batch == 0
             || self.epochs == 0
             || self.checkpoint_every == 0
+            || self.lr_step_epochs == 0
             || self.workers == 0
             || self.micro_batch == 0
         {
             return Err(Error::Invalid(
-                "--batch, --epochs, --checkpoint-every, --workers and --micro-batch must be at least 1".into(),
+                "--batch, --epochs, --checkpoint-every, --lr-step-epochs, --workers and --micro-batch must be at least 1".into(),
             ));
         }
         if self.points < crate::model::architecture::MIN_POINTS {
@@ -156,7 +160,10 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
     std::fs::create_dir_all(opts.out.join("checkpoints")).map_err(Error::io(&opts.out))?;
     write_templates(&opts.out, &train_set)?;
     let device = opts.backend.training_device()?;
-    let schedule = StepLr::reference(opts.batch, opts.lr);
+    let schedule = StepLr {
+        step_epochs: opts.lr_step_epochs,
+        ..StepLr::reference(opts.batch, opts.lr)
+    };
     let identity = RunIdentity {
         batch: opts.batch,
         points: opts.points,
@@ -347,8 +354,13 @@ fn resume_from(
         return Err(Error::format(
             path,
             format!(
-                "was written with learning rate {}; this run starts at {}",
-                checkpoint.meta.scheduler.lr0, schedule.lr0
+                "was written with learning rate {} (×{} every {} epochs); this run has {} (×{} every {})",
+                checkpoint.meta.scheduler.lr0,
+                checkpoint.meta.scheduler.gamma,
+                checkpoint.meta.scheduler.step_epochs,
+                schedule.lr0,
+                schedule.gamma,
+                schedule.step_epochs
             ),
         ));
     }
