@@ -12,7 +12,7 @@ use sarnet_trainer::model::HostWeights;
 use sarnet_trainer::train::checkpoint::{latest_checkpoint, Checkpoint};
 use sarnet_trainer::train::curves::CURVES_SIZE;
 use sarnet_trainer::train::log::read_log;
-use sarnet_trainer::train::{dataset_losses, train, Dataset, TrainOptions};
+use sarnet_trainer::train::{dataset_losses, train, Dataset, Init, TrainOptions};
 
 fn options(data: &Path, out: &Path, epochs: u64, batch: usize, points: usize) -> TrainOptions {
     let mut o = TrainOptions::new(data, Some(data.to_path_buf()), out);
@@ -23,32 +23,51 @@ fn options(data: &Path, out: &Path, epochs: u64, batch: usize, points: usize) ->
     o
 }
 
-/// Overfits 64 samples (64 of 128 stored points each) on the CPU.
+/// Overfits 64 samples (32 of 128 stored points each) on the CPU: the total loss falls at
+/// least tenfold, and every loss falls.
 ///
-/// With the reference initialisation N(0, 0.02) the per-point heads (shape alignment,
-/// symmetric cloud, votes) sit on a plateau for thousands of steps: their output depends on
-/// the point coordinates through five small weight matrices. The PyTorch network of
-/// `scripts/bench_torch_reference.py` on the same 64 samples stays there too (sa ≈ 0.40,
-/// sc ≈ 0.33, oc ≈ 0.99 after 1,600 Adam steps). What a short run does drive down is the
-/// size loss, which dominates the initial total; so this test asserts that the total falls
-/// at least 2.5× and the size loss at least 10× within 30 epochs, and that no loss rises.
+/// The samples are points drawn around a template posed by the stored rotation, centre and
+/// size, so every target is a function of the input. With the reference initialisation
+/// N(0, 0.02) the per-point heads (shape alignment, symmetric cloud, votes) stay on a plateau
+/// for thousands of steps (sa ≈ 0.33, sc ≈ 0.33, oc ≈ 0.99 after 400 steps at lr 1e-3, the
+/// PyTorch network of `scripts/bench_torch_reference.py` alike): a head's output depends on
+/// a point's coordinates with a gain near 4e-4 at first. `Init::Kaiming` (He weights, zero
+/// weights in each head's output layer, so the initial losses are the reference's: checked)
+/// leaves it within a few hundred steps. lr 3e-4, ×0.75 once after 160 epochs: at 1e-3 the
+/// vote head stalls again; batch 16: at batch 4 the symmetric-cloud and vote heads stayed
+/// constant. Measured: total 5.31 → 0.48 (11.0×; sa 7.2×, sc 1.5×, oc 6.2×, os 80×) in
+/// 880 steps, 374 s wall and 324 s CPU with other work on the 2 cores.
 #[test]
 fn overfits_64_samples() {
+    const EPOCHS: u64 = 220;
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
     write_dataset(&data, 2, 32, 128, 11);
-    let mut opts = options(&data, &tmp.path().join("run"), 30, 16, 64);
+    let points = 32;
+    let mut opts = options(&data, &tmp.path().join("run"), EPOCHS, 16, points);
     opts.val = None;
-    opts.lr = Some(1e-3);
+    opts.init = Init::Kaiming;
+    opts.lr = Some(3e-4);
+    opts.lr_step_epochs = 160;
     opts.checkpoint_every = 1000;
 
     let set = Arc::new(Dataset::open(&data).unwrap());
     assert_eq!(set.len(), 64);
     let device = Device::flex();
     let initial = dataset_losses(
+        &Init::Kaiming.weights(0).to_model(&device),
+        &set,
+        points,
+        16,
+        0,
+        2,
+        &device,
+    )
+    .unwrap();
+    let reference = dataset_losses(
         &HostWeights::reference_init(0).to_model(&device),
         &set,
-        64,
+        points,
         16,
         0,
         2,
@@ -58,45 +77,54 @@ fn overfits_64_samples() {
 
     let start = std::time::Instant::now();
     let summary = train(&opts, |r| {
-        eprintln!(
-            "epoch {} {:?} ({:.1} samples/s)",
-            r.epoch, r.train, r.samples_per_second
-        )
+        if r.epoch % 10 == 9 {
+            eprintln!(
+                "epoch {} lr {:.1e} {:?} ({:.1} samples/s)",
+                r.epoch, r.lr, r.train, r.samples_per_second
+            )
+        }
     })
     .unwrap();
     let trained = sarnet_trainer::model::load_model(&summary.model)
         .unwrap()
         .to_model(&device);
-    let last = dataset_losses(&trained, &set, 64, 16, 0, 2, &device).unwrap();
+    let last = dataset_losses(&trained, &set, points, 16, 0, 2, &device).unwrap();
     eprintln!(
-        "initial {initial:?}\nfinal   {last:?}\ntotal fell {:.1}x, size {:.1}x in {:.0} s",
+        "initial   {initial:?}\nreference {reference:?}\nfinal     {last:?}\n\
+         total fell {:.1}x (sa {:.1}x, sc {:.1}x, oc {:.1}x, os {:.1}x) in {} steps, {:.0} s",
         initial.total / last.total,
+        initial.sa / last.sa,
+        initial.sc / last.sc,
+        initial.oc / last.oc,
         initial.os / last.os,
+        EPOCHS * 4,
         start.elapsed().as_secs_f64()
     );
+    // The initial losses are the reference initialisation's (outputs start at the biases).
     assert!(
-        last.total * 2.5 <= initial.total,
+        (initial.total / reference.total - 1.0).abs() < 0.05,
+        "initial total {} differs from the reference init's {}",
+        initial.total,
+        reference.total
+    );
+    assert!(
+        last.total * 10.0 <= initial.total,
         "total loss fell from {} to {} only",
         initial.total,
         last.total
-    );
-    assert!(
-        last.os * 10.0 <= initial.os,
-        "size loss fell from {} to {} only",
-        initial.os,
-        last.os
     );
     for (name, before, after) in [
         ("sa", initial.sa, last.sa),
         ("sc", initial.sc, last.sc),
         ("oc", initial.oc, last.oc),
+        ("os", initial.os, last.os),
     ] {
-        assert!(
-            after <= before * 1.01,
-            "{name} rose from {before} to {after}"
-        );
+        assert!(after < before, "{name} did not fall: {before} -> {after}");
     }
-    assert_eq!(read_log(&opts.out.join("log.jsonl")).unwrap().len(), 30);
+    assert_eq!(
+        read_log(&opts.out.join("log.jsonl")).unwrap().len() as u64,
+        EPOCHS
+    );
 }
 
 #[test]
@@ -123,7 +151,11 @@ fn resume_reproduces_the_uninterrupted_run_bit_for_bit() {
     resumed.resume = true;
     let summary = train(&resumed, |_| {}).unwrap();
     assert_eq!(summary.start_epoch, 2);
-    assert_eq!(png_size(&curves), CURVES_SIZE, "curves.png not redrawn on resume");
+    assert_eq!(
+        png_size(&curves),
+        CURVES_SIZE,
+        "curves.png not redrawn on resume"
+    );
     assert_eq!(png_size(&full.join("curves.png")), CURVES_SIZE);
 
     let losses = |run: &Path| -> Vec<(f64, f64, Option<f64>)> {

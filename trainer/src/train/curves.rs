@@ -104,8 +104,14 @@ fn sci(v: &f64) -> String {
 fn draw_losses(area: &Area, log: &[EpochRecord]) -> DrawResult {
     let s = |e: &dyn std::fmt::Display| e.to_string();
     let all = log.iter().flat_map(|r| {
-        let val = r.val.iter().flat_map(|v| (0..5).map(move |k| loss_value(v, k)));
-        (0..5).map(|k| loss_value(&r.train, k)).chain(val).collect::<Vec<_>>()
+        let val = r
+            .val
+            .iter()
+            .flat_map(|v| (0..5).map(move |k| loss_value(v, k)));
+        (0..5)
+            .map(|k| loss_value(&r.train, k))
+            .chain(val)
+            .collect::<Vec<_>>()
     });
     let mut chart = ChartBuilder::on(area)
         .caption("Losses", (FONT, 22))
@@ -185,7 +191,10 @@ fn draw_rates(area: &Area, log: &[EpochRecord]) -> DrawResult {
         .x_label_area_size(40)
         .y_label_area_size(56)
         .right_y_label_area_size(56)
-        .build_cartesian_2d(x_range(log), log_range(log.iter().map(|r| r.lr)).log_scale())
+        .build_cartesian_2d(
+            x_range(log),
+            log_range(log.iter().map(|r| r.lr)).log_scale(),
+        )
         .map_err(|e| s(&e))?
         .set_secondary_coord(x_range(log), 0.0..(sps_max * 1.15).max(1e-6));
     chart
@@ -213,16 +222,25 @@ fn draw_rates(area: &Area, log: &[EpochRecord]) -> DrawResult {
         .draw_series(LineSeries::new(lr.clone(), lr_color.stroke_width(2)))
         .map_err(|e| s(&e))?
         .label("learning rate")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], lr_color.stroke_width(2)));
+        .legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 18, y)], lr_color.stroke_width(2))
+        });
     chart
         .draw_series(lr.iter().map(|&p| Circle::new(p, 2, lr_color.filled())))
         .map_err(|e| s(&e))?;
     let sps = points(log, |r| Some(r.samples_per_second));
     chart
-        .draw_secondary_series(DashedLineSeries::new(sps.clone(), 6, 4, sps_color.stroke_width(2)))
+        .draw_secondary_series(DashedLineSeries::new(
+            sps.clone(),
+            6,
+            4,
+            sps_color.stroke_width(2),
+        ))
         .map_err(|e| s(&e))?
         .label("samples/s (right axis)")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 7, y)], sps_color.stroke_width(2)));
+        .legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 7, y)], sps_color.stroke_width(2))
+        });
     chart
         .draw_secondary_series(sps.iter().map(|&p| Circle::new(p, 2, sps_color.filled())))
         .map_err(|e| s(&e))?;
@@ -263,9 +281,8 @@ mod tests {
             let path = dir.path().join(format!("c{n}{val}.png"));
             let log: Vec<_> = (0..n).map(|e| record(e, val)).collect();
             write_curves(&path, &log).unwrap();
-            let decoder = png::Decoder::new(std::io::BufReader::new(
-                std::fs::File::open(&path).unwrap(),
-            ));
+            let decoder =
+                png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
             let reader = decoder.read_info().unwrap();
             assert_eq!((reader.info().width, reader.info().height), CURVES_SIZE);
         }

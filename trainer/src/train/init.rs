@@ -149,14 +149,27 @@ mod tests {
         assert_eq!(a.num_params(), crate::model::PARAMETER_COUNT);
         for (spec, layer) in a.iter() {
             let bound = 1.0 / (spec.d_in as f32).sqrt();
-            assert!(layer.weight.iter().chain(&layer.bias).all(|v| v.abs() <= bound));
+            assert!(layer
+                .weight
+                .iter()
+                .chain(&layer.bias)
+                .all(|v| v.abs() <= bound));
         }
         // The big deformation.0 layer: U(±b) has std b/√3.
         let (spec, layer) = a.iter().max_by_key(|(s, _)| s.d_in * s.d_out).unwrap();
         let n = layer.weight.len() as f64;
-        let std = (layer.weight.iter().map(|v| (*v as f64).powi(2)).sum::<f64>() / n).sqrt();
+        let std = (layer
+            .weight
+            .iter()
+            .map(|v| (*v as f64).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt();
         let expected = 1.0 / (3.0 * spec.d_in as f64).sqrt();
-        assert!((std / expected - 1.0).abs() < 0.01, "std {std}, expected {expected}");
+        assert!(
+            (std / expected - 1.0).abs() < 0.01,
+            "std {std}, expected {expected}"
+        );
     }
 
     #[test]
@@ -171,12 +184,22 @@ mod tests {
             let bound = 1.0 / (spec.d_in as f32).sqrt();
             assert!(layer.bias.iter().all(|v| v.abs() <= bound), "{}", spec.key);
             let n = layer.weight.len() as f64;
-            let std = (layer.weight.iter().map(|v| (*v as f64).powi(2)).sum::<f64>() / n).sqrt();
+            let std = (layer
+                .weight
+                .iter()
+                .map(|v| (*v as f64).powi(2))
+                .sum::<f64>()
+                / n)
+                .sqrt();
             if is_output_layer(spec) {
                 assert_eq!(std, 0.0, "{}", spec.key);
             } else if n > 10_000.0 {
                 let expected = (2.0 / spec.d_in as f64).sqrt();
-                assert!((std / expected - 1.0).abs() < 0.03, "{}: std {std}", spec.key);
+                assert!(
+                    (std / expected - 1.0).abs() < 0.03,
+                    "{}: std {std}",
+                    spec.key
+                );
             }
         }
     }
@@ -186,7 +209,11 @@ mod tests {
         for init in [Init::Reference, Init::Torch, Init::Kaiming] {
             assert_eq!(init.name().parse::<Init>().unwrap(), init);
         }
-        assert!("xavier".parse::<Init>().unwrap_err().to_string().contains("--init"));
+        assert!("xavier"
+            .parse::<Init>()
+            .unwrap_err()
+            .to_string()
+            .contains("--init"));
         assert_eq!(Init::default(), Init::Reference);
     }
 }
