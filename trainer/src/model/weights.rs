@@ -137,7 +137,7 @@ pub fn transpose(values: &[f32], rows: usize, cols: usize) -> Vec<f32> {
 
 /// One N(0, 1) draw by the Box–Muller transform (two uniforms per draw, no caching, so the
 /// stream position depends only on the number of draws).
-fn standard_normal(rng: &mut ChaCha20Rng) -> f64 {
+pub(crate) fn standard_normal(rng: &mut ChaCha20Rng) -> f64 {
     let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
     let u2: f64 = rng.random::<f64>();
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()

@@ -194,6 +194,12 @@ impl Dataset {
 
     /// Reads global sample `index`, checking its values.
     pub fn sample(&self, index: usize) -> Result<Sample> {
+        let (shard, in_shard) = self.shard_of(index)?;
+        shard.sample(in_shard)
+    }
+
+    /// The shard holding global sample `index` and the index inside it.
+    fn shard_of(&self, index: usize) -> Result<(&Shard, usize)> {
         if index >= self.len() {
             return Err(Error::Invalid(format!(
                 "{}: sample {index} does not exist ({} samples)",
@@ -202,23 +208,15 @@ impl Dataset {
             )));
         }
         let shard_index = self.starts.partition_point(|&s| s <= index) - 1;
-        let shard = &self.shards[shard_index];
-        shard.sample(index - self.starts[shard_index])
+        Ok((&self.shards[shard_index], index - self.starts[shard_index]))
     }
 
     /// Reads the evaluation ground truth of global sample `index`. Fails with a message
     /// naming the shard when it lacks the tensors (a dataset not made by `sarnet dataset
     /// build`) or holds non-finite values.
     pub fn ground_truth(&self, index: usize) -> Result<GroundTruth> {
-        if index >= self.len() {
-            return Err(Error::Invalid(format!(
-                "{}: sample {index} does not exist ({} samples)",
-                self.dir.display(),
-                self.len()
-            )));
-        }
-        let shard_index = self.starts.partition_point(|&s| s <= index) - 1;
-        self.shards[shard_index].ground_truth(index - self.starts[shard_index])
+        let (shard, in_shard) = self.shard_of(index)?;
+        shard.ground_truth(in_shard)
     }
 }
 

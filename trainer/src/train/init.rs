@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::model::architecture::LAYERS;
 use crate::model::error::Error;
-use crate::model::weights::{HostLayer, HostWeights};
+use crate::model::weights::{standard_normal, HostLayer, HostWeights};
 
 /// Which initialisation a fresh run starts from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -130,12 +130,6 @@ pub fn kaiming_init(seed: u64) -> HostWeights {
     HostWeights { layers }
 }
 
-/// One N(0, 1) draw by the Box–Muller transform (two uniforms per draw, no caching).
-fn standard_normal(rng: &mut ChaCha20Rng) -> f64 {
-    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
-    let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
 
 #[cfg(test)]
 mod tests {
