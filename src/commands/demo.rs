@@ -54,7 +54,8 @@ pub struct DemoArgs {
     #[arg(long, default_value_t = 1e-3)]
     lr: f64,
     /// Weight initialisation: torch (PyTorch's default, which leaves the per-point heads'
-    /// plateau within the demo's budget) or reference (SAR-Net's N(0, 0.02)).
+    /// plateau within the demo's budget), kaiming (He weights, zero head outputs) or
+    /// reference (SAR-Net's N(0, 0.02)); see the README's Training section.
     #[arg(long, default_value = "torch")]
     init: String,
     /// Backend: cpu, wgpu or cuda (GPU ones need the cargo features `wgpu` / `cuda`).
