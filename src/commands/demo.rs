@@ -82,6 +82,12 @@ struct Timings {
     eval_trained: f64,
 }
 
+/// Images per shard file of the demo's sets (four files each), which also locates the kept
+/// validation images.
+fn images_per_file(images: u64) -> u64 {
+    images.div_ceil(4).clamp(1, 800)
+}
+
 fn build_set(a: &DemoArgs, split: Split, images: u64, dir: &Path, keep_images: bool) -> anyhow::Result<usize> {
     let seed = match split {
         Split::Val => a.seed + 1,
@@ -89,7 +95,7 @@ fn build_set(a: &DemoArgs, split: Split, images: u64, dir: &Path, keep_images: b
     };
     let mut opts = BuildOptions::new(SourceSpec::Procedural, split, dir.to_path_buf(), images, seed);
     opts.keep_images = keep_images;
-    opts.images_per_file = Some(images.div_ceil(4).clamp(1, 800));
+    opts.images_per_file = Some(images_per_file(images));
     opts.progress = !a.quiet;
     opts.command_line = vec!["sarnet".into(), "demo".into()];
     let summary = dataset::build(&opts).with_context(|| format!("building {}", dir.display()))?;
@@ -211,7 +217,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
 fn draw_overlays(a: &DemoArgs, val_dir: &Path, instances: &[InstanceResult]) -> anyhow::Result<Vec<String>> {
     let k = Intrinsics::parse("camera").map_err(anyhow::Error::msg)?;
     let camera = PinholeCamera { fx: k.fx, fy: k.fy, cx: k.cx, cy: k.cy };
-    let per_file = a.val_images.div_ceil(4).clamp(1, 800);
+    let per_file = images_per_file(a.val_images);
     let dir = a.out.join("overlays");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let mut files = Vec::new();

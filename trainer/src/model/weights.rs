@@ -42,10 +42,7 @@ impl HostWeights {
                 let weight = (0..spec.d_in * spec.d_out)
                     .map(|_| (standard_normal(&mut rng) * INIT_STD) as f32)
                     .collect();
-                let bound = 1.0 / (spec.d_in as f64).sqrt();
-                let bias = (0..spec.d_out)
-                    .map(|_| rng.random_range(-bound..bound) as f32)
-                    .collect();
+                let bias = uniform_fan_in(spec, spec.d_out, &mut rng);
                 HostLayer { weight, bias }
             })
             .collect();
@@ -133,6 +130,13 @@ pub fn transpose(values: &[f32], rows: usize, cols: usize) -> Vec<f32> {
         }
     }
     out
+}
+
+/// `n` draws from PyTorch's default U(±1/√fan_in) of layer `spec` (its bias init, and the
+/// weight init of `--init torch`).
+pub(crate) fn uniform_fan_in(spec: &LayerSpec, n: usize, rng: &mut ChaCha20Rng) -> Vec<f32> {
+    let bound = 1.0 / (spec.d_in as f64).sqrt();
+    (0..n).map(|_| rng.random_range(-bound..bound) as f32).collect()
 }
 
 /// One N(0, 1) draw by the Box–Muller transform (two uniforms per draw, no caching, so the

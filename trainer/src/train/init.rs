@@ -16,13 +16,13 @@
 //! All draw from a ChaCha20 stream seeded by the run's seed, so a seed gives the same weights
 //! on every machine and backend.
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha20Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::model::architecture::LAYERS;
 use crate::model::error::Error;
-use crate::model::weights::{standard_normal, HostLayer, HostWeights};
+use crate::model::weights::{standard_normal, uniform_fan_in, HostLayer, HostWeights};
 
 /// Which initialisation a fresh run starts from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -86,14 +86,8 @@ pub fn torch_default_init(seed: u64) -> HostWeights {
     let layers = LAYERS
         .iter()
         .map(|spec| {
-            let bound = 1.0 / (spec.d_in as f64).sqrt();
-            let mut draw = |n: usize| -> Vec<f32> {
-                (0..n)
-                    .map(|_| rng.random_range(-bound..bound) as f32)
-                    .collect()
-            };
-            let weight = draw(spec.d_in * spec.d_out);
-            let bias = draw(spec.d_out);
+            let weight = uniform_fan_in(spec, spec.d_in * spec.d_out, &mut rng);
+            let bias = uniform_fan_in(spec, spec.d_out, &mut rng);
             HostLayer { weight, bias }
         })
         .collect();
@@ -120,10 +114,7 @@ pub fn kaiming_init(seed: u64) -> HostWeights {
                     .map(|_| (standard_normal(&mut rng) * std) as f32)
                     .collect()
             };
-            let bound = 1.0 / (spec.d_in as f64).sqrt();
-            let bias = (0..spec.d_out)
-                .map(|_| rng.random_range(-bound..bound) as f32)
-                .collect();
+            let bias = uniform_fan_in(spec, spec.d_out, &mut rng);
             HostLayer { weight, bias }
         })
         .collect();
