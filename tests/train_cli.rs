@@ -64,3 +64,21 @@ fn import_of_a_bad_checkpoint_names_the_file() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("bad.pth") && !err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn device_lists_the_cpu_backend_cannot_serve_are_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let fail = |args: &[&str]| -> String {
+        let out = Command::new(env!("CARGO_BIN_EXE_sarnet")).args(args).current_dir(dir.path()).output().unwrap();
+        assert!(!out.status.success(), "sarnet {args:?} succeeded");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    // The data folder does not exist: the device check comes first and nothing is written.
+    let err = fail(&["train", "--data", "missing", "--out", "run", "--devices", "0,1"]);
+    assert!(err.contains("--devices 0,1") && err.contains("cpu backend is one device"), "{err}");
+    let err = fail(&["train", "--data", "missing", "--out", "run", "--devices", "1,1"]);
+    assert!(err.contains("device 1 is listed twice"), "{err}");
+    assert!(!dir.path().join("run").exists());
+    let err = fail(&["bench", "train", "--devices", "2"]);
+    assert!(err.contains("--devices 2") && err.contains("one device"), "{err}");
+}

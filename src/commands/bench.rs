@@ -26,6 +26,15 @@ pub struct TrainBenchArgs {
     /// Backend: cpu, wgpu or cuda.
     #[arg(long, default_value = "cpu")]
     backend: String,
+    /// Devices to train on, data parallel: `all` or indices such as 0,1 (as
+    /// `sarnet train --devices`); the default is the backend's default device.
+    /// Inference and --vs-torch's PyTorch run use one device.
+    #[arg(long)]
+    devices: Option<String>,
+    /// Samples per forward/backward pass [default: 8 on cpu; the batch shared by
+    /// the devices on wgpu/cuda].
+    #[arg(long)]
+    micro_batch: Option<usize>,
     /// Samples per training step.
     #[arg(long, default_value_t = 32)]
     batch: usize,
@@ -139,6 +148,8 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Train(a) => {
             let opts = sarnet_trainer::train::BenchOptions {
                 backend: a.backend.parse()?,
+                devices: a.devices.as_deref().map(str::parse).transpose()?.unwrap_or_default(),
+                micro_batch: a.micro_batch,
                 batch: a.batch,
                 points: a.points,
                 steps: a.steps,

@@ -14,7 +14,8 @@ fn bench_reports_positive_rates_for_a_small_run() {
         warmup: 1,
         steps: 1,
         infer_runs: 1,
-        micro_batch: 1,
+        micro_batch: Some(1),
+        ..BenchOptions::default()
     })
     .unwrap();
     assert!(report.train_samples_per_second.is_finite() && report.train_samples_per_second > 0.0);
@@ -35,7 +36,8 @@ fn torch_comparison_puts_ratios_above_one_where_ours_is_faster() {
         warmup: 0,
         steps: 1,
         infer_runs: 1,
-        micro_batch: 1,
+        micro_batch: Some(1),
+        ..BenchOptions::default()
     })
     .unwrap();
     let torch = serde_json::json!({
@@ -68,11 +70,11 @@ fn bench_train_cpu_full_size() {
     let micro = std::env::var("SARNET_BENCH_MICRO")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(8);
+        .unwrap_or(sarnet_trainer::train::step::DEFAULT_MICRO_BATCH);
     let report = bench_train(&BenchOptions {
         backend: backend.parse().unwrap(),
         steps,
-        micro_batch: micro,
+        micro_batch: Some(micro),
         ..BenchOptions::default()
     })
     .unwrap();

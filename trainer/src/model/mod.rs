@@ -19,7 +19,7 @@ pub mod storage;
 pub mod weights;
 
 pub use architecture::{LayerSpec, LAYERS, PARAMETER_COUNT};
-pub use backend::Backend;
+pub use backend::{Backend, DeviceSelection};
 pub use error::{Error, Result};
 pub use file::{load_model, save_model};
 pub use inference::{forward_file, predict, ForwardSummary, HostInput, HostOutput};

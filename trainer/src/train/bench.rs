@@ -10,9 +10,9 @@ use rand_chacha::ChaCha8Rng;
 
 use super::adam::{Adam, AdamConfig};
 use super::loader::HostBatch;
-use super::step::{train_step, DEFAULT_MICRO_BATCH};
+use super::step::{default_micro_batch, train_step};
 use crate::model::architecture::TEMPLATE_POINTS;
-use crate::model::backend::Backend;
+use crate::model::backend::{Backend, DeviceSelection};
 use crate::model::error::{Error, Result};
 use crate::model::inference::{HostInput, HostOutput};
 use crate::model::layers::CATEGORIES;
@@ -25,6 +25,8 @@ use crate::model::weights::HostWeights;
 pub struct BenchOptions {
     /// Backend to measure.
     pub backend: Backend,
+    /// Devices of the backend; training steps are data parallel over them.
+    pub devices: DeviceSelection,
     /// Training batch (32).
     pub batch: usize,
     /// Points per sample (1024).
@@ -35,20 +37,21 @@ pub struct BenchOptions {
     pub steps: usize,
     /// Timed single-instance inference runs (10).
     pub infer_runs: usize,
-    /// Samples per forward/backward pass (see [`train_step`]).
-    pub micro_batch: usize,
+    /// Samples per forward/backward pass (see [`train_step`]); `None` as in `sarnet train`.
+    pub micro_batch: Option<usize>,
 }
 
 impl Default for BenchOptions {
     fn default() -> Self {
         BenchOptions {
             backend: Backend::Cpu,
+            devices: DeviceSelection::Default,
             batch: 32,
             points: 1024,
             warmup: 1,
             steps: 3,
             infer_runs: 10,
-            micro_batch: DEFAULT_MICRO_BATCH,
+            micro_batch: None,
         }
     }
 }
@@ -62,6 +65,8 @@ pub struct BenchReport {
     pub backend: Backend,
     /// CPU threads available to the process.
     pub threads: usize,
+    /// Devices trained on (data parallel).
+    pub devices: usize,
     /// Training batch.
     pub batch: usize,
     /// Points per sample.
@@ -102,22 +107,26 @@ pub fn bench_train(opts: &BenchOptions) -> Result<BenchReport> {
             "bench needs batch, steps and runs ≥ 1 and points ≥ 32".into(),
         ));
     }
-    let device = opts.backend.training_device()?;
+    let devices = opts.backend.training_devices(&opts.devices)?;
+    let device = devices[0].clone();
+    let micro_batch = opts
+        .micro_batch
+        .unwrap_or_else(|| default_micro_batch(opts.backend.is_gpu(), opts.batch, devices.len()));
     let mut model = HostWeights::reference_init(0).to_model(&device);
     let mut adam = Adam::new(AdamConfig::default(), &device);
     let batch = synthetic_batch(opts.batch, opts.points, 1);
     let mut step = |model: crate::model::network::SarNet| {
-        train_step(model, &mut adam, &batch, opts.micro_batch, 4e-4, &device).0
+        train_step(model, &mut adam, &batch, micro_batch, 4e-4, &devices).0
     };
     for _ in 0..opts.warmup {
         model = step(model);
     }
-    sync(&device)?;
+    sync_all(&devices)?;
     let start = Instant::now();
     for _ in 0..opts.steps {
         model = step(model);
     }
-    sync(&device)?;
+    sync_all(&devices)?;
     let train_sps = (opts.steps * opts.batch) as f64 / start.elapsed().as_secs_f64();
 
     let plain = model.valid();
@@ -146,10 +155,11 @@ pub fn bench_train(opts: &BenchOptions) -> Result<BenchReport> {
         implementation: "burn".to_string(),
         backend: opts.backend,
         threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        devices: devices.len(),
         batch: opts.batch,
         points: opts.points,
         train_steps: opts.steps,
-        micro_batch: opts.micro_batch.min(opts.batch),
+        micro_batch: micro_batch.min(opts.batch),
         train_samples_per_second: train_sps,
         infer_ms_per_instance: infer_ms,
     })
@@ -202,8 +212,11 @@ pub fn torch_comparison(ours: &BenchReport, torch: serde_json::Value) -> Result<
     })
 }
 
-fn sync(device: &burn::tensor::Device) -> Result<()> {
-    device
-        .sync()
-        .map_err(|e| Error::Invalid(format!("device error: {e:?}")))
+fn sync_all(devices: &[burn::tensor::Device]) -> Result<()> {
+    for device in devices {
+        device
+            .sync()
+            .map_err(|e| Error::Invalid(format!("device error on {device:?}: {e:?}")))?;
+    }
+    Ok(())
 }

@@ -26,8 +26,8 @@ use crate::eval::summary::error_stats;
 use crate::eval::{evaluate_set, EvalSetOptions};
 use super::sampling::epoch_order;
 use super::schedule::StepLr;
-use super::step::{train_step, DEFAULT_MICRO_BATCH};
-use crate::model::backend::Backend;
+use super::step::{default_micro_batch, train_step};
+use crate::model::backend::{Backend, DeviceSelection};
 use crate::model::error::{Error, Result};
 use crate::model::file::save_model;
 use crate::model::loss::losses;
@@ -55,6 +55,8 @@ pub struct TrainOptions {
     pub points: usize,
     /// Compute backend (`--backend`, cpu).
     pub backend: Backend,
+    /// Devices of the backend to train on, data parallel (`--devices`, the default device).
+    pub devices: DeviceSelection,
     /// Continue from the last checkpoint in `out` (`--resume`).
     pub resume: bool,
     /// Seed of initialisation, shuffles and point subsets (`--seed`, 0).
@@ -70,8 +72,10 @@ pub struct TrainOptions {
     /// Batch-assembly threads (`--workers`, 2).
     pub workers: usize,
     /// Samples per forward/backward pass; a batch's gradients are accumulated over its
-    /// micro-batches (`--micro-batch`, 8). Changes only float rounding, and speed.
-    pub micro_batch: usize,
+    /// micro-batches, which are spread over the devices (`--micro-batch`; `None`: 8 on the
+    /// CPU, the batch shared by the devices on a GPU backend). Changes only float rounding,
+    /// and speed.
+    pub micro_batch: Option<usize>,
 }
 
 impl TrainOptions {
@@ -87,13 +91,14 @@ impl TrainOptions {
             lr_step_epochs: 4,
             points: 1024,
             backend: Backend::Cpu,
+            devices: DeviceSelection::Default,
             resume: false,
             seed: 0,
             init: Init::Reference,
             resample: false,
             checkpoint_every: 2,
             workers: 2,
-            micro_batch: DEFAULT_MICRO_BATCH,
+            micro_batch: None,
         }
     }
 
@@ -103,7 +108,7 @@ impl TrainOptions {
             || self.checkpoint_every == 0
             || self.lr_step_epochs == 0
             || self.workers == 0
-            || self.micro_batch == 0
+            || self.micro_batch == Some(0)
         {
             return Err(Error::Invalid(
                 "--batch, --epochs, --checkpoint-every, --lr-step-epochs, --workers and --micro-batch must be at least 1".into(),
@@ -145,6 +150,11 @@ pub struct TrainSummary {
 /// refuses to start over a run folder that already has checkpoints unless `resume` is set.
 pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Result<TrainSummary> {
     opts.validate()?;
+    let devices = opts.backend.training_devices(&opts.devices)?;
+    let device = devices[0].clone();
+    let micro_batch = opts
+        .micro_batch
+        .unwrap_or_else(|| default_micro_batch(opts.backend.is_gpu(), opts.batch, devices.len()));
     let train_set = Arc::new(Dataset::open(&opts.data)?);
     check_points(&train_set, opts.points)?;
     let val_set = match &opts.val {
@@ -159,7 +169,6 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
     let val_has_truth = val_set.as_ref().is_some_and(|set| set.ground_truth(0).is_ok());
     std::fs::create_dir_all(opts.out.join("checkpoints")).map_err(Error::io(&opts.out))?;
     write_templates(&opts.out, &train_set)?;
-    let device = opts.backend.training_device()?;
     let schedule = StepLr {
         step_epochs: opts.lr_step_epochs,
         ..StepLr::reference(opts.batch, opts.lr)
@@ -169,7 +178,7 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
         points: opts.points,
         seed: opts.seed,
         resample: opts.resample,
-        micro_batch: opts.micro_batch.min(opts.batch),
+        micro_batch: micro_batch.min(opts.batch),
         train_samples: train_set.len(),
         init: opts.init,
     };
@@ -213,7 +222,7 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
         ) {
             let batch = batch?;
             let (next, values) =
-                train_step(model, &mut adam, &batch, opts.micro_batch, lr, &device);
+                train_step(model, &mut adam, &batch, micro_batch, lr, &devices);
             model = next;
             if values.iter().any(|v| !v.is_finite()) {
                 let (shard, sample) = train_set.locate(batch.indices[0]);

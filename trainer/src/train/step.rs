@@ -1,12 +1,21 @@
 //! One optimisation step: forward (teacher forcing), losses, backward and Adam, with the
-//! batch optionally split into micro-batches whose gradients are accumulated.
+//! batch split into micro-batches whose gradients are accumulated, optionally spread over
+//! several devices (data parallel).
 //!
 //! Every loss of spec §3.5 is a mean over equally sized samples, so the batch loss is
 //! `Σ_c (b_c / B) · loss_c` over micro-batches `c` of `b_c` samples, and so is its gradient:
 //! the step is the full-batch step up to float rounding. Smaller micro-batches keep the
 //! activations small (cache-friendly, and below the allocator's fresh-pages threshold on
 //! the CPU), which makes the CPU backend faster.
+//!
+//! With several devices, micro-batch `c` runs on device `c mod D`, one thread per device, on
+//! a copy of the weights forked there (burn's `Module::fork`, as burn-train's multi-device
+//! step does). Each device's gradients are moved to the first (main) device, summed there in
+//! micro-batch order, and Adam updates the weights on the main device. The sum's order does
+//! not depend on the number of devices, so devices that compute alike give the one-device
+//! step bit for bit.
 
+use burn::module::Module;
 use burn::tensor::Device;
 
 use super::adam::{Adam, LayerGrads};
@@ -17,50 +26,148 @@ use crate::model::network::{CoarseShape, SarNet};
 /// Default samples per micro-batch on the CPU backend.
 pub const DEFAULT_MICRO_BATCH: usize = 8;
 
-/// Runs one training step on `batch` in micro-batches of at most `micro` samples and returns
+/// The default micro-batch: [`DEFAULT_MICRO_BATCH`] on the CPU, and on a GPU backend the
+/// batch shared evenly by the devices (one micro-batch per device and step).
+pub fn default_micro_batch(gpu: bool, batch: usize, devices: usize) -> usize {
+    if gpu {
+        batch.div_ceil(devices.max(1)).max(1)
+    } else {
+        DEFAULT_MICRO_BATCH
+    }
+}
+
+/// One micro-batch's contribution: its gradients on the main device (already scaled by its
+/// share of the batch) and its five losses times that share.
+struct Part {
+    grads: Vec<LayerGrads>,
+    values: [f32; 5],
+}
+
+/// Runs one training step on `batch` in micro-batches of at most `micro` samples, spread
+/// over `devices` (the first is the main device, where `model` and `adam` live), and returns
 /// the updated model and the batch's five losses `[total, sa, sc, oc, os]` (before the step).
+///
+/// # Panics
+/// If `devices` is empty, or a worker thread panics (a backend failure).
 pub fn train_step(
     model: SarNet,
     adam: &mut Adam,
     batch: &HostBatch,
     micro: usize,
     lr: f64,
-    device: &Device,
+    devices: &[Device],
 ) -> (SarNet, [f32; 5]) {
+    let main = devices.first().expect("at least one device");
     let b = batch.len();
     let micro = micro.clamp(1, b.max(1));
-    let mut grads: Option<Vec<LayerGrads>> = None;
+    let chunks: Vec<(usize, usize)> = (0..b)
+        .step_by(micro)
+        .map(|start| (start, (start + micro).min(b)))
+        .collect();
+
+    let parts: Vec<Part> = if devices.len() == 1 || chunks.len() == 1 {
+        chunks
+            .iter()
+            .map(|&c| micro_batch(&model, batch, c, main, main))
+            .collect()
+    } else {
+        let main_inner = main.clone().inner();
+        let mut slots: Vec<Option<Part>> = (0..chunks.len()).map(|_| None).collect();
+        std::thread::scope(|scope| {
+            let workers: Vec<_> = devices
+                .iter()
+                .enumerate()
+                .map(|(d, device)| {
+                    let replica = if d == 0 {
+                        model.clone()
+                    } else {
+                        model.clone().fork(device)
+                    };
+                    let mine: Vec<(usize, (usize, usize))> = chunks
+                        .iter()
+                        .copied()
+                        .enumerate()
+                        .filter(|(c, _)| c % devices.len() == d)
+                        .collect();
+                    let main_inner = &main_inner;
+                    scope.spawn(move || {
+                        mine.into_iter()
+                            .map(|(c, range)| {
+                                (c, micro_batch(&replica, batch, range, device, main_inner))
+                            })
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            for worker in workers {
+                for (c, part) in worker.join().expect("a training device thread failed") {
+                    slots[c] = Some(part);
+                }
+            }
+        });
+        slots
+            .into_iter()
+            .map(|p| p.expect("every micro-batch ran"))
+            .collect()
+    };
+
     let mut values = [0.0f32; 5];
-    let mut start = 0;
-    while start < b {
-        let end = (start + micro).min(b);
-        let part;
-        let chunk = if start == 0 && end == b {
-            batch
-        } else {
-            part = batch.slice(start, end);
-            &part
-        };
-        let input = chunk.input(device);
-        let targets = chunk.targets(device);
-        let out = model.forward(&input, CoarseShape::GroundTruth(targets.sc.clone()));
-        let loss = losses(&out, &targets);
-        let share = (end - start) as f32 / b as f32;
-        for (v, l) in values.iter_mut().zip(loss.values()) {
-            *v += l * share;
+    let mut grads: Option<Vec<LayerGrads>> = None;
+    for part in parts {
+        for (v, l) in values.iter_mut().zip(part.values) {
+            *v += l;
         }
-        let backward = if end - start == b {
-            loss.total.backward()
-        } else {
-            loss.total.mul_scalar(share).backward()
-        };
-        let chunk_grads = LayerGrads::from_backward(&model, &backward);
         match grads.as_mut() {
-            None => grads = Some(chunk_grads),
-            Some(all) => LayerGrads::accumulate(all, chunk_grads),
+            None => grads = Some(part.grads),
+            Some(all) => LayerGrads::accumulate(all, part.grads),
         }
-        start = end;
     }
     let grads = grads.expect("a batch has at least one sample");
     (adam.step_with(model, &grads, lr), values)
+}
+
+/// Forward and backward of samples `start..end` of `batch` on `device` with `model` (whose
+/// weights live there), returning gradients moved to `main` (the main device, without
+/// autodiff) and the share-weighted losses.
+fn micro_batch(
+    model: &SarNet,
+    batch: &HostBatch,
+    (start, end): (usize, usize),
+    device: &Device,
+    main: &Device,
+) -> Part {
+    let b = batch.len();
+    let part;
+    let chunk = if start == 0 && end == b {
+        batch
+    } else {
+        part = batch.slice(start, end);
+        &part
+    };
+    let input = chunk.input(device);
+    let targets = chunk.targets(device);
+    let out = model.forward(&input, CoarseShape::GroundTruth(targets.sc.clone()));
+    let loss = losses(&out, &targets);
+    let share = (end - start) as f32 / b as f32;
+    let values = loss.values().map(|l| l * share);
+    let backward = if end - start == b {
+        loss.total.backward()
+    } else {
+        loss.total.mul_scalar(share).backward()
+    };
+    let grads = LayerGrads::from_backward(model, &backward);
+    let same_device = device == main;
+    let grads = if same_device {
+        grads
+    } else {
+        let main = main.clone().inner();
+        grads
+            .into_iter()
+            .map(|g| LayerGrads {
+                weight: g.weight.to_device(&main),
+                bias: g.bias.to_device(&main),
+            })
+            .collect()
+    };
+    Part { grads, values }
 }
