@@ -18,6 +18,11 @@ Run on the machine being compared, e.g. the 2-core CI machine:
     ~/.cache/sarnet-torch-venv/bin/python scripts/bench_torch_reference.py
     ~/.cache/sarnet-torch-venv/bin/python scripts/bench_torch_reference.py --device cuda
 
+`--split-heads` computes each head's first layer as sarnet does: the weight columns that see
+the per-sample global features are applied once per sample and broadcast, instead of to a
+copy of those features at every point (same outputs, about 3.7 times fewer operations), to
+compare the frameworks on the same arithmetic.
+
 `--check-fixture DIR` instead loads DIR/checkpoint.pth into this network and prints the
 largest differences from DIR/outputs.safetensors (a check that this file matches the
 reference network the fixture came from).
@@ -62,6 +67,16 @@ def conv_mlp(sizes, last_linear=True):
     return nn.Sequential(*layers)
 
 
+def split_first_layer(mlp, point, glob):
+    """`mlp(cat([point, glob.expand(...)], 1))` with the first Conv1d split: relu(W_p·x + (W_g·g + b))."""
+    first = mlp[0]
+    k = point.shape[1]
+    w = first.weight[:, :, 0]  # [out, in]
+    per_sample = F.linear(glob[:, :, 0], w[:, k:], first.bias)  # [B, out]
+    x = F.relu(F.conv1d(point, w[:, :k, None]) + per_sample[:, :, None])
+    return mlp[2:](x)  # mlp[1] is the first ReLU
+
+
 def fc_mlp(sizes):
     layers = []
     for i in range(len(sizes) - 1):
@@ -91,21 +106,27 @@ class EncoderDecoder(nn.Module):
         self.vote = conv_mlp([3 + 1024 + 896, 512, 256, 128, 64, 18])
         self.reg_size = fc_mlp([896, 512, 256, 64, 18])
 
+    split_heads = False
+
+    def head(self, mlp, point, glob):
+        if self.split_heads:
+            return split_first_layer(mlp, point, glob)
+        return mlp(torch.cat([point, glob.expand(-1, -1, point.shape[2])], 1))
+
     def forward(self, points, template, cat, gt_sym=None):
         """points [B, 3, N], template [B, 3, 36], cat [B]; gt_sym [B, 3, N] = teacher forcing."""
-        n, nk = points.shape[2], template.shape[2]
+        n = points.shape[2]
         f_p = self.posefeat(points)
         local = self.category_local(template)
         t_global = torch.mean(self.category_global(local), 2)
         glob = torch.cat([t_global, f_p], 1).unsqueeze(2)
-        deform_in = torch.cat([template, local, glob.expand(-1, -1, nk)], 1)
-        pred_sa = template + select(self.deformation(deform_in), cat)
-        pred_sc = select(self.sym(torch.cat([points, glob.expand(-1, -1, n)], 1)), cat)
+        pred_sa = template + select(self.head(self.deformation, torch.cat([template, local], 1), glob), cat)
+        pred_sc = select(self.head(self.sym, points, glob), cat)
         coarse_raw = torch.cat([points, pred_sc if gt_sym is None else gt_sym], 2)
         coarse = coarse_raw - coarse_raw.mean(2, keepdim=True)
         f_g = self.transfeat(coarse)
-        vote_glob = torch.cat([t_global, f_g], 1).unsqueeze(2).expand(-1, -1, 2 * n)
-        pred_oc = select(self.vote(torch.cat([coarse, vote_glob], 1)), cat) + coarse_raw
+        vote_glob = torch.cat([t_global, f_g], 1).unsqueeze(2)
+        pred_oc = select(self.head(self.vote, coarse, vote_glob), cat) + coarse_raw
         size = self.reg_size(f_g).view(-1, CATEGORIES, 3)
         pred_os = size[torch.arange(size.shape[0], device=size.device), cat]
         return pred_sa, pred_sc, pred_oc, pred_os
@@ -153,10 +174,11 @@ def sync(device):
         torch.cuda.synchronize()
 
 
-def bench(device, batch, n, warmup, steps, infer_runs):
+def bench(device, batch, n, warmup, steps, infer_runs, split_heads=False):
     torch.manual_seed(0)
     gen = torch.Generator().manual_seed(0)
     net = SarNet().to(device)
+    net.encoder_decoder.split_heads = split_heads
     opt = torch.optim.Adam(net.parameters(), lr=1e-4 * batch / 8, betas=(0.9, 0.999))
     data = synthetic_batch(batch, n, device, gen)
     net.train()
@@ -190,6 +212,7 @@ def bench(device, batch, n, warmup, steps, infer_runs):
         infer_ms = (time.perf_counter() - start) * 1000 / infer_runs
     return dict(
         implementation="pytorch",
+        split_heads=split_heads,
         torch_version=torch.__version__,
         device=str(device),
         threads=torch.get_num_threads(),
@@ -201,10 +224,11 @@ def bench(device, batch, n, warmup, steps, infer_runs):
     )
 
 
-def check_fixture(folder):
+def check_fixture(folder, split_heads=False):
     from safetensors.torch import load_file
 
     net = SarNet()
+    net.encoder_decoder.split_heads = split_heads
     state = torch.load(f"{folder}/checkpoint.pth", map_location="cpu")
     net.load_state_dict(state.get("net", state), strict=True)
     inputs = load_file(f"{folder}/inputs.safetensors")
@@ -247,12 +271,15 @@ def main():
     parser.add_argument("--warmup", type=int, default=1)
     parser.add_argument("--steps", type=int, default=3)
     parser.add_argument("--infer-runs", type=int, default=10)
+    parser.add_argument("--split-heads", action="store_true")
     parser.add_argument("--check-fixture", metavar="DIR")
     args = parser.parse_args()
     if args.check_fixture:
-        check_fixture(args.check_fixture)
+        check_fixture(args.check_fixture, args.split_heads)
         return
-    result = bench(torch.device(args.device), args.batch, args.points, args.warmup, args.steps, args.infer_runs)
+    result = bench(
+        torch.device(args.device), args.batch, args.points, args.warmup, args.steps, args.infer_runs, args.split_heads
+    )
     print(json.dumps(result))
 
 

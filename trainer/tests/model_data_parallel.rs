@@ -1,8 +1,9 @@
 //! Data-parallel training steps (`--devices`): micro-batches spread over several devices give
 //! the one-device step. On the CPU both "devices" are burn-flex, which computes alike, so the
-//! weights and losses agree bit for bit; with `--features wgpu` the same holds for two wgpu
-//! devices (on a machine without a GPU both are Mesa's lavapipe, each its own wgpu device, so
-//! gradients really cross devices).
+//! weights and losses agree bit for bit; with `--features wgpu` two wgpu devices give the
+//! one-device gradients within 1e-4 of their scale (on a machine without a GPU both are Mesa's
+//! lavapipe, each its own wgpu device, so gradients really cross devices):
+//! `cargo test -p sarnet-trainer --features wgpu --test model_data_parallel -- --nocapture`.
 
 use burn::tensor::Device;
 use sarnet_trainer::model::{Backend, DeviceSelection, HostWeights};
@@ -59,26 +60,52 @@ fn device_lists_parse_and_the_cpu_backend_is_one_device() {
     assert!(cpu.contains("--devices 0,1") && cpu.contains("one device"), "{cpu}");
 }
 
+/// The batch's gradients and losses on `devices`, flattened on the host.
+#[cfg(feature = "wgpu")]
+fn gradients_on(devices: &[Device]) -> (Vec<f32>, [f32; 5]) {
+    use sarnet_trainer::model::weights::tensor_values;
+    use sarnet_trainer::train::step::batch_gradients;
+    let model = HostWeights::reference_init(3).to_model(&devices[0]);
+    let (grads, losses) = batch_gradients(&model, &synthetic_batch(7, 48, 10), 2, devices);
+    let flat = grads
+        .into_iter()
+        .flat_map(|g| tensor_values(g.weight).into_iter().chain(tensor_values(g.bias)))
+        .collect();
+    (flat, losses)
+}
+
+/// Gradients, not weights after Adam, are compared: Adam's first steps move each weight by
+/// about ±lr whatever the gradient's size, so a near-zero gradient whose sign differs in the
+/// last bits (each wgpu device autotunes its own matmul kernels) moves a weight by 2·lr.
 #[cfg(feature = "wgpu")]
 #[test]
-fn two_wgpu_devices_match_one_within_1e5() {
+fn two_wgpu_devices_give_the_one_device_gradients_within_1e4() {
     use burn::tensor::DeviceKind;
     let a = Device::wgpu(DeviceKind::DefaultDevice).autodiff();
     let b = Device::wgpu(DeviceKind::Cpu).autodiff();
-    let (one_w, one_l) = two_steps(&[a.clone()], 2);
-    let (two_w, two_l) = two_steps(&[a, b], 2);
-    for (x, y) in one_l.iter().zip(&two_l) {
-        for (p, q) in x.iter().zip(y) {
-            assert!((p - q).abs() <= 1e-5 * p.abs().max(1.0), "losses {x:?} vs {y:?}");
-        }
+    let (one_g, one_l) = gradients_on(std::slice::from_ref(&a));
+    let (two_g, two_l) = gradients_on(&[a, b]);
+    for (p, q) in one_l.iter().zip(&two_l) {
+        assert!((p - q).abs() <= 1e-5 * p.abs().max(1.0), "losses {one_l:?} vs {two_l:?}");
     }
-    let worst = one_w
-        .layers
-        .iter()
-        .zip(&two_w.layers)
-        .flat_map(|(l, m)| l.weight.iter().zip(&m.weight).chain(l.bias.iter().zip(&m.bias)))
-        .map(|(p, q)| (p - q).abs())
-        .fold(0.0f32, f32::max);
-    eprintln!("wgpu, one vs two devices: weights max |Δ| = {worst:.2e}");
-    assert!(worst <= 1e-5, "weights differ by {worst}");
+    let scale = one_g.iter().fold(0.0f32, |m, g| m.max(g.abs()));
+    let worst = one_g.iter().zip(&two_g).map(|(p, q)| (p - q).abs()).fold(0.0f32, f32::max);
+    eprintln!("wgpu, one vs two devices: gradients max |Δ| = {worst:.2e} (max |g| = {scale:.2e})");
+    assert!(scale > 0.0);
+    assert!(worst <= 1e-4 * scale, "gradients differ by {worst} (max |g| {scale})");
+}
+
+#[cfg(feature = "wgpu")]
+#[test]
+fn wgpu_device_lists_index_the_devices_burn_enumerates() {
+    let all = Backend::Wgpu.devices(&DeviceSelection::All).unwrap();
+    eprintln!("wgpu devices: {all:?}");
+    assert!(!all.is_empty());
+    let first = Backend::Wgpu.devices(&DeviceSelection::Ids(vec![0])).unwrap();
+    assert_eq!(first, all[..1]);
+    let err = Backend::Wgpu
+        .devices(&DeviceSelection::Ids(vec![0, 99]))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("there is no device 99") && err.contains("wgpu device(s)"), "{err}");
 }

@@ -57,6 +57,22 @@ pub fn train_step(
     lr: f64,
     devices: &[Device],
 ) -> (SarNet, [f32; 5]) {
+    let (grads, values) = batch_gradients(&model, batch, micro, devices);
+    (adam.step_with(model, &grads, lr), values)
+}
+
+/// The batch's gradients (per layer, in [`LAYERS`](crate::model::LAYERS) order, on the main
+/// device `devices[0]`) and its five losses, from micro-batches of at most `micro` samples
+/// spread over `devices`; the first half of [`train_step`].
+///
+/// # Panics
+/// As [`train_step`].
+pub fn batch_gradients(
+    model: &SarNet,
+    batch: &HostBatch,
+    micro: usize,
+    devices: &[Device],
+) -> (Vec<LayerGrads>, [f32; 5]) {
     let main = devices.first().expect("at least one device");
     let b = batch.len();
     let micro = micro.clamp(1, b.max(1));
@@ -68,7 +84,7 @@ pub fn train_step(
     let parts: Vec<Part> = if devices.len() == 1 || chunks.len() == 1 {
         chunks
             .iter()
-            .map(|&c| micro_batch(&model, batch, c, main, main))
+            .map(|&c| micro_batch(model, batch, c, main, main))
             .collect()
     } else {
         let main_inner = main.clone().inner();
@@ -122,8 +138,7 @@ pub fn train_step(
             Some(all) => LayerGrads::accumulate(all, part.grads),
         }
     }
-    let grads = grads.expect("a batch has at least one sample");
-    (adam.step_with(model, &grads, lr), values)
+    (grads.expect("a batch has at least one sample"), values)
 }
 
 /// Forward and backward of samples `start..end` of `batch` on `device` with `model` (whose
