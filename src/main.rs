@@ -7,6 +7,7 @@ use clap::Parser;
 
 fn main() {
     quiet_wayland_probe();
+    sarnet_trainer::train::keep_freed_memory();
     let cli = commands::Cli::parse();
     if let Err(e) = commands::run(cli) {
         eprintln!("error: {e:#}");

@@ -58,6 +58,11 @@ pub struct TrainBenchArgs {
     /// the venv the script's docstring says how to create].
     #[arg(long, requires = "vs_torch")]
     torch_python: Option<PathBuf>,
+    /// With --vs-torch: let the PyTorch network compute each head's first layer
+    /// as sarnet does (global features multiplied once per sample, not per
+    /// point), to compare the frameworks on the same arithmetic.
+    #[arg(long, requires = "vs_torch")]
+    torch_split_heads: bool,
 }
 
 /// The PyTorch benchmark script, relative to the repository root.
@@ -98,7 +103,7 @@ fn torch_python(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
 }
 
 /// Runs the PyTorch script and returns the JSON object it prints last.
-fn run_torch(python: &Path, opts: &sarnet_trainer::train::BenchOptions) -> anyhow::Result<serde_json::Value> {
+fn run_torch(python: &Path, opts: &sarnet_trainer::train::BenchOptions, split_heads: bool) -> anyhow::Result<serde_json::Value> {
     let script = repo_root().join(TORCH_SCRIPT);
     if !script.is_file() {
         bail!("{} not found", script.display());
@@ -112,6 +117,7 @@ fn run_torch(python: &Path, opts: &sarnet_trainer::train::BenchOptions) -> anyho
         .args(["--warmup", &opts.warmup.to_string()])
         .args(["--steps", &opts.steps.to_string()])
         .args(["--infer-runs", &opts.infer_runs.to_string()])
+        .args(split_heads.then_some("--split-heads"))
         .stdin(Stdio::null())
         .stderr(Stdio::inherit());
     let out = cmd.output().with_context(|| format!("cannot run {}", python.display()))?;
@@ -161,7 +167,7 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
             let report = sarnet_trainer::train::bench_train(&opts)?;
             let json = match python {
                 Some(python) => {
-                    let torch = run_torch(&python, &opts)?;
+                    let torch = run_torch(&python, &opts, a.torch_split_heads)?;
                     serde_json::to_string_pretty(&sarnet_trainer::train::torch_comparison(&report, torch)?)?
                 }
                 None => serde_json::to_string_pretty(&report)?,

@@ -124,3 +124,30 @@ fn bad_model_files_are_reported_with_their_name() {
         "{err}"
     );
 }
+
+#[test]
+fn the_halving_max_equals_max_dim_for_every_point_count() {
+    use burn::tensor::{Distribution, Tensor};
+    use sarnet_trainer::model::layers::{instance_norm, max_over_points};
+    let device = Device::flex();
+    for n in (1..=40).chain([1023, 1024, 2048]) {
+        let x: Tensor<3> = Tensor::random([2, n, 5], Distribution::Uniform(-1.0, 1.0), &device);
+        let tree: Vec<f32> = max_over_points(x.clone()).into_data().to_vec().unwrap();
+        let reference: Vec<f32> = x.max_dim(1).into_data().to_vec().unwrap();
+        assert_eq!(tree, reference, "n = {n}");
+    }
+    // Instance norm: zero mean and unit (biased) variance per sample and channel, as
+    // PyTorch's InstanceNorm1d (eps 1e-5) gives.
+    let x: Tensor<3> = Tensor::random([2, 300, 4], Distribution::Normal(3.0, 2.0), &device);
+    let y: Vec<f32> = instance_norm(x).into_data().to_vec().unwrap();
+    for b in 0..2 {
+        for c in 0..4 {
+            let v: Vec<f64> = (0..300).map(|i| y[(b * 300 + i) * 4 + c] as f64).collect();
+            let mean = v.iter().sum::<f64>() / 300.0;
+            let var = v.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / 300.0;
+            assert!(mean.abs() < 1e-5, "mean {mean}");
+            // (σ² / (σ² + 1e-5)) with σ ≈ 2.
+            assert!((var - 1.0).abs() < 1e-5, "variance {var}");
+        }
+    }
+}

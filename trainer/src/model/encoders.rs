@@ -5,7 +5,7 @@ use burn::nn::Linear;
 use burn::tensor::activation::relu;
 use burn::tensor::Tensor;
 
-use super::layers::{instance_norm, mlp};
+use super::layers::{instance_norm, max_over_points, mlp};
 
 /// Point encoder (`posefeat` on P, `transfeat` on G): five per-point layers
 /// 3→64→64→128→256→512, each Linear → InstanceNorm (no affine) → ReLU. The global feature is
@@ -24,7 +24,13 @@ impl PointEncoder {
         for (i, layer) in self.layers.iter().enumerate() {
             x = relu(instance_norm(layer.forward(x)));
             if i >= 2 {
-                pooled.push(x.clone().max_dim(1));
+                // The same values either way; the tree is faster without autodiff, `max_dim`'s
+                // backward is cheaper than the tree's slices (see `max_over_points`).
+                pooled.push(if x.is_tracked() {
+                    x.clone().max_dim(1)
+                } else {
+                    max_over_points(x.clone())
+                });
             }
         }
         Tensor::cat(pooled, 2).squeeze_dim(1)

@@ -19,9 +19,40 @@ pub const CATEGORIES: usize = 6;
 /// `InstanceNorm1d(affine = False, track_running_stats = False)` over the point axis of a
 /// `[B, N, C]` activation: per sample and channel, subtract the mean over the N points and
 /// divide by `sqrt(biased variance + 1e-5)`. It has no parameters.
+///
+/// The variance is the mean of the squared centred values, built from `mean_dim` and
+/// element-wise products: on burn-flex a reduction over the point axis by `var_mean_bias`
+/// took 3.4 ms on `[1, 2048, 512]` where these steps take 1.0 ms (same values, the same
+/// two-pass formula).
 pub fn instance_norm(x: Tensor<3>) -> Tensor<3> {
-    let (var, mean) = x.clone().var_mean_bias(1);
-    (x - mean) / (var + INSTANCE_NORM_EPS).sqrt()
+    let centred = x.clone() - x.mean_dim(1);
+    let var = (centred.clone() * centred.clone()).mean_dim(1);
+    centred / (var + INSTANCE_NORM_EPS).sqrt()
+}
+
+/// The maximum over the point axis of a `[B, N, C]` activation, `[B, 1, C]`: `max_dim(1)`,
+/// computed as a tree of element-wise maxima of the two halves of the points. On burn-flex
+/// `max_dim(1)` reduces the strided point axis one element at a time (2.9 ms on
+/// `[1, 2048, 512]`), the halving tree 0.8 ms. Its backward (a zero-padded gradient for every
+/// slice of every level) is slower than `max_dim`'s, so the encoders use it only where no
+/// gradient is tracked (inference and validation).
+pub fn max_over_points(mut x: Tensor<3>) -> Tensor<3> {
+    loop {
+        let [b, n, c] = x.dims();
+        if n == 1 {
+            return x;
+        }
+        let half = n.div_ceil(2);
+        let low = x.clone().slice([0..b, 0..n - half, 0..c]);
+        let high = x.clone().slice([0..b, half..n, 0..c]);
+        let pairs = low.max_pair(high);
+        x = if n % 2 == 1 {
+            // Odd n: row `half - 1` has no partner and is carried to the next level.
+            Tensor::cat(vec![pairs, x.slice([0..b, half - 1..half, 0..c])], 1)
+        } else {
+            pairs
+        };
+    }
 }
 
 /// Builds a [`Linear`] from host data: `weight` row-major `[d_in, d_out]`, `bias` `[d_out]`.

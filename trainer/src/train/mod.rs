@@ -10,6 +10,7 @@ pub mod dataset;
 pub mod init;
 pub mod loader;
 pub mod log;
+pub mod memory;
 pub mod run;
 pub mod sampling;
 pub mod schedule;
@@ -19,4 +20,5 @@ pub use bench::{bench_train, torch_comparison, BenchOptions, BenchReport, SpeedR
 pub use dataset::{Dataset, Sample};
 pub use init::Init;
 pub use log::{EpochRecord, LossRecord};
+pub use memory::keep_freed_memory;
 pub use run::{dataset_losses, train, TrainOptions, TrainSummary};
