@@ -132,14 +132,14 @@ fn the_halving_max_equals_max_dim_for_every_point_count() {
     let device = Device::flex();
     for n in (1..=40).chain([1023, 1024, 2048]) {
         let x: Tensor<3> = Tensor::random([2, n, 5], Distribution::Uniform(-1.0, 1.0), &device);
-        let tree: Vec<f32> = max_over_points(x.clone()).into_data().to_vec().unwrap();
-        let reference: Vec<f32> = x.max_dim(1).into_data().to_vec().unwrap();
+        let tree: Vec<f32> = max_over_points(x.clone()).into_data().try_to_vec::<f32>().unwrap();
+        let reference: Vec<f32> = x.max_dim(1).into_data().try_to_vec::<f32>().unwrap();
         assert_eq!(tree, reference, "n = {n}");
     }
     // Instance norm: zero mean and unit (biased) variance per sample and channel, as
     // PyTorch's InstanceNorm1d (eps 1e-5) gives.
     let x: Tensor<3> = Tensor::random([2, 300, 4], Distribution::Normal(3.0, 2.0), &device);
-    let y: Vec<f32> = instance_norm(x).into_data().to_vec().unwrap();
+    let y: Vec<f32> = instance_norm(x).into_data().try_to_vec::<f32>().unwrap();
     for b in 0..2 {
         for c in 0..4 {
             let v: Vec<f64> = (0..300).map(|i| y[(b * 300 + i) * 4 + c] as f64).collect();
