@@ -7,6 +7,8 @@
 #   3. training samples/s and inference ms of each GPU backend, against PyTorch CUDA
 #      where the venv of scripts/bench_torch_reference.py exists.
 # Usage: scripts/gpu_checks.sh [FEATURES]   (default "wgpu,cuda"; "wgpu" where CUDA is absent)
+# The cuda feature's build downloads an LLVM bundle (tracel-llvm-bundler, into
+# ~/.local/share/tracel/): on a machine without internet access copy that folder over first.
 # Writes one JSON line per benchmark to stdout; build and test logs go to stderr.
 set -euo pipefail
 cd "$(dirname "$0")/.."
