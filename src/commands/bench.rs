@@ -30,7 +30,7 @@ pub struct TrainBenchArgs {
     /// `sarnet train --devices`); the default is the backend's default device.
     /// Inference and --vs-torch's PyTorch run use one device.
     #[arg(long)]
-    devices: Option<String>,
+    devices: Option<sarnet_trainer::model::DeviceSelection>,
     /// Samples per forward/backward pass [default: 8 on cpu; the batch shared by
     /// the devices on wgpu/cuda].
     #[arg(long)]
@@ -154,7 +154,7 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Train(a) => {
             let opts = sarnet_trainer::train::BenchOptions {
                 backend: a.backend.parse()?,
-                devices: a.devices.as_deref().map(str::parse).transpose()?.unwrap_or_default(),
+                devices: a.devices.unwrap_or_default(),
                 micro_batch: a.micro_batch,
                 batch: a.batch,
                 points: a.points,

@@ -45,7 +45,7 @@ pub struct TrainArgs {
     /// their gradients summed on the first, which holds the weights. The cpu
     /// backend is one device. Default: the backend's default device.
     #[arg(long)]
-    devices: Option<String>,
+    devices: Option<sarnet_trainer::model::DeviceSelection>,
     /// Samples per forward/backward pass; a batch's gradients are summed over
     /// its micro-batches (the same step up to float rounding) [default: 8 on
     /// cpu; the batch shared by the devices on wgpu/cuda].
@@ -80,7 +80,7 @@ pub fn train(a: TrainArgs) -> anyhow::Result<()> {
     opts.points = a.points;
     opts.resample = a.resample;
     opts.backend = a.backend.parse::<Backend>()?;
-    opts.devices = a.devices.as_deref().map(str::parse).transpose()?.unwrap_or_default();
+    opts.devices = a.devices.unwrap_or_default();
     opts.micro_batch = a.micro_batch;
     opts.resume = a.resume;
     opts.seed = a.seed;

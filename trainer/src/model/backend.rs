@@ -41,11 +41,6 @@ impl Backend {
         Ok(self.device()?.autodiff())
     }
 
-    /// Whether this is a GPU backend (wgpu or CUDA).
-    pub fn is_gpu(self) -> bool {
-        self != Backend::Cpu
-    }
-
     /// The devices `selection` names, for inference (no autodiff).
     ///
     /// Indices count the devices burn enumerates for the backend (`Device::enumerate`): CUDA

@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::adam::{Adam, AdamConfig};
 use super::loader::HostBatch;
-use super::step::{default_micro_batch, train_step};
+use super::step::{micro_batch_size, train_step};
 use crate::model::architecture::TEMPLATE_POINTS;
 use crate::model::backend::{Backend, DeviceSelection};
 use crate::model::error::{Error, Result};
@@ -109,9 +109,7 @@ pub fn bench_train(opts: &BenchOptions) -> Result<BenchReport> {
     }
     let devices = opts.backend.training_devices(&opts.devices)?;
     let device = devices[0].clone();
-    let micro_batch = opts
-        .micro_batch
-        .unwrap_or_else(|| default_micro_batch(opts.backend.is_gpu(), opts.batch, devices.len()));
+    let micro_batch = micro_batch_size(opts.micro_batch, opts.backend, opts.batch, devices.len());
     let mut model = HostWeights::reference_init(0).to_model(&device);
     let mut adam = Adam::new(AdamConfig::default(), &device);
     let batch = synthetic_batch(opts.batch, opts.points, 1);

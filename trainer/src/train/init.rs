@@ -121,10 +121,14 @@ pub fn kaiming_init(seed: u64) -> HostWeights {
     HostWeights { layers }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Root mean square of `values` (the std of a zero-mean draw).
+    fn rms(values: &[f32]) -> f64 {
+        (values.iter().map(|v| (*v as f64).powi(2)).sum::<f64>() / values.len() as f64).sqrt()
+    }
 
     #[test]
     fn torch_init_is_seeded_and_bounded_by_one_over_sqrt_fan_in() {
@@ -142,14 +146,7 @@ mod tests {
         }
         // The big deformation.0 layer: U(±b) has std b/√3.
         let (spec, layer) = a.iter().max_by_key(|(s, _)| s.d_in * s.d_out).unwrap();
-        let n = layer.weight.len() as f64;
-        let std = (layer
-            .weight
-            .iter()
-            .map(|v| (*v as f64).powi(2))
-            .sum::<f64>()
-            / n)
-            .sqrt();
+        let std = rms(&layer.weight);
         let expected = 1.0 / (3.0 * spec.d_in as f64).sqrt();
         assert!(
             (std / expected - 1.0).abs() < 0.01,
@@ -168,17 +165,10 @@ mod tests {
         for (spec, layer) in a.iter() {
             let bound = 1.0 / (spec.d_in as f32).sqrt();
             assert!(layer.bias.iter().all(|v| v.abs() <= bound), "{}", spec.key);
-            let n = layer.weight.len() as f64;
-            let std = (layer
-                .weight
-                .iter()
-                .map(|v| (*v as f64).powi(2))
-                .sum::<f64>()
-                / n)
-                .sqrt();
+            let std = rms(&layer.weight);
             if is_output_layer(spec) {
                 assert_eq!(std, 0.0, "{}", spec.key);
-            } else if n > 10_000.0 {
+            } else if layer.weight.len() > 10_000 {
                 let expected = (2.0 / spec.d_in as f64).sqrt();
                 assert!(
                     (std / expected - 1.0).abs() < 0.03,

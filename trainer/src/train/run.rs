@@ -26,7 +26,7 @@ use crate::eval::summary::error_stats;
 use crate::eval::{evaluate_set, EvalSetOptions};
 use super::sampling::epoch_order;
 use super::schedule::StepLr;
-use super::step::{default_micro_batch, train_step};
+use super::step::{micro_batch_size, train_step};
 use crate::model::backend::{Backend, DeviceSelection};
 use crate::model::error::{Error, Result};
 use crate::model::file::save_model;
@@ -152,9 +152,7 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
     opts.validate()?;
     let devices = opts.backend.training_devices(&opts.devices)?;
     let device = devices[0].clone();
-    let micro_batch = opts
-        .micro_batch
-        .unwrap_or_else(|| default_micro_batch(opts.backend.is_gpu(), opts.batch, devices.len()));
+    let micro_batch = micro_batch_size(opts.micro_batch, opts.backend, opts.batch, devices.len());
     let train_set = Arc::new(Dataset::open(&opts.data)?);
     check_points(&train_set, opts.points)?;
     let val_set = match &opts.val {

@@ -20,20 +20,20 @@ use burn::tensor::Device;
 
 use super::adam::{Adam, LayerGrads};
 use super::loader::HostBatch;
+use crate::model::backend::Backend;
 use crate::model::loss::losses;
 use crate::model::network::{CoarseShape, SarNet};
 
 /// Default samples per micro-batch on the CPU backend.
 pub const DEFAULT_MICRO_BATCH: usize = 8;
 
-/// The default micro-batch: [`DEFAULT_MICRO_BATCH`] on the CPU, and on a GPU backend the
-/// batch shared evenly by the devices (one micro-batch per device and step).
-pub fn default_micro_batch(gpu: bool, batch: usize, devices: usize) -> usize {
-    if gpu {
-        batch.div_ceil(devices.max(1)).max(1)
-    } else {
-        DEFAULT_MICRO_BATCH
-    }
+/// The micro-batch of a run: `given`, else [`DEFAULT_MICRO_BATCH`] on the CPU and on a GPU
+/// backend the batch shared evenly by the devices (one micro-batch per device and step).
+pub fn micro_batch_size(given: Option<usize>, backend: Backend, batch: usize, devices: usize) -> usize {
+    given.unwrap_or(match backend {
+        Backend::Cpu => DEFAULT_MICRO_BATCH,
+        Backend::Wgpu | Backend::Cuda => batch.div_ceil(devices.max(1)).max(1),
+    })
 }
 
 /// One micro-batch's contribution: its gradients on the main device (already scaled by its
@@ -81,11 +81,23 @@ pub fn batch_gradients(
         .map(|start| (start, (start + micro).min(b)))
         .collect();
 
-    let parts: Vec<Part> = if devices.len() == 1 || chunks.len() == 1 {
-        chunks
-            .iter()
-            .map(|&c| micro_batch(model, batch, c, main, main))
-            .collect()
+    let mut values = [0.0f32; 5];
+    let mut grads: Option<Vec<LayerGrads>> = None;
+    let mut add = |part: Part| {
+        for (v, l) in values.iter_mut().zip(part.values) {
+            *v += l;
+        }
+        match grads.as_mut() {
+            None => grads = Some(part.grads),
+            Some(all) => LayerGrads::accumulate(all, part.grads),
+        }
+    };
+
+    if devices.len() == 1 || chunks.len() == 1 {
+        // One device: each micro-batch's gradients are added as soon as they exist.
+        for &range in &chunks {
+            add(micro_batch(model, batch, range, main, main));
+        }
     } else {
         let main_inner = main.clone().inner();
         let mut slots: Vec<Option<Part>> = (0..chunks.len()).map(|_| None).collect();
@@ -121,21 +133,9 @@ pub fn batch_gradients(
                 }
             }
         });
-        slots
-            .into_iter()
-            .map(|p| p.expect("every micro-batch ran"))
-            .collect()
-    };
-
-    let mut values = [0.0f32; 5];
-    let mut grads: Option<Vec<LayerGrads>> = None;
-    for part in parts {
-        for (v, l) in values.iter_mut().zip(part.values) {
-            *v += l;
-        }
-        match grads.as_mut() {
-            None => grads = Some(part.grads),
-            Some(all) => LayerGrads::accumulate(all, part.grads),
+        // In micro-batch order, whatever device computed each.
+        for part in slots {
+            add(part.expect("every micro-batch ran"));
         }
     }
     (grads.expect("a batch has at least one sample"), values)
