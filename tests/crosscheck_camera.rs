@@ -28,9 +28,24 @@ struct Case {
 }
 
 const CASES: [Case; 3] = [
-    Case { name: "real", k: [640.0, 480.0, 591.0125, 590.16775, 322.525, 244.11084], cols: (200, 260), rows: (100, 140) },
-    Case { name: "tall_pixels", k: [320.0, 240.0, 300.0, 340.0, 150.3, 130.7], cols: (40, 90), rows: (30, 60) },
-    Case { name: "centred", k: [200.0, 150.0, 250.0, 250.0, 99.5, 74.5], cols: (120, 170), rows: (90, 130) },
+    Case {
+        name: "real",
+        k: [640.0, 480.0, 591.0125, 590.16775, 322.525, 244.11084],
+        cols: (200, 260),
+        rows: (100, 140),
+    },
+    Case {
+        name: "tall_pixels",
+        k: [320.0, 240.0, 300.0, 340.0, 150.3, 130.7],
+        cols: (40, 90),
+        rows: (30, 60),
+    },
+    Case {
+        name: "centred",
+        k: [200.0, 150.0, 250.0, 250.0, 99.5, 74.5],
+        cols: (120, 170),
+        rows: (90, 130),
+    },
 ];
 
 const PLANE_POINT: [f64; 3] = [0.0, 0.0, 1.2];
@@ -64,10 +79,22 @@ fn write_case(dir: &Path, c: &Case) {
     std::fs::write(&mesh, obj).unwrap();
     let diag = ((x1 - x0).powi(2) + (y1 - y0).powi(2)).sqrt();
     let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    let rect = object(mesh.to_str().unwrap(), "laptop", "y", diag, identity, [(x0 + x1) / 2.0, (y0 + y1) / 2.0, RECT_Z]);
+    let rect = object(
+        mesh.to_str().unwrap(),
+        "laptop",
+        "y",
+        diag,
+        identity,
+        [(x0 + x1) / 2.0, (y0 + y1) / 2.0, RECT_Z],
+    );
     let camera = json!({"width": k[0] as u32, "height": k[1] as u32, "fx": k[2], "fy": k[3], "cx": k[4], "cy": k[5]});
     let plane = json!({"point": PLANE_POINT, "normal": PLANE_NORMAL, "size": 20.0});
-    write_scene(&dir.join(format!("{}.json", c.name)), camera, vec![rect], Some(plane));
+    write_scene(
+        &dir.join(format!("{}.json", c.name)),
+        camera,
+        vec![rect],
+        Some(plane),
+    );
 }
 
 /// Checks one renderer's output of a case; returns the largest plane depth
@@ -76,7 +103,12 @@ fn check(dir: &Path, c: &Case, who: &str) -> (f64, f64) {
     let depth = read_depth_exr(&dir.join("depth.exr")).unwrap();
     let mask = read_png(&dir.join("mask.png")).unwrap();
     let (w, h) = (c.k[0] as u32, c.k[1] as u32);
-    assert_eq!((depth.width, depth.height, mask.width, mask.height), (w, h, w, h), "{who} {}", c.name);
+    assert_eq!(
+        (depth.width, depth.height, mask.width, mask.height),
+        (w, h, w, h),
+        "{who} {}",
+        c.name
+    );
     let inside = |u: u32, v: u32| u > c.cols.0 && u <= c.cols.1 && v > c.rows.0 && v <= c.rows.1;
     let (mut worst_mm, mut worst_ratio) = (0.0f64, 0.0f64);
     for v in 0..h {
@@ -84,11 +116,23 @@ fn check(dir: &Path, c: &Case, who: &str) -> (f64, f64) {
             let i = (v * w + u) as usize;
             let (m, d) = (mask.samples[i], f64::from(depth.depth[i]));
             if inside(u, v) {
-                assert_eq!(m, 1, "{who} {}: pixel ({u}, {v}) should show the rectangle", c.name);
-                assert!((d - RECT_Z).abs() < 2e-6, "{who} {}: rectangle depth {d} at ({u}, {v})", c.name);
+                assert_eq!(
+                    m, 1,
+                    "{who} {}: pixel ({u}, {v}) should show the rectangle",
+                    c.name
+                );
+                assert!(
+                    (d - RECT_Z).abs() < 2e-6,
+                    "{who} {}: rectangle depth {d} at ({u}, {v})",
+                    c.name
+                );
                 continue;
             }
-            assert_eq!(m, 255, "{who} {}: pixel ({u}, {v}) should be background", c.name);
+            assert_eq!(
+                m, 255,
+                "{who} {}: pixel ({u}, {v}) should be background",
+                c.name
+            );
             let (uf, vf) = (f64::from(u), f64::from(v));
             let z = plane_depth(&c.k, uf, vf);
             // Depth change for a 0.01-pixel sample offset in u and v, plus
@@ -113,16 +157,28 @@ fn check(dir: &Path, c: &Case, who: &str) -> (f64, f64) {
 
 #[test]
 fn blender_camera_and_depth_pass_match_the_pinhole_model() {
-    let Some(python) = blender_python() else { return };
+    let Some(python) = blender_python() else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let mut args = vec!["crosscheck".to_string()];
     for c in &CASES {
         write_case(dir.path(), c);
-        args.extend(["--scene".into(), dir.path().join(format!("{}.json", c.name)).display().to_string()]);
+        args.extend([
+            "--scene".into(),
+            dir.path()
+                .join(format!("{}.json", c.name))
+                .display()
+                .to_string(),
+        ]);
     }
     let out = dir.path().join("out");
     args.extend(["--out".into(), out.display().to_string()]);
-    let o = sarnet().args(&args).env("SARNET_BLENDER_PYTHON", &python).output().unwrap();
+    let o = sarnet()
+        .args(&args)
+        .env("SARNET_BLENDER_PYTHON", &python)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", text(&o));
     for c in &CASES {
         let scene_dir = out.join(c.name);

@@ -15,7 +15,9 @@ const H: u32 = 30;
 /// 10..20. B: row 5 empty as well, object 1 one column wider, and 0.2 mm
 /// deeper in rows 10..15, columns 10..15.
 fn write_pair(dir: &Path) {
-    let depth_a: Vec<f32> = (0..W * H).map(|i| if i / W < 5 { 0.0 } else { 0.7 }).collect();
+    let depth_a: Vec<f32> = (0..W * H)
+        .map(|i| if i / W < 5 { 0.0 } else { 0.7 })
+        .collect();
     let depth_b: Vec<f32> = (0..W * H)
         .map(|i| {
             let (x, y) = (i % W, i / W);
@@ -27,7 +29,15 @@ fn write_pair(dir: &Path) {
         })
         .collect();
     let mask = |width: u32| -> Vec<u8> {
-        (0..W * H).map(|i| if (10..20).contains(&(i / W)) && (10..10 + width).contains(&(i % W)) { 1 } else { 255 }).collect()
+        (0..W * H)
+            .map(|i| {
+                if (10..20).contains(&(i / W)) && (10..10 + width).contains(&(i % W)) {
+                    1
+                } else {
+                    255
+                }
+            })
+            .collect()
     };
     write_depth_exr(&dir.join("a.exr"), W, H, &depth_a).unwrap();
     write_depth_exr(&dir.join("b.exr"), W, H, &depth_b).unwrap();
@@ -56,9 +66,16 @@ fn compare_depth_reports_the_known_differences() {
     // IoU 100/110 misses the default 0.995: exit status 1, report written.
     let o = run(&args);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("IoU"), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("IoU"),
+        "{}",
+        text(&o)
+    );
     let r = read_json(&out.join("report.json"));
-    assert!((r["mask_iou"].as_f64().unwrap() - 100.0 / 110.0).abs() < 1e-12, "{r}");
+    assert!(
+        (r["mask_iou"].as_f64().unwrap() - 100.0 / 110.0).abs() < 1e-12,
+        "{r}"
+    );
     assert!((r["valid_only_a"].as_f64().unwrap() - 40.0 / 1200.0).abs() < 1e-12);
     assert_eq!(r["valid_only_b"].as_f64(), Some(0.0));
     // Object interiors: rows 11..=18 and columns 11..=18 in both.
@@ -73,7 +90,8 @@ fn compare_depth_reports_the_known_differences() {
     assert_eq!(r["pass"], json!(false));
     let png = read_png(&out.join("diff.png")).unwrap();
     assert_eq!((png.width, png.height, png.channels), (W, H, 3));
-    let px = |x: u32, y: u32| &png.samples[((y * W + x) * 3) as usize..((y * W + x) * 3 + 3) as usize];
+    let px =
+        |x: u32, y: u32| &png.samples[((y * W + x) * 3) as usize..((y * W + x) * 3 + 3) as usize];
     assert_eq!(px(12, 12), [255, 204, 204]); // 0.2 of the 1 mm scale, B deeper
     assert_eq!(px(30, 25), [255, 255, 255]); // equal
     assert_eq!(px(3, 5), [0, 200, 0]); // depth only in A
@@ -88,10 +106,19 @@ fn compare_depth_reports_the_known_differences() {
     assert_eq!(read_json(&out.join("report.json"))["pass"], json!(true));
 
     // Without masks the IoU is that of the valid-depth sets: 960 / 1000.
-    let o = run(&["compare-depth", &p("a.exr"), &p("b.exr"), "--min-iou", "0.9"]);
+    let o = run(&[
+        "compare-depth",
+        &p("a.exr"),
+        &p("b.exr"),
+        "--min-iou",
+        "0.9",
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert!((r["mask_iou"].as_f64().unwrap() - 0.96).abs() < 1e-12, "{r}");
+    assert!(
+        (r["mask_iou"].as_f64().unwrap() - 0.96).abs() < 1e-12,
+        "{r}"
+    );
     assert_eq!(r["masks"], json!(false));
 }
 
@@ -103,14 +130,36 @@ fn compare_depth_errors_name_the_file() {
     let p = |n: &str| d.join(n).display().to_string();
     let o = run(&["compare-depth", &p("a.exr"), &p("missing.exr")]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("missing.exr"), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("missing.exr"),
+        "{}",
+        text(&o)
+    );
     write_png_gray8(&d.join("small.png"), 4, 4, &[1; 16]).unwrap();
-    let o = run(&["compare-depth", &p("a.exr"), &p("b.exr"), "--mask-a", &p("small.png"), "--mask-b", &p("b.png")]);
+    let o = run(&[
+        "compare-depth",
+        &p("a.exr"),
+        &p("b.exr"),
+        "--mask-a",
+        &p("small.png"),
+        "--mask-b",
+        &p("b.png"),
+    ]);
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("small.png") && err.contains("4x4"), "{}", text(&o));
+    assert!(
+        err.contains("small.png") && err.contains("4x4"),
+        "{}",
+        text(&o)
+    );
     // A mask for one side only is a usage error.
-    let o = run(&["compare-depth", &p("a.exr"), &p("b.exr"), "--mask-a", &p("a.png")]);
+    let o = run(&[
+        "compare-depth",
+        &p("a.exr"),
+        &p("b.exr"),
+        "--mask-a",
+        &p("a.png"),
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
 
@@ -122,13 +171,35 @@ fn crosscheck_errors_are_clear_without_blender() {
     let obj = crosscheck_common::object("missing/model.obj", "mug", "y", 0.2, r, [0.0, 0.0, 0.7]);
     write_scene(&scene, json!({"preset": "real"}), vec![obj], None);
     let out = dir.path().join("o");
-    let args = ["crosscheck", "--scene", scene.to_str().unwrap(), "--out", out.to_str().unwrap()];
-    let o = sarnet().args(args).env("SARNET_BLENDER_PYTHON", "/nonexistent/python").output().unwrap();
+    let args = [
+        "crosscheck",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = sarnet()
+        .args(args)
+        .env("SARNET_BLENDER_PYTHON", "/nonexistent/python")
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("/nonexistent/python") && err.contains("setup_blender.sh"), "{}", text(&o));
+    assert!(
+        err.contains("/nonexistent/python") && err.contains("setup_blender.sh"),
+        "{}",
+        text(&o)
+    );
     // With a Python that exists, the missing mesh is reported before Blender runs.
-    let o = sarnet().args(args).env("SARNET_BLENDER_PYTHON", env!("CARGO_BIN_EXE_sarnet")).output().unwrap();
+    let o = sarnet()
+        .args(args)
+        .env("SARNET_BLENDER_PYTHON", env!("CARGO_BIN_EXE_sarnet"))
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("missing/model.obj"), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("missing/model.obj"),
+        "{}",
+        text(&o)
+    );
 }

@@ -8,7 +8,9 @@
 
 mod crosscheck_common;
 
-use crosscheck_common::{blender_python, fixture, mul, object, read_json, rotation, sarnet, text, write_scene};
+use crosscheck_common::{
+    blender_python, fixture, mul, object, read_json, rotation, sarnet, text, write_scene,
+};
 use serde_json::{json, Value};
 use std::time::Instant;
 
@@ -19,15 +21,45 @@ fn meshes() -> Vec<(String, String, &'static str, &'static str)> {
         .map(|c| (format!("proc_{c}"), format!("procedural:{c}:5"), *c, "y"))
         .collect();
     let fixtures = [
-        ("shapenet_bottle", "ShapeNetCore.v2/02876657/ryeoryeon_bottle/models/model_normalized.obj", "bottle", "y"),
-        ("shapenet_bowl", "ShapeNetCore.v2/02880940/ryeoryeon_bowl/models/model_normalized.obj", "bowl", "y"),
-        ("gltf_waterbottle", "gltf/khronos_waterbottle/WaterBottle.glb", "bottle", "y"),
-        ("gltf_evo_bowl", "gltf/tri_evo_bowl/evo_bowl.gltf", "bowl", "y"),
-        ("gltf_laptop", "gltf/kenney_laptop/laptop.glb", "laptop", "y"),
+        (
+            "shapenet_bottle",
+            "ShapeNetCore.v2/02876657/ryeoryeon_bottle/models/model_normalized.obj",
+            "bottle",
+            "y",
+        ),
+        (
+            "shapenet_bowl",
+            "ShapeNetCore.v2/02880940/ryeoryeon_bowl/models/model_normalized.obj",
+            "bowl",
+            "y",
+        ),
+        (
+            "gltf_waterbottle",
+            "gltf/khronos_waterbottle/WaterBottle.glb",
+            "bottle",
+            "y",
+        ),
+        (
+            "gltf_evo_bowl",
+            "gltf/tri_evo_bowl/evo_bowl.gltf",
+            "bowl",
+            "y",
+        ),
+        (
+            "gltf_laptop",
+            "gltf/kenney_laptop/laptop.glb",
+            "laptop",
+            "y",
+        ),
         ("ycb_mug", "obj/ycb_025_mug/textured.obj", "mug", "z"),
     ];
     for (name, rel, cat, up) in fixtures {
-        out.push((name.to_string(), fixture(rel).display().to_string(), cat, up));
+        out.push((
+            name.to_string(),
+            fixture(rel).display().to_string(),
+            cat,
+            up,
+        ));
     }
     out
 }
@@ -37,10 +69,24 @@ fn meshes() -> Vec<(String, String, &'static str, &'static str)> {
 fn poses() -> Vec<(Value, [[f64; 3]; 3], [f64; 3], Option<Value>)> {
     let deg = std::f64::consts::PI / 180.0;
     vec![
-        (json!({"preset": "real"}), mul(rotation([1.0, 0.0, 0.0], -20.0 * deg), rotation([0.0, 1.0, 0.0], 30.0 * deg)), [0.0, 0.0, 0.7], None),
         (
             json!({"preset": "real"}),
-            mul(rotation([0.0, 0.0, 1.0], 25.0 * deg), mul(rotation([1.0, 0.0, 0.0], 40.0 * deg), rotation([0.0, 1.0, 0.0], -60.0 * deg))),
+            mul(
+                rotation([1.0, 0.0, 0.0], -20.0 * deg),
+                rotation([0.0, 1.0, 0.0], 30.0 * deg),
+            ),
+            [0.0, 0.0, 0.7],
+            None,
+        ),
+        (
+            json!({"preset": "real"}),
+            mul(
+                rotation([0.0, 0.0, 1.0], 25.0 * deg),
+                mul(
+                    rotation([1.0, 0.0, 0.0], 40.0 * deg),
+                    rotation([0.0, 1.0, 0.0], -60.0 * deg),
+                ),
+            ),
             [0.03, -0.02, 0.65],
             None,
         ),
@@ -55,14 +101,21 @@ fn poses() -> Vec<(Value, [[f64; 3]; 3], [f64; 3], Option<Value>)> {
 
 #[test]
 fn sarnet_and_blender_agree_on_every_mesh_and_pose() {
-    let Some(python) = blender_python() else { return };
+    let Some(python) = blender_python() else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let mut args = vec!["crosscheck".to_string()];
     let mut names = Vec::new();
     for (name, mesh, category, up) in meshes() {
         for (p, (camera, r, t, plane)) in poses().into_iter().enumerate() {
             let scene = dir.path().join(format!("{name}_pose{p}.json"));
-            write_scene(&scene, camera, vec![object(&mesh, category, up, 0.25, r, t)], plane);
+            write_scene(
+                &scene,
+                camera,
+                vec![object(&mesh, category, up, 0.25, r, t)],
+                plane,
+            );
             args.extend(["--scene".into(), scene.display().to_string()]);
             names.push(format!("{name}_pose{p}"));
         }
@@ -70,7 +123,11 @@ fn sarnet_and_blender_agree_on_every_mesh_and_pose() {
     let out = dir.path().join("out");
     args.extend(["--out".into(), out.display().to_string()]);
     let start = Instant::now();
-    let o = sarnet().args(&args).env("SARNET_BLENDER_PYTHON", &python).output().unwrap();
+    let o = sarnet()
+        .args(&args)
+        .env("SARNET_BLENDER_PYTHON", &python)
+        .output()
+        .unwrap();
     let secs = start.elapsed().as_secs_f64();
     let summary_path = out.join("summary.json");
     if !summary_path.is_file() {
@@ -79,7 +136,10 @@ fn sarnet_and_blender_agree_on_every_mesh_and_pose() {
     let summary = read_json(&summary_path);
     let rows = summary["scenes"].as_array().unwrap();
     assert_eq!(rows.len(), names.len());
-    eprintln!("{:24} {:>9} {:>8} {:>10} {:>9} {:>9} {:>9}", "scene", "IoU", "pixels", "one-only", "median", "p99", "max");
+    eprintln!(
+        "{:24} {:>9} {:>8} {:>10} {:>9} {:>9} {:>9}",
+        "scene", "IoU", "pixels", "one-only", "median", "p99", "max"
+    );
     let mut failures = Vec::new();
     for (row, name) in rows.iter().zip(&names) {
         let s = &row["abs_diff_mm"];
@@ -109,7 +169,12 @@ fn sarnet_and_blender_agree_on_every_mesh_and_pose() {
     );
     if !failures.is_empty() {
         let kept = dir.keep();
-        panic!("cross-check failed (outputs kept in {}):\n{}\n{}", kept.display(), failures.join("\n"), text(&o));
+        panic!(
+            "cross-check failed (outputs kept in {}):\n{}\n{}",
+            kept.display(),
+            failures.join("\n"),
+            text(&o)
+        );
     }
     assert!(o.status.success(), "{}", text(&o));
 }

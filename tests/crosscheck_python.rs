@@ -10,7 +10,9 @@ use std::process::Command;
 
 #[test]
 fn blender_side_python_unit_tests_pass() {
-    let Some(python) = blender_python() else { return };
+    let Some(python) = blender_python() else {
+        return;
+    };
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/blender");
     let o = Command::new(&python)
         .args(["-m", "unittest", "discover", "-s", "tests", "-t", "."])
@@ -19,6 +21,10 @@ fn blender_side_python_unit_tests_pass() {
         .output()
         .unwrap_or_else(|e| panic!("{}: {e}", python.display()));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "Python unit tests failed in {}:\n{err}", dir.display());
+    assert!(
+        o.status.success(),
+        "Python unit tests failed in {}:\n{err}",
+        dir.display()
+    );
     assert!(err.contains("Ran ") && err.contains("OK"), "{err}");
 }

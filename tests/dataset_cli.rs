@@ -21,7 +21,9 @@ print({k: v.shape for k, v in shard.items()}, np.bincount(shard["category"], min
 
 fn sarnet(cwd: &Path) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_sarnet"));
-    c.current_dir(cwd).env_remove("WGPU_BACKEND").env_remove("SARNET_TEST_ABORT_AFTER_SHARDS");
+    c.current_dir(cwd)
+        .env_remove("WGPU_BACKEND")
+        .env_remove("SARNET_TEST_ABORT_AFTER_SHARDS");
     c
 }
 
@@ -31,17 +33,40 @@ fn run(cmd: &mut Command) -> Output {
 
 fn run_ok(cmd: &mut Command) -> Output {
     let out = run(cmd);
-    assert!(out.status.success(), "sarnet failed: {}\nstderr:\n{}", out.status, String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "sarnet failed: {}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
     out
 }
 
 /// The build every comparison uses: 12 images, 1..3 objects, 2 images a
 /// file (6 files), into `ds` relative to the working folder.
 fn build_args(extra: &[&str]) -> Vec<String> {
-    let mut a: Vec<String> = ["dataset", "build", "--source", "procedural", "--split", "train", "--out", "ds", "--images", "12", "--seed", "7", "--objects-per-image", "1..3", "--images-per-file", "2", "--quiet"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut a: Vec<String> = [
+        "dataset",
+        "build",
+        "--source",
+        "procedural",
+        "--split",
+        "train",
+        "--out",
+        "ds",
+        "--images",
+        "12",
+        "--seed",
+        "7",
+        "--objects-per-image",
+        "1..3",
+        "--images-per-file",
+        "2",
+        "--quiet",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     a.extend(extra.iter().map(|s| s.to_string()));
     a
 }
@@ -56,7 +81,10 @@ fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
             if p.is_dir() {
                 stack.push(p);
             } else {
-                out.insert(p.strip_prefix(dir).unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap());
+                out.insert(
+                    p.strip_prefix(dir).unwrap().to_string_lossy().into_owned(),
+                    std::fs::read(&p).unwrap(),
+                );
             }
         }
     }
@@ -65,9 +93,20 @@ fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 
 fn assert_same_tree(got: &Path, want: &Path) {
     let (a, b) = (tree(got), tree(want));
-    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>(), "{} and {} hold different files", got.display(), want.display());
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
+        "{} and {} hold different files",
+        got.display(),
+        want.display()
+    );
     for (name, bytes) in &a {
-        assert!(bytes == &b[name], "{name} differs between {} and {}", got.display(), want.display());
+        assert!(
+            bytes == &b[name],
+            "{name} differs between {} and {}",
+            got.display(),
+            want.display()
+        );
     }
 }
 
@@ -96,13 +135,26 @@ fn fresh(name: &str) -> PathBuf {
 fn resume_after_a_hard_abort_gives_the_uninterrupted_bytes() {
     let reference = reference();
     let root = fresh("dataset_cli_abort");
-    let out = run(sarnet(&root).args(build_args(&[])).env("SARNET_TEST_ABORT_AFTER_SHARDS", "2"));
-    assert!(!out.status.success(), "the abort hook did not stop the build");
+    let out = run(sarnet(&root)
+        .args(build_args(&[]))
+        .env("SARNET_TEST_ABORT_AFTER_SHARDS", "2"));
+    assert!(
+        !out.status.success(),
+        "the abort hook did not stop the build"
+    );
     let ds = root.join("ds");
-    assert!(ds.join("shard-00001.safetensors").is_file() && !ds.join("shard-00002.safetensors").exists());
+    assert!(
+        ds.join("shard-00001.safetensors").is_file()
+            && !ds.join("shard-00002.safetensors").exists()
+    );
     assert!(!ds.join("manifest.json").exists());
     // Resume with other thread counts: nothing may depend on them.
-    run_ok(sarnet(&root).args(build_args(&[])).env("RAYON_NUM_THREADS", "1").env("LP_NUM_THREADS", "1"));
+    run_ok(
+        sarnet(&root)
+            .args(build_args(&[]))
+            .env("RAYON_NUM_THREADS", "1")
+            .env("LP_NUM_THREADS", "1"),
+    );
     assert_same_tree(&ds, reference);
 }
 
@@ -111,10 +163,18 @@ fn resume_after_sigkill_gives_the_uninterrupted_bytes() {
     let reference = reference();
     let root = fresh("dataset_cli_kill");
     let ds = root.join("ds");
-    let mut child = sarnet(&root).args(build_args(&[])).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+    let mut child = sarnet(&root)
+        .args(build_args(&[]))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
     let start = Instant::now();
     while !ds.join("shard-00000.safetensors").exists() {
-        assert!(start.elapsed() < Duration::from_secs(120), "no shard file appeared");
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no shard file appeared"
+        );
         if child.try_wait().unwrap().is_some() {
             break;
         }
@@ -147,7 +207,14 @@ fn shards_in_separate_or_shared_folders_merge_into_the_single_build() {
     assert!(String::from_utf8_lossy(&unfinished.stderr).contains("unfinished"));
     let merged = root.join("merged");
     std::fs::create_dir_all(&merged).unwrap();
-    run_ok(sarnet(&root).args(["dataset", "merge", "--out", "merged/ds", "node0/ds", "node1/ds"]));
+    run_ok(sarnet(&root).args([
+        "dataset",
+        "merge",
+        "--out",
+        "merged/ds",
+        "node0/ds",
+        "node1/ds",
+    ]));
     assert_same_tree(&merged.join("ds"), reference);
 
     // Three shards into one shared folder, then merge in place.
@@ -163,7 +230,10 @@ fn shards_in_separate_or_shared_folders_merge_into_the_single_build() {
     }
     let out = run(sarnet(&partial).args(["dataset", "merge", "--out", "ds"]));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("2 of 6 shard files missing (files 2, 5)"), "{err}");
+    assert!(
+        !out.status.success() && err.contains("2 of 6 shard files missing (files 2, 5)"),
+        "{err}"
+    );
     run_ok(sarnet(&shared).args(["dataset", "merge", "--out", "ds"]));
     assert_same_tree(&shared.join("ds"), reference);
 }
@@ -181,14 +251,27 @@ fn check_and_preview_a_finished_build() {
     let tmp = tempfile::tempdir().unwrap();
     let png = tmp.path().join("p.png");
     let ply = tmp.path().join("p.ply");
-    run_ok(sarnet(root).args(["dataset", "preview", "ds", "--index", "3", "--out"]).arg(&png).arg("--ply").arg(&ply));
+    run_ok(
+        sarnet(root)
+            .args(["dataset", "preview", "ds", "--index", "3", "--out"])
+            .arg(&png)
+            .arg("--ply")
+            .arg(&ply),
+    );
     let img = read_png(&png).unwrap();
     assert_eq!((img.width, img.height, img.channels), (960, 480, 3));
-    assert!(img.samples.iter().any(|&v| v != 255), "the preview is blank");
+    assert!(
+        img.samples.iter().any(|&v| v != 255),
+        "the preview is blank"
+    );
     let text = std::fs::read_to_string(&ply).unwrap();
     assert!(text.starts_with("ply\nformat ascii 1.0\n") && text.contains("element edge 12"));
-    let bad = run(sarnet(root).args(["dataset", "preview", "ds", "--index", "999999", "--out"]).arg(&png));
-    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("--index 999999"));
+    let bad = run(sarnet(root)
+        .args(["dataset", "preview", "ds", "--index", "999999", "--out"])
+        .arg(&png));
+    assert!(
+        !bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("--index 999999")
+    );
 }
 
 /// Byte offset of sample `i`'s first rotation value in a shard file.
@@ -220,8 +303,14 @@ fn check_names_the_bad_shard_and_sample() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("shard-00001.safetensors: SHA-256"), "{err}");
-    assert!(err.contains("shard-00001.safetensors: sample 1: rotation is not a rotation"), "{err}");
-    assert!(!err.contains("shard-00000") && !err.contains("panicked"), "{err}");
+    assert!(
+        err.contains("shard-00001.safetensors: sample 1: rotation is not a rotation"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("shard-00000") && !err.contains("panicked"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -231,15 +320,25 @@ fn keep_images_writes_nocs_camera_files_and_leaves_the_samples_alone() {
     run_ok(sarnet(&root).args(build_args(&["--keep-images"])));
     let ds = root.join("ds");
     for k in 0..6 {
-        for name in [format!("shard-{k:05}.safetensors"), format!("shard-{k:05}.jsonl")] {
-            assert!(std::fs::read(ds.join(&name)).unwrap() == std::fs::read(reference.join(&name)).unwrap(), "{name} changed with --keep-images");
+        for name in [
+            format!("shard-{k:05}.safetensors"),
+            format!("shard-{k:05}.jsonl"),
+        ] {
+            assert!(
+                std::fs::read(ds.join(&name)).unwrap()
+                    == std::fs::read(reference.join(&name)).unwrap(),
+                "{name} changed with --keep-images"
+            );
         }
     }
     let list = std::fs::read_to_string(ds.join("images/list.txt")).unwrap();
     assert_eq!(list.lines().count(), 12);
     assert_eq!(list.lines().nth(3), Some("00001/0001"));
     // Sample 0 of shard 0 is in image 0: its points are pixels of the files.
-    let c = ShardFile::open(&ds.join("shard-00000.safetensors")).unwrap().columns().unwrap();
+    let c = ShardFile::open(&ds.join("shard-00000.safetensors"))
+        .unwrap()
+        .columns()
+        .unwrap();
     let s = c.sample(0);
     assert_eq!(s.image_index, 0);
     let depth = read_png(&ds.join("images/00000/0000_depth.png")).unwrap();
@@ -252,7 +351,10 @@ fn keep_images_writes_nocs_camera_files_and_leaves_the_samples_alone() {
     for p in s.points.iter().step_by(97) {
         let q: [f64; 3] = std::array::from_fn(|a| f(s.centroid[a]) + f(p[a]) * radius);
         let (x, y, z) = (q[0], -q[1], -q[2]);
-        let (u, w) = ((k.fx * x / z + k.cx).round() as usize, (k.fy * y / z + k.cy).round() as usize);
+        let (u, w) = (
+            (k.fx * x / z + k.cx).round() as usize,
+            (k.fy * y / z + k.cy).round() as usize,
+        );
         let i = w * 640 + u;
         // CAMERA depth: 256·G + R (OpenCV BGR channels 1 and 2).
         let mm = 256 * u32::from(depth.samples[3 * i + 1]) + u32::from(depth.samples[3 * i]);
@@ -261,11 +363,20 @@ fn keep_images_writes_nocs_camera_files_and_leaves_the_samples_alone() {
         // Coord: RGB/255 with z = 1 − z, minus 0.5 = the normalized object
         // frame, Rᵀ·(p − OC)·s/scale.
         let d: [f64; 3] = std::array::from_fn(|a| f(p[a]) - f(s.center[a]));
-        let o: [f64; 3] = std::array::from_fn(|a| (0..3).map(|b| f(s.rotation[b][a]) * d[b]).sum::<f64>() * radius / scale);
+        let o: [f64; 3] = std::array::from_fn(|a| {
+            (0..3).map(|b| f(s.rotation[b][a]) * d[b]).sum::<f64>() * radius / scale
+        });
         let px = &coord.samples[3 * i..3 * i + 3];
-        let nocs = [f64::from(px[0]) / 255.0, f64::from(px[1]) / 255.0, 1.0 - f64::from(px[2]) / 255.0];
+        let nocs = [
+            f64::from(px[0]) / 255.0,
+            f64::from(px[1]) / 255.0,
+            1.0 - f64::from(px[2]) / 255.0,
+        ];
         for a in 0..3 {
-            assert!((nocs[a] - 0.5 - o[a]).abs() < 0.01, "coord {nocs:?} vs object point {o:?}");
+            assert!(
+                (nocs[a] - 0.5 - o[a]).abs() < 0.01,
+                "coord {nocs:?} vs object point {o:?}"
+            );
         }
     }
     let meta = std::fs::read_to_string(ds.join("images/00000/0000_meta.txt")).unwrap();
@@ -281,14 +392,20 @@ fn python() -> PathBuf {
         return p.into();
     }
     let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
-    if venv.is_file() { venv } else { "python3".into() }
+    if venv.is_file() {
+        venv
+    } else {
+        "python3".into()
+    }
 }
 
 #[test]
 fn the_readme_python_lines_load_a_shard() {
     let reference = reference();
     let py = python();
-    let probe = Command::new(&py).args(["-c", "import safetensors, numpy"]).output();
+    let probe = Command::new(&py)
+        .args(["-c", "import safetensors, numpy"])
+        .output();
     match probe {
         Ok(o) if o.status.success() => {}
         _ => panic!(
@@ -303,13 +420,35 @@ fn the_readme_python_lines_load_a_shard() {
         + "R = shard['rotation']; assert np.allclose(R @ R.transpose(0, 2, 1), np.eye(3), atol=1e-5)\n"
         + "print(json.dumps({'center': shard['center'].tolist(), 'num_valid': shard['num_valid'].tolist(), 'category': shard['category'].tolist()}))\n";
     let out = Command::new(&py).args(["-c", &script]).output().unwrap();
-    assert!(out.status.success(), "python failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "python failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     let last: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
-    let c = ShardFile::open(&reference.join("shard-00000.safetensors")).unwrap().columns().unwrap();
-    let centers: Vec<f32> = last["center"].as_array().unwrap().iter().flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32)).collect();
+    let c = ShardFile::open(&reference.join("shard-00000.safetensors"))
+        .unwrap()
+        .columns()
+        .unwrap();
+    let centers: Vec<f32> = last["center"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| {
+            r.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap() as f32)
+        })
+        .collect();
     assert_eq!(centers, c.center);
-    let nv: Vec<i32> = last["num_valid"].as_array().unwrap().iter().map(|x| x.as_i64().unwrap() as i32).collect();
+    let nv: Vec<i32> = last["num_valid"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_i64().unwrap() as i32)
+        .collect();
     assert_eq!(nv, c.num_valid);
     assert_eq!(last["category"].as_array().unwrap().len(), c.len());
 }
@@ -328,24 +467,44 @@ fn bad_input_gets_a_clear_error() {
         }
     };
     std::fs::write(root.join("bad.json"), "{\"format_version\": 1").unwrap();
-    fails(build_args(&["--config", "bad.json"]), &root, &["bad.json: invalid dataset config"]);
+    fails(
+        build_args(&["--config", "bad.json"]),
+        &root,
+        &["bad.json: invalid dataset config"],
+    );
     // The reference folder holds another seed: refuse to mix builds.
     let mut other_seed = build_args(&[]);
     other_seed[11] = "8".into();
-    fails(other_seed, reference.parent().unwrap(), &["build.json", "different build", "seed: 7 vs 8"]);
+    fails(
+        other_seed,
+        reference.parent().unwrap(),
+        &["build.json", "different build", "seed: 7 vs 8"],
+    );
     let mut shapenet = build_args(&[]);
     shapenet[3] = "shapenet:/nonexistent/ShapeNetCore.v2".into();
     fails(shapenet, &root, &["/nonexistent/ShapeNetCore.v2"]);
-    fails(build_args(&["--templates", "/nonexistent/templates"]), &root, &["/nonexistent/templates/", "_fps_36_normalized.obj"]);
+    fails(
+        build_args(&["--templates", "/nonexistent/templates"]),
+        &root,
+        &["/nonexistent/templates/", "_fps_36_normalized.obj"],
+    );
     fails(build_args(&["--shard", "2/2"]), &root, &["I/N"]);
-    fails(build_args(&["--template-points", "20"]), &root, &["16, 36, 128"]);
+    fails(
+        build_args(&["--template-points", "20"]),
+        &root,
+        &["16, 36, 128"],
+    );
     let mut per_file = build_args(&[]);
     per_file[15] = "5000".into();
     fails(per_file, &root, &["--images-per-file 5000"]);
     let mut objects = build_args(&[]);
     objects[13] = "0..3".into();
     fails(objects, &root, &["1 <= MIN <= MAX"]);
-    fails(vec!["dataset".into(), "check".into(), "nothing".into()], &root, &["nothing/manifest.json"]);
+    fails(
+        vec!["dataset".into(), "check".into(), "nothing".into()],
+        &root,
+        &["nothing/manifest.json"],
+    );
     // The reference templates are read, checked and copied.
     let templates = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/template_FPS");
     if templates.is_dir() {
@@ -353,7 +512,10 @@ fn bad_input_gets_a_clear_error() {
         with_templates[9] = "2".into();
         run_ok(sarnet(&root).args(with_templates));
         let copied = std::fs::read(root.join("ds/templates/mug_fps_36_normalized.obj")).unwrap();
-        assert_eq!(copied, std::fs::read(templates.join("mug_fps_36_normalized.obj")).unwrap());
+        assert_eq!(
+            copied,
+            std::fs::read(templates.join("mug_fps_36_normalized.obj")).unwrap()
+        );
     }
 }
 
@@ -361,11 +523,34 @@ fn bad_input_gets_a_clear_error() {
 fn help_explains_every_build_option() {
     let out = run_ok(sarnet(Path::new(".")).args(["dataset", "build", "--help"]));
     let help = String::from_utf8_lossy(&out.stdout);
-    for opt in ["--source", "--split", "--out", "--images", "--seed", "--objects-per-image", "--shard", "--templates", "--template-points", "--keep-images", "--noise", "--config", "--images-per-file", "--lists", "--up-axis", "--quiet"] {
+    for opt in [
+        "--source",
+        "--split",
+        "--out",
+        "--images",
+        "--seed",
+        "--objects-per-image",
+        "--shard",
+        "--templates",
+        "--template-points",
+        "--keep-images",
+        "--noise",
+        "--config",
+        "--images-per-file",
+        "--lists",
+        "--up-axis",
+        "--quiet",
+    ] {
         let lines: Vec<&str> = help.lines().collect();
-        let at = lines.iter().position(|l| l.trim_start().starts_with(opt)).unwrap_or_else(|| panic!("{opt} missing from --help"));
+        let at = lines
+            .iter()
+            .position(|l| l.trim_start().starts_with(opt))
+            .unwrap_or_else(|| panic!("{opt} missing from --help"));
         let text = lines.get(at + 1).map_or("", |l| l.trim());
-        assert!(text.len() > 20 && !text.starts_with('-'), "{opt} is not explained:\n{help}");
+        assert!(
+            text.len() > 20 && !text.starts_with('-'),
+            "{opt} is not explained:\n{help}"
+        );
     }
     let out = run_ok(sarnet(Path::new(".")).args(["dataset", "config"]));
     assert!(String::from_utf8_lossy(&out.stdout).contains("\"sym_operator\""));

@@ -18,7 +18,12 @@ fn sarnet(cwd: &Path) -> Command {
 
 fn run_ok(cmd: &mut Command) -> Output {
     let out = cmd.output().expect("sarnet runs");
-    assert!(out.status.success(), "sarnet failed: {}\nstderr:\n{}", out.status, String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "sarnet failed: {}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
     out
 }
 
@@ -29,11 +34,31 @@ fn fixture() -> &'static (tempfile::TempDir, PathBuf, PathBuf) {
     F.get_or_init(|| {
         let tmp = tempfile::tempdir().unwrap();
         run_ok(sarnet(tmp.path()).args([
-            "dataset", "build", "--source", "procedural", "--split", "val", "--out", "ds", "--images", "6", "--seed", "3",
-            "--objects-per-image", "2..4", "--images-per-file", "6", "--keep-images", "--quiet",
+            "dataset",
+            "build",
+            "--source",
+            "procedural",
+            "--split",
+            "val",
+            "--out",
+            "ds",
+            "--images",
+            "6",
+            "--seed",
+            "3",
+            "--objects-per-image",
+            "2..4",
+            "--images-per-file",
+            "6",
+            "--keep-images",
+            "--quiet",
         ]));
         let model = tmp.path().join("untrained.safetensors");
-        sarnet_trainer::model::save_model(&model, &sarnet_trainer::model::HostWeights::reference_init(0)).unwrap();
+        sarnet_trainer::model::save_model(
+            &model,
+            &sarnet_trainer::model::HostWeights::reference_init(0),
+        )
+        .unwrap();
         let ds = tmp.path().join("ds");
         (tmp, ds, model)
     })
@@ -53,12 +78,24 @@ fn ground_truth_outputs_recover_the_stored_pose() {
         let sample = set.sample(index).unwrap();
         let truth = set.ground_truth(index).unwrap();
         let r_gl = Matrix3::from_row_slice(&sample.rotation.map(f64::from));
-        let template: Vec<Vector3<f64>> = set.template(sample.category).iter().map(|p| v3(p)).collect();
+        let template: Vec<Vector3<f64>> = set
+            .template(sample.category)
+            .iter()
+            .map(|p| v3(p))
+            .collect();
         // The outputs a perfect network gives: SA = R·K, every vote on OC, size OS.
         let sa: Vec<Vector3<f64>> = template.iter().map(|k| r_gl * k).collect();
         let votes = vec![v3(&sample.center); 2 * 1024];
-        let outputs = InstanceOutputs { template: &template, sa: &sa, votes: &votes, size: v3(&sample.size) };
-        let obs = Normalisation { centre: v3(&truth.centroid), scale: truth.radius as f64 };
+        let outputs = InstanceOutputs {
+            template: &template,
+            sa: &sa,
+            votes: &votes,
+            size: v3(&sample.size),
+        };
+        let obs = Normalisation {
+            centre: v3(&truth.centroid),
+            scale: truth.radius as f64,
+        };
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(index as u64);
         let est = estimate_pose(&outputs, &obs, &Normalisation::IDENTITY, &mut rng).unwrap();
         assert_eq!(est.rotation_source, RotationSource::Ransac);
@@ -68,14 +105,23 @@ fn ground_truth_outputs_recover_the_stored_pose() {
         // Geodesic angle by atan2 of the skew and symmetric parts: well conditioned near 0,
         // unlike acos of the trace (which turns f32 rounding of R into 0.01°).
         let m = est.rotation_cv * r_gt.transpose();
-        let sin = Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]).norm() / 2.0;
+        let sin = Vector3::new(
+            m[(2, 1)] - m[(1, 2)],
+            m[(0, 2)] - m[(2, 0)],
+            m[(1, 0)] - m[(0, 1)],
+        )
+        .norm()
+            / 2.0;
         let angle = sin.atan2((m.trace() - 1.0) / 2.0).to_degrees();
         worst_deg = worst_deg.max(angle);
         worst_mm = worst_mm.max((est.translation_cv - t_gt).norm() * 1000.0);
         let size = v3(&truth.extents) * truth.nocs_scale as f64;
         worst_size_mm = worst_size_mm.max((est.size_m - size).abs().max() * 1000.0);
     }
-    eprintln!("{} instances: worst {worst_deg:.2e}°, {worst_mm:.2e} mm, size {worst_size_mm:.2e} mm", set.len());
+    eprintln!(
+        "{} instances: worst {worst_deg:.2e}°, {worst_mm:.2e} mm, size {worst_size_mm:.2e} mm",
+        set.len()
+    );
     assert!(worst_deg < 0.01, "rotation off by {worst_deg}°");
     assert!(worst_mm < 0.01, "translation off by {worst_mm} mm");
     assert!(worst_size_mm < 0.01, "size off by {worst_size_mm} mm");
@@ -88,13 +134,20 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
     // An instance with fewer pixels than stored points (wrap-padded): the dataset holds all
     // of them, so every point predict sees must be one of them (depth PNG rounds to 1 mm).
     let distinct = |i: usize| {
-        let mut bits: Vec<[u32; 3]> =
-            set.sample(i).unwrap().points.chunks_exact(3).map(|p| [p[0].to_bits(), p[1].to_bits(), p[2].to_bits()]).collect();
+        let mut bits: Vec<[u32; 3]> = set
+            .sample(i)
+            .unwrap()
+            .points
+            .chunks_exact(3)
+            .map(|p| [p[0].to_bits(), p[1].to_bits(), p[2].to_bits()])
+            .collect();
         bits.sort_unstable();
         bits.dedup();
         bits.len()
     };
-    let index = (0..set.len()).find(|&i| distinct(i) < set.stored_points()).expect("a small instance");
+    let index = (0..set.len())
+        .find(|&i| distinct(i) < set.stored_points())
+        .expect("a small instance");
     let truth = set.ground_truth(index).unwrap();
     let sample = set.sample(index).unwrap();
     let stored: Vec<Vector3<f64>> = sample
@@ -109,13 +162,32 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
     let depth = format!("{}_depth.png", img.display());
     let mask = format!("{}_mask.png", img.display());
     let stdout = run_ok(sarnet(tmp.path()).args([
-        "predict", "--model", model.to_str().unwrap(), "--depth", &depth, "--mask", &mask,
-        "--instance", &truth.instance_id.to_string(), "--category", category, "--intrinsics", "camera",
-        "--templates", ds.to_str().unwrap(), "--out", out.to_str().unwrap(), "--overlay", overlay.to_str().unwrap(),
+        "predict",
+        "--model",
+        model.to_str().unwrap(),
+        "--depth",
+        &depth,
+        "--mask",
+        &mask,
+        "--instance",
+        &truth.instance_id.to_string(),
+        "--category",
+        category,
+        "--intrinsics",
+        "camera",
+        "--templates",
+        ds.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--overlay",
+        overlay.to_str().unwrap(),
     ]))
     .stdout;
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
-    assert_eq!(json, serde_json::from_slice::<serde_json::Value>(&stdout).unwrap());
+    assert_eq!(
+        json,
+        serde_json::from_slice::<serde_json::Value>(&stdout).unwrap()
+    );
     assert_eq!(json["category"], category);
     let pose = json["pose_cv"].as_array().unwrap();
     assert_eq!(pose[3], serde_json::json!([0.0, 0.0, 0.0, 1.0]));
@@ -125,24 +197,56 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
     // The cloud predict builds, through the library, against the stored one.
     let (w, h, depth_m) = {
         let d = sarnet_renderer::image_io::read_png(Path::new(&depth)).unwrap();
-        let m: Vec<f32> = d.samples.chunks_exact(3).map(|p| (256 * p[1] as u32 + p[0] as u32) as f32 / 1000.0).collect();
+        let m: Vec<f32> = d
+            .samples
+            .chunks_exact(3)
+            .map(|p| (256 * p[1] as u32 + p[0] as u32) as f32 / 1000.0)
+            .collect();
         (d.width as usize, d.height as usize, m)
     };
-    let ids: Vec<u16> = sarnet_renderer::image_io::read_png(Path::new(&mask)).unwrap().samples;
-    let image = sarnet_trainer::eval::DepthAndMask { width: w, height: h, depth_m: &depth_m, mask: &ids };
-    let camera = sarnet_trainer::eval::PinholeCamera { fx: 577.5, fy: 577.5, cx: 319.5, cy: 239.5 };
+    let ids: Vec<u16> = sarnet_renderer::image_io::read_png(Path::new(&mask))
+        .unwrap()
+        .samples;
+    let image = sarnet_trainer::eval::DepthAndMask {
+        width: w,
+        height: h,
+        depth_m: &depth_m,
+        mask: &ids,
+    };
+    let camera = sarnet_trainer::eval::PinholeCamera {
+        fx: 577.5,
+        fy: 577.5,
+        cx: 319.5,
+        cy: 239.5,
+    };
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
-    let cloud =
-        sarnet_trainer::eval::observation::observe_instance(&image, truth.instance_id as u16, &camera, 2048, &mut rng)
-            .unwrap();
+    let cloud = sarnet_trainer::eval::observation::observe_instance(
+        &image,
+        truth.instance_id as u16,
+        &camera,
+        2048,
+        &mut rng,
+    )
+    .unwrap();
     let mut worst = 0.0f64;
     for p in &cloud.points {
         let q = cloud.seg.denormalise(&cloud.obs.denormalise(p));
-        let nearest = stored.iter().map(|s| (s - q).norm()).fold(f64::INFINITY, f64::min);
+        let nearest = stored
+            .iter()
+            .map(|s| (s - q).norm())
+            .fold(f64::INFINITY, f64::min);
         worst = worst.max(nearest);
     }
-    eprintln!("instance {index}: {} pixels, worst distance to a stored point {:.3} mm", cloud.valid_pixels, worst * 1000.0);
-    assert!(worst < 0.0015, "predict's cloud is {:.3} mm away from the stored one", worst * 1000.0);
+    eprintln!(
+        "instance {index}: {} pixels, worst distance to a stored point {:.3} mm",
+        cloud.valid_pixels,
+        worst * 1000.0
+    );
+    assert!(
+        worst < 0.0015,
+        "predict's cloud is {:.3} mm away from the stored one",
+        worst * 1000.0
+    );
 }
 
 #[test]
@@ -153,25 +257,60 @@ fn predict_names_the_problem_with_bad_input() {
     let mask = format!("{}_mask.png", img.display());
     let base = |extra: &[&str]| {
         let mut c = sarnet(tmp.path());
-        c.args(["predict", "--model", model.to_str().unwrap(), "--depth", &depth, "--mask", &mask])
-            .args(["--templates", ds.to_str().unwrap(), "--out", "p.json"])
-            .args(extra);
+        c.args([
+            "predict",
+            "--model",
+            model.to_str().unwrap(),
+            "--depth",
+            &depth,
+            "--mask",
+            &mask,
+        ])
+        .args(["--templates", ds.to_str().unwrap(), "--out", "p.json"])
+        .args(extra);
         let out = c.output().unwrap();
         assert!(!out.status.success());
         String::from_utf8_lossy(&out.stderr).into_owned()
     };
     let err = base(&["--instance", "77", "--category", "mug"]);
     assert!(err.contains("no pixel with instance id 77"), "{err}");
-    let err = base(&["--instance", "1", "--category", "mug", "--intrinsics", "320,240,300,300,160,120"]);
+    let err = base(&[
+        "--instance",
+        "1",
+        "--category",
+        "mug",
+        "--intrinsics",
+        "320,240,300,300,160,120",
+    ]);
     assert!(err.contains("640x480") && err.contains("320x240"), "{err}");
     let err = base(&["--instance", "1", "--category", "teapot"]);
     assert!(err.contains("unknown category `teapot`"), "{err}");
     let meta = format!("{}_meta.txt", img.display());
     let mut c = sarnet(tmp.path());
-    c.args(["predict", "--model", model.to_str().unwrap(), "--depth", &depth, "--mask", &meta, "--category", "mug"])
-        .args(["--instance", "1", "--templates", ds.to_str().unwrap(), "--out", "p.json"]);
+    c.args([
+        "predict",
+        "--model",
+        model.to_str().unwrap(),
+        "--depth",
+        &depth,
+        "--mask",
+        &meta,
+        "--category",
+        "mug",
+    ])
+    .args([
+        "--instance",
+        "1",
+        "--templates",
+        ds.to_str().unwrap(),
+        "--out",
+        "p.json",
+    ]);
     let err = String::from_utf8_lossy(&c.output().unwrap().stderr).into_owned();
-    assert!(err.contains("_meta.txt") && err.contains("not a PNG"), "{err}");
+    assert!(
+        err.contains("_meta.txt") && err.contains("not a PNG"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -179,7 +318,16 @@ fn eval_writes_results_metrics_and_errors() {
     let (tmp, ds, _) = fixture();
     let out = tmp.path().join("eval");
     let stdout = run_ok(sarnet(tmp.path()).args([
-        "eval", "--untrained", "0", "--data", ds.to_str().unwrap(), "--out", out.to_str().unwrap(), "--points", "128", "--quiet",
+        "eval",
+        "--untrained",
+        "0",
+        "--data",
+        ds.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--points",
+        "128",
+        "--quiet",
     ]))
     .stdout;
     let text = String::from_utf8_lossy(&stdout);
@@ -187,20 +335,49 @@ fn eval_writes_results_metrics_and_errors() {
     let set = Dataset::open(ds).unwrap();
     let lines = std::fs::read_to_string(out.join("instances.jsonl")).unwrap();
     assert_eq!(lines.lines().count(), set.len());
-    let results: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let results: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
     assert_eq!(results.as_array().unwrap().len(), 6, "one record per image");
-    let metrics: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("metrics.json")).unwrap()).unwrap();
-    assert!(metrics["mAP"]["iou25"]["mean"].is_number() || metrics["mAP"]["iou25"]["mean"].is_null());
-    let errors: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("errors.json")).unwrap()).unwrap();
-    assert_eq!(errors["all"]["instances"].as_u64().unwrap() as usize, set.len());
+    let metrics: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("metrics.json")).unwrap()).unwrap();
+    assert!(
+        metrics["mAP"]["iou25"]["mean"].is_number() || metrics["mAP"]["iou25"]["mean"].is_null()
+    );
+    let errors: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("errors.json")).unwrap()).unwrap();
+    assert_eq!(
+        errors["all"]["instances"].as_u64().unwrap() as usize,
+        set.len()
+    );
     // The results file scores the same through `sarnet metrics`.
     let again = tmp.path().join("again");
-    run_ok(sarnet(tmp.path()).args(["metrics", "--input", out.join("results.json").to_str().unwrap(), "--out", again.to_str().unwrap()]));
-    assert_eq!(std::fs::read(again.join("metrics.json")).unwrap(), std::fs::read(out.join("metrics.json")).unwrap());
+    run_ok(sarnet(tmp.path()).args([
+        "metrics",
+        "--input",
+        out.join("results.json").to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+    ]));
+    assert_eq!(
+        std::fs::read(again.join("metrics.json")).unwrap(),
+        std::fs::read(out.join("metrics.json")).unwrap()
+    );
     // Same seed, same bytes.
     let out2 = tmp.path().join("eval2");
     run_ok(sarnet(tmp.path()).args([
-        "eval", "--untrained", "0", "--data", ds.to_str().unwrap(), "--out", out2.to_str().unwrap(), "--points", "128", "--quiet",
+        "eval",
+        "--untrained",
+        "0",
+        "--data",
+        ds.to_str().unwrap(),
+        "--out",
+        out2.to_str().unwrap(),
+        "--points",
+        "128",
+        "--quiet",
     ]));
-    assert_eq!(std::fs::read(out.join("instances.jsonl")).unwrap(), std::fs::read(out2.join("instances.jsonl")).unwrap());
+    assert_eq!(
+        std::fs::read(out.join("instances.jsonl")).unwrap(),
+        std::fs::read(out2.join("instances.jsonl")).unwrap()
+    );
 }

@@ -35,7 +35,8 @@ fn perfect_and_shifted_predictions_score_as_expected() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("laptop"));
-    let m: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("metrics.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("metrics.json")).unwrap()).unwrap();
     let ap = |k: &str, c: &str| m["mAP"][k][c].as_f64();
     assert_eq!(ap("iou50", "laptop"), Some(100.0));
     assert_eq!(ap("5deg2cm", "laptop"), Some(100.0));
@@ -43,11 +44,27 @@ fn perfect_and_shifted_predictions_score_as_expected() {
     assert_eq!(ap("5deg5cm", "mug"), Some(100.0));
     assert_eq!(ap("iou50", "bottle"), None, "no bottle GT: null");
     assert!(m["acc"]["10deg10cm"].is_null(), "acc has no 10deg10cm");
-    let pngs = std::fs::read_dir(&out).unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "png")).count();
+    let pngs = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "png")
+        })
+        .count();
     assert!(pngs >= 3, "{pngs} plots");
     // A malformed file names the file.
     std::fs::write(&input, "[{\"gt_class_ids\": 3}]").unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_sarnet")).args(["metrics", "--input"]).arg(&input).output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_sarnet"))
+        .args(["metrics", "--input"])
+        .arg(&input)
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("results.json") && !err.contains("panicked"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("results.json") && !err.contains("panicked"),
+        "{err}"
+    );
 }

@@ -31,14 +31,23 @@ fn tabletop() -> PathBuf {
 
 fn render(scene: &Path, out: &Path, envs: &[(&str, &str)]) -> Output {
     let mut c = sarnet();
-    c.args(["render", "--scene"]).arg(scene).arg("--out").arg(out);
+    c.args(["render", "--scene"])
+        .arg(scene)
+        .arg("--out")
+        .arg(out);
     for (k, v) in envs {
         c.env(k, v);
     }
     run_ok(&mut c)
 }
 
-const FILES: [&str; 5] = ["depth.exr", "depth.png", "mask.png", "coord.png", "meta.json"];
+const FILES: [&str; 5] = [
+    "depth.exr",
+    "depth.png",
+    "mask.png",
+    "coord.png",
+    "meta.json",
+];
 
 #[test]
 fn render_is_byte_identical_across_runs_and_thread_counts() {
@@ -58,7 +67,10 @@ fn render_is_byte_identical_across_runs_and_thread_counts() {
         let first = std::fs::read(outputs[0].join(f)).unwrap();
         assert!(!first.is_empty());
         for o in &outputs[1..] {
-            assert!(first == std::fs::read(o.join(f)).unwrap(), "{f} differs between runs");
+            assert!(
+                first == std::fs::read(o.join(f)).unwrap(),
+                "{f} differs between runs"
+            );
         }
     }
 }
@@ -84,7 +96,8 @@ fn output_files_agree_with_each_other_and_the_poses() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("tt");
     render(&tabletop(), &out, &[]);
-    let meta: Meta = serde_json::from_slice(&std::fs::read(out.join("meta.json")).unwrap()).unwrap();
+    let meta: Meta =
+        serde_json::from_slice(&std::fs::read(out.join("meta.json")).unwrap()).unwrap();
     let depth = read_depth_exr(&out.join("depth.exr")).unwrap();
     let mm = read_png(&out.join("depth.png")).unwrap();
     let mask = read_png(&out.join("mask.png")).unwrap();
@@ -99,13 +112,22 @@ fn output_files_agree_with_each_other_and_the_poses() {
     // Visible pixel counts match the mask.
     assert_eq!(meta.objects.len(), 6);
     for o in &meta.objects {
-        let n = mask.samples.iter().filter(|&&m| m == u16::from(o.id)).count();
+        let n = mask
+            .samples
+            .iter()
+            .filter(|&&m| m == u16::from(o.id))
+            .count();
         assert_eq!(n, o.visible_pixels, "object {}", o.id);
         assert!(n > 1000, "object {} barely visible", o.id);
         assert!((o.extents.iter().map(|e| e * e).sum::<f32>().sqrt() - 1.0).abs() < 1e-5);
     }
     // The table has depth but no id; background pixels have no NOCS colour.
-    let table = depth.depth.iter().zip(&mask.samples).filter(|(d, m)| **d > 0.0 && **m == 255).count();
+    let table = depth
+        .depth
+        .iter()
+        .zip(&mask.samples)
+        .filter(|(d, m)| **d > 0.0 && **m == 255)
+        .count();
     assert!(table > 50_000, "support plane missing ({table} px)");
     // NOCS map: each object pixel, back-projected and taken to the object
     // frame with the pose, is the coordinate the map shows (8-bit).
@@ -121,7 +143,11 @@ fn output_files_agree_with_each_other_and_the_poses() {
             }
             let o = meta.objects.iter().find(|o| o.id == id).unwrap();
             let q = k.back_project(f64::from(u), f64::from(v), f64::from(depth.depth[i]));
-            let d = [q[0] - o.translation[0], q[1] - o.translation[1], q[2] - o.translation[2]];
+            let d = [
+                q[0] - o.translation[0],
+                q[1] - o.translation[1],
+                q[2] - o.translation[2],
+            ];
             for a in 0..3 {
                 let p = (0..3).map(|r| o.rotation[r][a] * d[r]).sum::<f64>() / o.nocs_scale;
                 let shown = f64::from(rgb[a]) / 255.0 - 0.5;
@@ -145,12 +171,23 @@ const I: &str = "[[1,0,0],[0,1,0],[0,0,1]]";
 #[test]
 fn objects_outside_the_view_render_as_far_as_visible() {
     let dir = tempfile::tempdir().unwrap();
-    let obj = |t: &str| format!(r#"{{"mesh": "procedural:can:0", "category": "can", "nocs_scale": 0.2, "rotation": {I}, "translation": {t}}}"#);
-    let objects = [obj("[0, 0, 0.7]"), obj("[0.38, 0, 0.7]"), obj("[3, 0, 0.7]"), obj("[0, 0, -0.7]")].join(",");
+    let obj = |t: &str| {
+        format!(
+            r#"{{"mesh": "procedural:can:0", "category": "can", "nocs_scale": 0.2, "rotation": {I}, "translation": {t}}}"#
+        )
+    };
+    let objects = [
+        obj("[0, 0, 0.7]"),
+        obj("[0.38, 0, 0.7]"),
+        obj("[3, 0, 0.7]"),
+        obj("[0, 0, -0.7]"),
+    ]
+    .join(",");
     let scene = write_scene(dir.path(), &objects);
     let out = dir.path().join("out");
     render(&scene, &out, &[]);
-    let meta: Meta = serde_json::from_slice(&std::fs::read(out.join("meta.json")).unwrap()).unwrap();
+    let meta: Meta =
+        serde_json::from_slice(&std::fs::read(out.join("meta.json")).unwrap()).unwrap();
     let px: Vec<usize> = meta.objects.iter().map(|o| o.visible_pixels).collect();
     assert!(px[0] > 5_000, "{px:?}");
     assert!(px[1] > 0 && px[1] < px[0], "partly visible object: {px:?}");
@@ -161,8 +198,12 @@ fn objects_outside_the_view_render_as_far_as_visible() {
 #[test]
 fn nearer_objects_occlude_farther_ones() {
     let dir = tempfile::tempdir().unwrap();
-    let near = format!(r#"{{"mesh": "procedural:bottle:1", "category": "bottle", "nocs_scale": 0.2, "rotation": {I}, "translation": [0, 0, 0.5]}}"#);
-    let far = format!(r#"{{"mesh": "procedural:bowl:1", "category": "bowl", "nocs_scale": 0.5, "rotation": {I}, "translation": [0, 0, 0.9]}}"#);
+    let near = format!(
+        r#"{{"mesh": "procedural:bottle:1", "category": "bottle", "nocs_scale": 0.2, "rotation": {I}, "translation": [0, 0, 0.5]}}"#
+    );
+    let far = format!(
+        r#"{{"mesh": "procedural:bowl:1", "category": "bowl", "nocs_scale": 0.5, "rotation": {I}, "translation": [0, 0, 0.9]}}"#
+    );
     // Listed far first so draw order cannot explain the result.
     let scene = write_scene(dir.path(), &format!("{far},{near}"));
     let out = dir.path().join("out");
@@ -170,7 +211,10 @@ fn nearer_objects_occlude_farther_ones() {
     let depth = read_depth_exr(&out.join("depth.exr")).unwrap();
     let mask = read_png(&out.join("mask.png")).unwrap();
     let centre = (240 * 640 + 320) as usize;
-    assert_eq!(mask.samples[centre], 2, "the near bottle covers the image centre");
+    assert_eq!(
+        mask.samples[centre], 2,
+        "the near bottle covers the image centre"
+    );
     let (mut near_px, mut far_px) = (0, 0);
     for (d, m) in depth.depth.iter().zip(&mask.samples) {
         match *m {
@@ -200,18 +244,55 @@ fn run_err(cmd: &mut Command) -> String {
 fn bad_scenes_get_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let missing = format!(r#"{{"mesh": "nowhere/model.obj", "category": "mug", "nocs_scale": 0.2, "rotation": {I}, "translation": [0, 0, 1]}}"#);
+    let missing = format!(
+        r#"{{"mesh": "nowhere/model.obj", "category": "mug", "nocs_scale": 0.2, "rotation": {I}, "translation": [0, 0, 1]}}"#
+    );
     let scene = write_scene(dir.path(), &missing);
-    let err = run_err(sarnet().args(["render", "--scene"]).arg(&scene).arg("--out").arg(&out));
-    assert!(err.contains("scene.json") && err.contains("nowhere/model.obj") && err.contains("not found"), "{err}");
+    let err = run_err(
+        sarnet()
+            .args(["render", "--scene"])
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out),
+    );
+    assert!(
+        err.contains("scene.json")
+            && err.contains("nowhere/model.obj")
+            && err.contains("not found"),
+        "{err}"
+    );
     std::fs::write(&scene, "{\"camera\": ").unwrap();
-    let err = run_err(sarnet().args(["render", "--scene"]).arg(&scene).arg("--out").arg(&out));
-    assert!(err.contains("scene.json") && err.contains("invalid scene JSON"), "{err}");
+    let err = run_err(
+        sarnet()
+            .args(["render", "--scene"])
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out),
+    );
+    assert!(
+        err.contains("scene.json") && err.contains("invalid scene JSON"),
+        "{err}"
+    );
     let bad_rot = r#"{"mesh": "procedural:mug:1", "category": "mug", "nocs_scale": 0.2, "rotation": [[1,0,0],[0,1,0],[0,0,2]], "translation": [0, 0, 1]}"#;
     let scene = write_scene(dir.path(), bad_rot);
-    let err = run_err(sarnet().args(["render", "--scene"]).arg(&scene).arg("--out").arg(&out));
-    assert!(err.contains("object 0") && err.contains("orthonormal"), "{err}");
-    let err = run_err(sarnet().args(["render", "--scene"]).arg(dir.path().join("absent.json")).arg("--out").arg(&out));
+    let err = run_err(
+        sarnet()
+            .args(["render", "--scene"])
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out),
+    );
+    assert!(
+        err.contains("object 0") && err.contains("orthonormal"),
+        "{err}"
+    );
+    let err = run_err(
+        sarnet()
+            .args(["render", "--scene"])
+            .arg(dir.path().join("absent.json"))
+            .arg("--out")
+            .arg(&out),
+    );
     assert!(err.contains("absent.json"), "{err}");
 }
 
@@ -219,8 +300,21 @@ fn bad_scenes_get_clear_errors() {
 fn procedural_meshes_are_written_as_loadable_obj() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("meshes");
-    run_ok(sarnet().args(["meshes", "procedural", "--per-category", "2", "--seed", "10", "--out"]).arg(&out));
-    let index: Vec<serde_json::Value> = serde_json::from_slice(&std::fs::read(out.join("procedural.json")).unwrap()).unwrap();
+    run_ok(
+        sarnet()
+            .args([
+                "meshes",
+                "procedural",
+                "--per-category",
+                "2",
+                "--seed",
+                "10",
+                "--out",
+            ])
+            .arg(&out),
+    );
+    let index: Vec<serde_json::Value> =
+        serde_json::from_slice(&std::fs::read(out.join("procedural.json")).unwrap()).unwrap();
     assert_eq!(index.len(), 12);
     for entry in &index {
         let path = out.join(entry["path"].as_str().unwrap());
@@ -229,7 +323,10 @@ fn procedural_meshes_are_written_as_loadable_obj() {
         assert_eq!(info["triangles"], entry["triangles"], "{}", path.display());
         assert_eq!(info["dropped_degenerate_faces"], 0);
         // Written in the NOCS frame already: diagonal 1, so normalization scale 1.
-        assert!((info["normalize_scale"].as_f64().unwrap() - 1.0).abs() < 1e-5, "{info}");
+        assert!(
+            (info["normalize_scale"].as_f64().unwrap() - 1.0).abs() < 1e-5,
+            "{info}"
+        );
         assert!(entry["params"].as_object().unwrap().len() >= 5);
     }
 }
@@ -240,9 +337,21 @@ fn model_lists_are_written_from_a_shapenet_root() {
     assert!(root.is_dir(), "fixture root missing: {}", root.display());
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("lists");
-    run_ok(sarnet().args(["meshes", "lists", "--val-fraction", "0.5", "--root"]).arg(&root).arg("--out").arg(&out));
+    run_ok(
+        sarnet()
+            .args(["meshes", "lists", "--val-fraction", "0.5", "--root"])
+            .arg(&root)
+            .arg("--out")
+            .arg(&out),
+    );
     let bottle = std::fs::read_to_string(out.join("bottle_train.txt")).unwrap();
     assert_eq!(bottle, "ryeoryeon_bottle\n");
-    assert_eq!(std::fs::read_to_string(out.join("bowl_train.txt")).unwrap(), "ryeoryeon_bowl\n");
-    assert_eq!(std::fs::read_to_string(out.join("bowl_val.txt")).unwrap(), "");
+    assert_eq!(
+        std::fs::read_to_string(out.join("bowl_train.txt")).unwrap(),
+        "ryeoryeon_bowl\n"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("bowl_val.txt")).unwrap(),
+        ""
+    );
 }

@@ -2,7 +2,9 @@
 //! procedural mug and of a 4-object scene, with draw and read-back costs.
 
 use crate::camera::Intrinsics;
-use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs, RenderError, MASK_BACKGROUND};
+use crate::gpu::{
+    DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs, RenderError, MASK_BACKGROUND,
+};
 use crate::scene::{model_matrix, plane_mesh};
 use crate::{procedural, Category};
 use nalgebra::{Rotation3, Vector3};
@@ -42,20 +44,34 @@ pub fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse::<f64>().ok()))
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|v| v.parse::<f64>().ok())
+            })
         })
         .map_or(0.0, |kb| kb / 1024.0)
 }
 
 /// A random pose looking at the object from 0.5 to 0.9 m.
 fn random_model(rng: &mut rand_chacha::ChaCha8Rng, scale: f64, offset: [f64; 2]) -> [[f64; 4]; 4] {
-    let axis = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+    let axis = Vector3::new(
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+    );
     let r = Rotation3::from_scaled_axis(axis * 3.0);
     let m = r.matrix();
-    let rot = [[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]];
-    let t = [offset[0] + rng.random_range(-0.03..0.03), offset[1] + rng.random_range(-0.03..0.03), rng.random_range(0.5..0.9)];
+    let rot = [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ];
+    let t = [
+        offset[0] + rng.random_range(-0.03..0.03),
+        offset[1] + rng.random_range(-0.03..0.03),
+        rng.random_range(0.5..0.9),
+    ];
     model_matrix(&rot, scale, &t)
 }
 
@@ -66,7 +82,9 @@ fn run_case(
 ) -> Result<BenchCase, RenderError> {
     let outputs = Outputs::default();
     // Warm up: the first frames compile shaders and fault in memory.
-    renderer.render_batch(&frames[..frames.len().min(32)], outputs, |_, _| Ok::<(), RenderError>(()))?;
+    renderer.render_batch(&frames[..frames.len().min(32)], outputs, |_, _| {
+        Ok::<(), RenderError>(())
+    })?;
     let draw = renderer.draw_only(frames, outputs)?;
     let mut checksum = 0usize;
     let stats = renderer.render_batch(frames, outputs, |_, f| {
@@ -74,7 +92,9 @@ fn run_case(
         Ok::<(), RenderError>(())
     })?;
     if checksum == 0 {
-        return Err(RenderError::Gpu(format!("{name}: no object pixel rendered")));
+        return Err(RenderError::Gpu(format!(
+            "{name}: no object pixel rendered"
+        )));
     }
     let n = frames.len() as f64;
     let secs = stats.total.as_secs_f64();
@@ -85,8 +105,16 @@ fn run_case(
         ms_per_image_draw: 1000.0 * draw.as_secs_f64() / n,
         ms_per_image_readback: 1000.0 * stats.readback.as_secs_f64() / n,
         frames: frames.len(),
-        objects: frames[0].items.iter().filter(|i| i.mask_id != MASK_BACKGROUND).count(),
-        triangles_per_image: frames[0].items.iter().map(|i| u64::from(i.mesh.triangles())).sum(),
+        objects: frames[0]
+            .items
+            .iter()
+            .filter(|i| i.mask_id != MASK_BACKGROUND)
+            .count(),
+        triangles_per_image: frames[0]
+            .items
+            .iter()
+            .map(|i| u64::from(i.mesh.triangles()))
+            .sum(),
         width: frames[0].intrinsics.width,
         height: frames[0].intrinsics.height,
         peak_rss_mb: peak_rss_mb(),
@@ -104,13 +132,26 @@ pub fn bench_render(frames: usize) -> Result<RenderBench, RenderError> {
     let single: Vec<FrameRequest> = (0..frames)
         .map(|_| FrameRequest {
             intrinsics: k,
-            items: vec![DrawItem { mesh: &mug, model: random_model(&mut rng, 0.15, [0.0, 0.0]), mask_id: 1, nocs: true }],
+            items: vec![DrawItem {
+                mesh: &mug,
+                model: random_model(&mut rng, 0.15, [0.0, 0.0]),
+                mask_id: 1,
+                nocs: true,
+            }],
         })
         .collect();
     let mut cases = vec![run_case(&mut renderer, "mug_single", &single)?];
 
-    let cats = [Category::Mug, Category::Bottle, Category::Bowl, Category::Laptop];
-    let meshes: Vec<GpuMesh> = cats.iter().map(|c| renderer.upload_closed(&procedural::generate(*c, 1).mesh)).collect();
+    let cats = [
+        Category::Mug,
+        Category::Bottle,
+        Category::Bowl,
+        Category::Laptop,
+    ];
+    let meshes: Vec<GpuMesh> = cats
+        .iter()
+        .map(|c| renderer.upload_closed(&procedural::generate(*c, 1).mesh))
+        .collect();
     let plane = renderer.upload(&plane_mesh([0.0, 0.12, 0.7], [0.0, -1.0, 0.0], 20.0));
     let offsets = [[-0.12, -0.05], [0.12, -0.05], [-0.12, 0.07], [0.12, 0.07]];
     let scenes: Vec<FrameRequest> = (0..frames)
@@ -119,14 +160,36 @@ pub fn bench_render(frames: usize) -> Result<RenderBench, RenderError> {
                 .iter()
                 .zip(offsets)
                 .enumerate()
-                .map(|(j, (m, off))| DrawItem { mesh: m, model: random_model(&mut rng, 0.2, off), mask_id: j as u8 + 1, nocs: true })
+                .map(|(j, (m, off))| DrawItem {
+                    mesh: m,
+                    model: random_model(&mut rng, 0.2, off),
+                    mask_id: j as u8 + 1,
+                    nocs: true,
+                })
                 .collect();
-            items.push(DrawItem { mesh: &plane, model: model_matrix(&[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], 1.0, &[0.0; 3]), mask_id: MASK_BACKGROUND, nocs: false });
-            FrameRequest { intrinsics: k, items }
+            items.push(DrawItem {
+                mesh: &plane,
+                model: model_matrix(
+                    &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                    1.0,
+                    &[0.0; 3],
+                ),
+                mask_id: MASK_BACKGROUND,
+                nocs: false,
+            });
+            FrameRequest {
+                intrinsics: k,
+                items,
+            }
         })
         .collect();
     cases.push(run_case(&mut renderer, "scene_4_objects", &scenes)?);
 
     let ctx = renderer.context();
-    Ok(RenderBench { adapter: ctx.describe(), software_adapter: ctx.is_software(), cases, peak_rss_mb: peak_rss_mb() })
+    Ok(RenderBench {
+        adapter: ctx.describe(),
+        software_adapter: ctx.is_software(),
+        cases,
+        peak_rss_mb: peak_rss_mb(),
+    })
 }

@@ -18,21 +18,48 @@ pub struct Intrinsics {
 
 /// Named intrinsics presets, all 640x480.
 pub const PRESETS: [(&str, Intrinsics); 3] = [
-    ("camera", Intrinsics { width: 640, height: 480, fx: 577.5, fy: 577.5, cx: 319.5, cy: 239.5 }),
+    (
+        "camera",
+        Intrinsics {
+            width: 640,
+            height: 480,
+            fx: 577.5,
+            fy: 577.5,
+            cx: 319.5,
+            cy: 239.5,
+        },
+    ),
     (
         "real",
-        Intrinsics { width: 640, height: 480, fx: 591.0125, fy: 590.16775, cx: 322.525, cy: 244.11084 },
+        Intrinsics {
+            width: 640,
+            height: 480,
+            fx: 591.0125,
+            fy: 590.16775,
+            cx: 322.525,
+            cy: 244.11084,
+        },
     ),
     (
         "d435",
-        Intrinsics { width: 640, height: 480, fx: 606.9066, fy: 606.2557, cx: 319.9248, cy: 240.7983 },
+        Intrinsics {
+            width: 640,
+            height: 480,
+            fx: 606.9066,
+            fy: 606.2557,
+            cx: 319.9248,
+            cy: 240.7983,
+        },
     ),
 ];
 
 impl Intrinsics {
     /// A preset by name: `camera`, `real` or `d435`.
     pub fn preset(name: &str) -> Option<Intrinsics> {
-        PRESETS.iter().find(|(n, _)| n.eq_ignore_ascii_case(name.trim())).map(|(_, k)| *k)
+        PRESETS
+            .iter()
+            .find(|(n, _)| n.eq_ignore_ascii_case(name.trim()))
+            .map(|(_, k)| *k)
     }
 
     /// Parses a preset name or `fx,fy,cx,cy` (640x480) or
@@ -60,18 +87,28 @@ impl Intrinsics {
     /// Checks that the intrinsics can be rendered.
     pub fn validate(&self) -> Result<(), String> {
         if self.width == 0 || self.height == 0 || self.width > 8192 || self.height > 8192 {
-            return Err(format!("image size {}x{} must be between 1 and 8192", self.width, self.height));
+            return Err(format!(
+                "image size {}x{} must be between 1 and 8192",
+                self.width, self.height
+            ));
         }
         let all = [self.fx, self.fy, self.cx, self.cy];
         if !all.iter().all(|v| v.is_finite()) || self.fx <= 0.0 || self.fy <= 0.0 {
-            return Err(format!("intrinsics must be finite with fx, fy > 0 (got {all:?})"));
+            return Err(format!(
+                "intrinsics must be finite with fx, fy > 0 (got {all:?})"
+            ));
         }
         Ok(())
     }
 
     /// Projects a camera-frame point to (u, v); None behind the camera.
     pub fn project(&self, p: [f64; 3]) -> Option<[f64; 2]> {
-        (p[2] > 0.0).then(|| [self.fx * p[0] / p[2] + self.cx, self.fy * p[1] / p[2] + self.cy])
+        (p[2] > 0.0).then(|| {
+            [
+                self.fx * p[0] / p[2] + self.cx,
+                self.fy * p[1] / p[2] + self.cy,
+            ]
+        })
     }
 
     /// Back-projects pixel (u, v) at depth z (metres along the optical axis).

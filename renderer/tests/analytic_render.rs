@@ -7,7 +7,9 @@
 //! - mask edges within one pixel of the analytic silhouette.
 
 use nalgebra::{Matrix3, Vector3};
-use sarnet_renderer::gpu::{DepthRenderer, DrawItem, Frame, FrameRequest, Outputs, MASK_BACKGROUND};
+use sarnet_renderer::gpu::{
+    DepthRenderer, DrawItem, Frame, FrameRequest, Outputs, MASK_BACKGROUND,
+};
 use sarnet_renderer::{Intrinsics, TriMesh};
 
 fn renderer() -> DepthRenderer {
@@ -18,17 +20,43 @@ fn renderer() -> DepthRenderer {
 fn icosphere(levels: u32) -> TriMesh {
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     let mut v: Vec<Vector3<f64>> = [
-        [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
-        [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
-        [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
     ]
     .iter()
     .map(|p| Vector3::from(*p).normalize())
     .collect();
     let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2],
-        [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5],
-        [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..levels {
         let mut cache = std::collections::HashMap::new();
@@ -47,7 +75,12 @@ fn icosphere(levels: u32) -> TriMesh {
         }
         f = nf;
     }
-    TriMesh::new(v.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect(), f)
+    TriMesh::new(
+        v.iter()
+            .map(|p| [p.x as f32, p.y as f32, p.z as f32])
+            .collect(),
+        f,
+    )
 }
 
 /// An axis-aligned box with half-extents `h`, centred at the origin.
@@ -61,8 +94,18 @@ fn cuboid(h: [f32; 3]) -> TriMesh {
         ]);
     }
     let f = vec![
-        [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
-        [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5],
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6],
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7],
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5],
     ];
     TriMesh::new(p, f)
 }
@@ -80,7 +123,11 @@ fn model(r: Matrix3<f64>, s: f64, t: Vector3<f64>) -> [[f64; 4]; 4] {
 }
 
 fn rot(axis: [f64; 3], deg: f64) -> Matrix3<f64> {
-    *nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(Vector3::from(axis)), deg.to_radians()).matrix()
+    *nalgebra::Rotation3::from_axis_angle(
+        &nalgebra::Unit::new_normalize(Vector3::from(axis)),
+        deg.to_radians(),
+    )
+    .matrix()
 }
 
 /// Exact hit depth (camera z) of a ray with a sphere, or None.
@@ -123,7 +170,12 @@ fn check(
     hit: impl Fn(f64, f64) -> Option<f64>,
     dist: impl Fn(Vector3<f64>) -> f64,
 ) -> Check {
-    let mut c = Check { interior: 0, max_depth_err_mm: 0.0, max_surface_err_mm: 0.0, mask_mismatch_far_from_edge: 0 };
+    let mut c = Check {
+        interior: 0,
+        max_depth_err_mm: 0.0,
+        max_surface_err_mm: 0.0,
+        mask_mismatch_far_from_edge: 0,
+    };
     for v in 0..k.height {
         for u in 0..k.width {
             let (uf, vf) = (f64::from(u), f64::from(v));
@@ -131,14 +183,26 @@ fn check(
             let rendered = frame.mask_at(u, v) == id;
             // Silhouette within one pixel: a mask disagreement is allowed
             // only where the analytic silhouette passes within a pixel.
-            let near_edge = [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0)]
-                .iter()
-                .any(|(du, dv)| hit(uf + du, vf + dv).is_some() != centre.is_some());
+            let near_edge = [
+                (-1.0, -1.0),
+                (1.0, -1.0),
+                (-1.0, 1.0),
+                (1.0, 1.0),
+                (0.0, 1.0),
+                (1.0, 0.0),
+                (0.0, -1.0),
+                (-1.0, 0.0),
+            ]
+            .iter()
+            .any(|(du, dv)| hit(uf + du, vf + dv).is_some() != centre.is_some());
             if rendered != centre.is_some() && !near_edge {
                 c.mask_mismatch_far_from_edge += 1;
             }
             let corners = [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)];
-            let interior = centre.is_some() && corners.iter().all(|(du, dv)| hit(uf + du, vf + dv).is_some());
+            let interior = centre.is_some()
+                && corners
+                    .iter()
+                    .all(|(du, dv)| hit(uf + du, vf + dv).is_some());
             if interior && rendered {
                 let z = f64::from(frame.depth_at(u, v));
                 let zt = centre.unwrap();
@@ -159,10 +223,25 @@ fn assert_check(name: &str, c: &Check, min_interior: usize) {
         "{name}: {} interior px, max |dz| {:.4} mm, max surface dist {:.4} mm, {} mask errors off the edge",
         c.interior, c.max_depth_err_mm, c.max_surface_err_mm, c.mask_mismatch_far_from_edge
     );
-    assert!(c.interior >= min_interior, "{name}: only {} interior pixels", c.interior);
-    assert!(c.max_depth_err_mm <= 0.1, "{name}: depth error {} mm > 0.1 mm", c.max_depth_err_mm);
-    assert!(c.max_surface_err_mm <= 0.2, "{name}: back-projection {} mm off the surface > 0.2 mm", c.max_surface_err_mm);
-    assert_eq!(c.mask_mismatch_far_from_edge, 0, "{name}: mask differs from the silhouette by more than one pixel");
+    assert!(
+        c.interior >= min_interior,
+        "{name}: only {} interior pixels",
+        c.interior
+    );
+    assert!(
+        c.max_depth_err_mm <= 0.1,
+        "{name}: depth error {} mm > 0.1 mm",
+        c.max_depth_err_mm
+    );
+    assert!(
+        c.max_surface_err_mm <= 0.2,
+        "{name}: back-projection {} mm off the surface > 0.2 mm",
+        c.max_surface_err_mm
+    );
+    assert_eq!(
+        c.mask_mismatch_far_from_edge, 0,
+        "{name}: mask differs from the silhouette by more than one pixel"
+    );
 }
 
 #[test]
@@ -171,10 +250,27 @@ fn sphere_depth_matches_ray_cast() {
     let k = Intrinsics::preset("camera").unwrap();
     // Level 7: 327,680 faces, fine enough that the mesh is within ~2 µm of the sphere.
     let sphere = r.upload(&icosphere(7));
-    for (centre, radius) in [([0.03, -0.02, 0.3], 0.05), ([-0.1, 0.05, 0.9], 0.12), ([0.2, 0.1, 2.0], 0.2)] {
+    for (centre, radius) in [
+        ([0.03, -0.02, 0.3], 0.05),
+        ([-0.1, 0.05, 0.9], 0.12),
+        ([0.2, 0.1, 2.0], 0.2),
+    ] {
         let c = Vector3::from(centre);
-        let item = DrawItem { mesh: &sphere, model: model(Matrix3::identity(), radius, c), mask_id: 1, nocs: true };
-        let frame = r.render(&FrameRequest { intrinsics: k, items: vec![item] }, Outputs { nocs: true }).unwrap();
+        let item = DrawItem {
+            mesh: &sphere,
+            model: model(Matrix3::identity(), radius, c),
+            mask_id: 1,
+            nocs: true,
+        };
+        let frame = r
+            .render(
+                &FrameRequest {
+                    intrinsics: k,
+                    items: vec![item],
+                },
+                Outputs { nocs: true },
+            )
+            .unwrap();
         let hit = |u: f64, v: f64| hit_sphere(Vector3::from(k.ray(u, v)), c, radius);
         let res = check(&frame, &k, 1, hit, |p| ((p - c).norm() - radius).abs());
         assert_check(&format!("sphere at {} m", centre[2]), &res, 1000);
@@ -191,8 +287,21 @@ fn tilted_plane_depth_matches_ray_cast() {
         let rm = rot([1.0, 0.0, 0.0], 35.0) * rot([0.0, 1.0, 0.0], 20.0);
         let t = Vector3::new(0.02, -0.01, z);
         let s = z * 0.5; // keep the plane larger than the view's centre
-        let item = DrawItem { mesh: &slab, model: model(rm, s, t), mask_id: 3, nocs: false };
-        let frame = r.render(&FrameRequest { intrinsics: k, items: vec![item] }, Outputs::default()).unwrap();
+        let item = DrawItem {
+            mesh: &slab,
+            model: model(rm, s, t),
+            mask_id: 3,
+            nocs: false,
+        };
+        let frame = r
+            .render(
+                &FrameRequest {
+                    intrinsics: k,
+                    items: vec![item],
+                },
+                Outputs::default(),
+            )
+            .unwrap();
         let h = [0.5 * s, 0.5 * s, 0.0005 * s];
         let hit = |u: f64, v: f64| hit_box(Vector3::from(k.ray(u, v)), &rm, t, h);
         let n = rm * Vector3::z();
@@ -211,18 +320,37 @@ fn box_depth_and_silhouette_match_ray_cast() {
         let rm = rot([0.3, 1.0, 0.2], 40.0);
         let t = Vector3::new(-0.03, 0.02, z);
         let h = [0.5 * size; 3];
-        let item = DrawItem { mesh: &cube, model: model(rm, size, t), mask_id: 7, nocs: false };
-        let frame = r.render(&FrameRequest { intrinsics: k, items: vec![item] }, Outputs::default()).unwrap();
+        let item = DrawItem {
+            mesh: &cube,
+            model: model(rm, size, t),
+            mask_id: 7,
+            nocs: false,
+        };
+        let frame = r
+            .render(
+                &FrameRequest {
+                    intrinsics: k,
+                    items: vec![item],
+                },
+                Outputs::default(),
+            )
+            .unwrap();
         let hit = |u: f64, v: f64| hit_box(Vector3::from(k.ray(u, v)), &rm, t, h);
         let dist = |p: Vector3<f64>| {
             // Distance to the box surface from a point on or near it.
             let l = rm.transpose() * (p - t);
-            (0..3).map(|a| (l[a].abs() - h[a]).abs()).fold(f64::INFINITY, f64::min)
+            (0..3)
+                .map(|a| (l[a].abs() - h[a]).abs())
+                .fold(f64::INFINITY, f64::min)
         };
         let res = check(&frame, &k, 7, hit, dist);
         assert_check(&format!("box at {z} m"), &res, 1000);
         // Background is 255 and depth 0 there.
-        let bg = frame.mask.iter().zip(&frame.depth).filter(|(m, _)| **m == MASK_BACKGROUND);
+        let bg = frame
+            .mask
+            .iter()
+            .zip(&frame.depth)
+            .filter(|(m, _)| **m == MASK_BACKGROUND);
         assert!(bg.clone().count() > 0);
         assert!(bg.into_iter().all(|(_, d)| *d == 0.0));
     }

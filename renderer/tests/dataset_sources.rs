@@ -13,8 +13,14 @@ use sarnet_renderer::Category;
 use std::path::{Path, PathBuf};
 
 fn fixture(rel: &str) -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures/meshes").join(rel);
-    assert!(p.exists(), "fixture missing: {} (see ../shared/fixtures/README.md)", p.display());
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/fixtures/meshes")
+        .join(rel);
+    assert!(
+        p.exists(),
+        "fixture missing: {} (see ../shared/fixtures/README.md)",
+        p.display()
+    );
     p
 }
 
@@ -35,23 +41,53 @@ fn shapenet_folders_build_with_all_models_or_the_listed_ones() {
     let out = tmp.path().join("all");
     run(&options(SourceSpec::ShapeNet(root.clone()), &out, &lists));
     let m = read_manifest(&out).unwrap();
-    assert_eq!(m.build.models.keys().copied().collect::<Vec<_>>(), vec![Category::Bottle, Category::Bowl]);
+    assert_eq!(
+        m.build.models.keys().copied().collect::<Vec<_>>(),
+        vec![Category::Bottle, Category::Bowl]
+    );
     assert_eq!(m.build.model_selection[&Category::Bottle], "all models");
-    assert_eq!(m.build.templates[&Category::Bowl].from, "02880940/ryeoryeon_bowl/models/model_normalized.obj");
+    assert_eq!(
+        m.build.templates[&Category::Bowl].from,
+        "02880940/ryeoryeon_bowl/models/model_normalized.obj"
+    );
     let report = check(&out).unwrap();
-    assert!(report.problems.is_empty() && report.samples > 0, "{:?}", report.problems);
+    assert!(
+        report.problems.is_empty() && report.samples > 0,
+        "{:?}",
+        report.problems
+    );
     for (s, line) in samples(&out) {
         assert!(s.category == 0 || s.category == 1);
-        assert!(line.mesh.ends_with("models/model_normalized.obj") && !line.mesh.starts_with('/'), "{}", line.mesh);
+        assert!(
+            line.mesh.ends_with("models/model_normalized.obj") && !line.mesh.starts_with('/'),
+            "{}",
+            line.mesh
+        );
     }
     // A list selects models; a list naming a model that is not there fails.
     std::fs::write(lists.join("bottle_train.txt"), "ryeoryeon_bottle\n").unwrap();
     let listed = tmp.path().join("listed");
-    run(&options(SourceSpec::ShapeNet(root.clone()), &listed, &lists));
-    assert!(read_manifest(&listed).unwrap().build.model_selection[&Category::Bottle].contains("bottle_train.txt"));
+    run(&options(
+        SourceSpec::ShapeNet(root.clone()),
+        &listed,
+        &lists,
+    ));
+    assert!(
+        read_manifest(&listed).unwrap().build.model_selection[&Category::Bottle]
+            .contains("bottle_train.txt")
+    );
     std::fs::write(lists.join("bowl_train.txt"), "not_there\n").unwrap();
-    let e = build(&options(SourceSpec::ShapeNet(root), &tmp.path().join("bad"), &lists)).unwrap_err().to_string();
-    assert!(e.contains("bowl_train.txt") && e.contains("'not_there'"), "{e}");
+    let e = build(&options(
+        SourceSpec::ShapeNet(root),
+        &tmp.path().join("bad"),
+        &lists,
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("bowl_train.txt") && e.contains("'not_there'"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -59,7 +95,14 @@ fn a_folder_of_z_up_mug_scans_builds_with_the_up_axis_option() {
     let root = fixture("obj/ycb_025_mug");
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("mugs");
-    let mut o = options(SourceSpec::Dir { root, category: Category::Mug }, &out, tmp.path());
+    let mut o = options(
+        SourceSpec::Dir {
+            root,
+            category: Category::Mug,
+        },
+        &out,
+        tmp.path(),
+    );
     o.up_axis = UpAxis::Z;
     o.objects_per_image = (1, 1);
     o.images = 6;
@@ -67,7 +110,10 @@ fn a_folder_of_z_up_mug_scans_builds_with_the_up_axis_option() {
     let all = samples(&out);
     assert!(!all.is_empty());
     for (s, line) in &all {
-        assert_eq!((s.category, line.model_id.as_str()), (Category::Mug.index() as u8, "textured"));
+        assert_eq!(
+            (s.category, line.model_id.as_str()),
+            (Category::Mug.index() as u8, "textured")
+        );
         // Upright (+Z turned into +Y): the normalized mug is taller than wide in y.
         assert!(s.extents[1] > 0.5 * s.extents[2], "{:?}", s.extents);
     }

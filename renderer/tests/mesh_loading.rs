@@ -54,7 +54,10 @@ fn extents(m: &TriMesh) -> [f32; 3] {
 }
 
 fn assert_close(what: &str, got: f32, want: f32, tol: f32) {
-    assert!((got - want).abs() <= tol, "{what}: got {got}, want {want} ± {tol}");
+    assert!(
+        (got - want).abs() <= tol,
+        "{what}: got {got}, want {want} ± {tol}"
+    );
 }
 
 fn assert_extents(what: &str, m: &TriMesh, want: [f32; 3], tol: f32) {
@@ -77,11 +80,18 @@ fn assert_nocs(what: &str, m: &TriMesh) {
 /// every `needle`.
 fn load_err(path: &Path, o: &LoadOptions, needles: &[&str]) -> MeshError {
     let e = match load_mesh(path, o) {
-        Ok(m) => panic!("{} loaded ({} triangles) but should fail", path.display(), m.mesh.num_triangles()),
+        Ok(m) => panic!(
+            "{} loaded ({} triangles) but should fail",
+            path.display(),
+            m.mesh.num_triangles()
+        ),
         Err(e) => e,
     };
     let msg = e.to_string();
-    assert!(msg.contains(&path.display().to_string()), "message does not name the file: {msg}");
+    assert!(
+        msg.contains(&path.display().to_string()),
+        "message does not name the file: {msg}"
+    );
     for n in needles {
         assert!(msg.contains(n), "message lacks '{n}': {msg}");
     }
@@ -137,7 +147,12 @@ fn shapenet_bowl_opens_toward_plus_y() {
             .fold(0.0f32, f32::max)
     };
     // Wide rim at the top, narrow foot at the bottom.
-    assert!(radius(0.95, 1.0) > 1.5 * radius(0.0, 0.05), "{} vs {}", radius(0.95, 1.0), radius(0.0, 0.05));
+    assert!(
+        radius(0.95, 1.0) > 1.5 * radius(0.0, 0.05),
+        "{} vs {}",
+        radius(0.95, 1.0),
+        radius(0.0, 0.05)
+    );
 }
 
 #[test]
@@ -172,18 +187,32 @@ fn glb_laptop_is_low_poly_with_lid_toward_minus_z() {
     assert_close("laptop base y", b.min[1], 0.0, 1e-6);
     // Node scale 1.276 applied: the accessor's max y is 0.3677.
     assert_close("laptop height", b.max[1], 0.3677 * 1.276, 1e-3);
-    let top: Vec<_> = m.mesh.positions.iter().filter(|p| p[1] > 0.6 * b.max[1]).collect();
+    let top: Vec<_> = m
+        .mesh
+        .positions
+        .iter()
+        .filter(|p| p[1] > 0.6 * b.max[1])
+        .collect();
     assert!(!top.is_empty());
-    assert!(top.iter().all(|p| p[2] < -0.25), "the top of the lid leans to -Z: {top:?}");
+    assert!(
+        top.iter().all(|p| p[2] < -0.25),
+        "the top of the lid leans to -Z: {top:?}"
+    );
 }
 
 #[test]
 fn ycb_mug_z_up_base_goes_to_bottom_handle_stays_plus_x() {
     let path = fixture(MUG);
-    let z_up = LoadOptions { up_axis: UpAxis::Z, ..opts() };
+    let z_up = LoadOptions {
+        up_axis: UpAxis::Z,
+        ..opts()
+    };
     let raw = load_mesh(&path, &z_up).unwrap();
     assert_eq!(raw.mesh.num_triangles() + raw.dropped_degenerate, 16384);
-    assert_eq!(raw.dropped_degenerate, 6, "the scan has six zero-area faces");
+    assert_eq!(
+        raw.dropped_degenerate, 6,
+        "the scan has six zero-area faces"
+    );
     assert_eq!(raw.mesh.positions.len(), 8188);
     // Raw metres, +Z up, base at z = 0; as tall as the body is wide.
     let rb = raw.mesh.aabb().unwrap();
@@ -192,17 +221,31 @@ fn ycb_mug_z_up_base_goes_to_bottom_handle_stays_plus_x() {
     // The missing texture is a warning naming the file and the texture.
     assert_eq!(raw.warnings.len(), 1, "{:?}", raw.warnings);
     let w = &raw.warnings[0];
-    assert!(w.contains(&path.display().to_string()) && w.contains("texture_map.png") && w.contains("not found"), "{w}");
+    assert!(
+        w.contains(&path.display().to_string())
+            && w.contains("texture_map.png")
+            && w.contains("not found"),
+        "{w}"
+    );
 
     let n = load_normalized(&path, &z_up).unwrap();
     assert_nocs("mug", &n.mesh);
     assert_eq!(n.warnings, raw.warnings);
     // Former Z is now Y: former z = 0 is the bottom.
-    let argmin = |v: &[[f32; 3]], a: usize| (0..v.len()).min_by(|&i, &j| v[i][a].total_cmp(&v[j][a])).unwrap();
+    let argmin = |v: &[[f32; 3]], a: usize| {
+        (0..v.len())
+            .min_by(|&i, &j| v[i][a].total_cmp(&v[j][a]))
+            .unwrap()
+    };
     let i = argmin(&raw.mesh.positions, 2);
     assert_eq!(argmin(&n.mesh.positions, 1), i);
     let nb = n.mesh.aabb().unwrap();
-    assert_close("normalized y of the former base", n.mesh.positions[i][1], nb.min[1], 1e-6);
+    assert_close(
+        "normalized y of the former base",
+        n.mesh.positions[i][1],
+        nb.min[1],
+        1e-6,
+    );
     let e = n.info.extents;
     assert_close("height ratio", e[1] / e[0], 0.0813 / 0.117, 0.01);
     assert_close("depth ratio", e[2] / e[0], 0.0931 / 0.117, 0.01);
@@ -210,19 +253,35 @@ fn ycb_mug_z_up_base_goes_to_bottom_handle_stays_plus_x() {
     // base ring, while the -X side is the plain body wall.
     let h = e[1];
     let slice = |lo: f32, hi: f32| {
-        let s: Vec<_> = n.mesh.positions.iter().filter(|p| p[1] >= nb.min[1] + lo * h && p[1] <= nb.min[1] + hi * h).collect();
+        let s: Vec<_> = n
+            .mesh
+            .positions
+            .iter()
+            .filter(|p| p[1] >= nb.min[1] + lo * h && p[1] <= nb.min[1] + hi * h)
+            .collect();
         let min = s.iter().map(|p| p[0]).fold(f32::INFINITY, f32::min);
         let max = s.iter().map(|p| p[0]).fold(f32::NEG_INFINITY, f32::max);
         (min, max)
     };
     let (base_min, base_max) = slice(0.0, 0.1);
     let (mid_min, mid_max) = slice(0.3, 0.7);
-    assert!(mid_max - base_max > 0.15, "handle not at +X: mid {mid_max} vs base {base_max}");
-    assert!((mid_min - base_min).abs() < 0.02, "-X side should be the body: {mid_min} vs {base_min}");
+    assert!(
+        mid_max - base_max > 0.15,
+        "handle not at +X: mid {mid_max} vs base {base_max}"
+    );
+    assert!(
+        (mid_min - base_min).abs() < 0.02,
+        "-X side should be the body: {mid_min} vs {base_min}"
+    );
 
     // Without the explicit option nothing is guessed: Y stays the file's Y.
     let y_up = load_normalized(&path, &opts()).unwrap();
-    assert_close("unchanged axes", y_up.info.extents[1] / y_up.info.extents[0], 0.0931 / 0.117, 0.01);
+    assert_close(
+        "unchanged axes",
+        y_up.info.extents[1] / y_up.info.extents[0],
+        0.0931 / 0.117,
+        0.01,
+    );
 }
 
 #[test]
@@ -235,15 +294,28 @@ fn every_fixture_normalizes_to_unit_diagonal_centred() {
         (LAPTOP, UpAxis::Y),
         (MUG, UpAxis::Z),
     ] {
-        let o = LoadOptions { up_axis: up, ..opts() };
+        let o = LoadOptions {
+            up_axis: up,
+            ..opts()
+        };
         let n = load_normalized(&fixture(f), &o).unwrap_or_else(|e| panic!("{e}"));
         assert!(n.mesh.num_triangles() > 50, "{f}");
         assert_nocs(f, &n.mesh);
-        assert_close(&format!("{f} info diagonal"), n.info.extents.iter().map(|x| x * x).sum::<f32>().sqrt(), 1.0, 1e-5);
+        assert_close(
+            &format!("{f} info diagonal"),
+            n.info.extents.iter().map(|x| x * x).sum::<f32>().sqrt(),
+            1.0,
+            1e-5,
+        );
     }
     // The bottle keeps its proportions.
     let n = load_normalized(&fixture(BOTTLE), &opts()).unwrap();
-    assert_close("bottle ratio", n.info.extents[1] / n.info.extents[0], 0.951 / 0.219, 0.01);
+    assert_close(
+        "bottle ratio",
+        n.info.extents[1] / n.info.extents[0],
+        0.951 / 0.219,
+        0.01,
+    );
 }
 
 #[test]
@@ -262,15 +334,30 @@ fn shapenet_v2_discovery_on_fixture_root() {
     let root = fixtures().join("ShapeNetCore.v2");
     assert_eq!(detect_layout(&root), Some(Layout::ShapeNetV2));
     let found = discover(&root, &Layout::ShapeNetV2).unwrap();
-    let got: Vec<(Category, &str)> = found.iter().map(|e| (e.category, e.model_id.as_str())).collect();
-    assert_eq!(got, vec![(Category::Bottle, "ryeoryeon_bottle"), (Category::Bowl, "ryeoryeon_bowl")]);
-    assert_eq!(found[0].path, root.join("02876657/ryeoryeon_bottle/models/model_normalized.obj"));
+    let got: Vec<(Category, &str)> = found
+        .iter()
+        .map(|e| (e.category, e.model_id.as_str()))
+        .collect();
+    assert_eq!(
+        got,
+        vec![
+            (Category::Bottle, "ryeoryeon_bottle"),
+            (Category::Bowl, "ryeoryeon_bowl")
+        ]
+    );
+    assert_eq!(
+        found[0].path,
+        root.join("02876657/ryeoryeon_bottle/models/model_normalized.obj")
+    );
     for e in &found {
         load(&e.path);
     }
     // The same root is not a v1 dataset.
     let e = discover(&root, &Layout::ShapeNetV1).unwrap_err();
-    assert!(e.to_string().contains(&root.display().to_string()) && e.to_string().contains("no models"), "{e}");
+    assert!(
+        e.to_string().contains(&root.display().to_string()) && e.to_string().contains("no models"),
+        "{e}"
+    );
 }
 
 // ---------------------------------------------------------------- malformed OBJ
@@ -282,7 +369,10 @@ fn missing_file_is_not_found() {
         let p = dir.path().join(name);
         let e = load_err(&p, &opts(), &["not found"]);
         assert!(matches!(e, MeshError::NotFound { .. }), "{e:?}");
-        assert!(matches!(load_normalized(&p, &opts()), Err(MeshError::NotFound { .. })));
+        assert!(matches!(
+            load_normalized(&p, &opts()),
+            Err(MeshError::NotFound { .. })
+        ));
     }
     let e = load_err(&dir.path().join("mesh.ply"), &opts(), &["unsupported"]);
     assert!(matches!(e, MeshError::UnsupportedFormat { .. }));
@@ -291,16 +381,34 @@ fn missing_file_is_not_found() {
 #[test]
 fn garbage_obj_is_malformed() {
     let dir = tempfile::tempdir().unwrap();
-    let text = write(dir.path(), "prose.obj", "This is not a mesh.\nJust words.\n");
+    let text = write(
+        dir.path(),
+        "prose.obj",
+        "This is not a mesh.\nJust words.\n",
+    );
     let e = load_err(&text, &opts(), &["malformed OBJ", "line 1", "'This'"]);
     assert!(matches!(e, MeshError::Malformed { format: "OBJ", .. }));
-    let bytes: Vec<u8> = (0..4096u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
+    let bytes: Vec<u8> = (0..4096u32)
+        .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+        .collect();
     let binary = write(dir.path(), "binary.obj", &bytes);
     load_err(&binary, &opts(), &["malformed OBJ"]);
-    let bad_v = write(dir.path(), "bad_v.obj", "v 0 0 0\nv 1 banana 0\nv 0 1 0\nf 1 2 3\n");
-    load_err(&bad_v, &opts(), &["malformed OBJ", "position parse error", "line 2"]);
+    let bad_v = write(
+        dir.path(),
+        "bad_v.obj",
+        "v 0 0 0\nv 1 banana 0\nv 0 1 0\nf 1 2 3\n",
+    );
+    load_err(
+        &bad_v,
+        &opts(),
+        &["malformed OBJ", "position parse error", "line 2"],
+    );
     let bad_f = write(dir.path(), "bad_f.obj", format!("{TRI}f 1 2 x\n"));
-    load_err(&bad_f, &opts(), &["malformed OBJ", "line 4", "cannot parse face index 'x'"]);
+    load_err(
+        &bad_f,
+        &opts(),
+        &["malformed OBJ", "line 4", "cannot parse face index 'x'"],
+    );
     let empty_f = write(dir.path(), "empty_f.obj", format!("{TRI}f\n"));
     load_err(&empty_f, &opts(), &["line 4", "face without vertices"]);
 }
@@ -309,12 +417,29 @@ fn garbage_obj_is_malformed() {
 fn obj_face_index_out_of_range() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "oob.obj", format!("{TRI}f 1 2 3\nf 1 2 9\n"));
-    load_err(&p, &opts(), &["malformed OBJ", "line 5", "vertex index 9 is out of range", "3 vertices"]);
+    load_err(
+        &p,
+        &opts(),
+        &[
+            "malformed OBJ",
+            "line 5",
+            "vertex index 9 is out of range",
+            "3 vertices",
+        ],
+    );
     let zero = write(dir.path(), "zero.obj", format!("{TRI}f 0 1 2\n"));
     load_err(&zero, &opts(), &["line 4", "index 0"]);
     // Texture and normal indices are checked too (tobj would index with them).
-    let vt = write(dir.path(), "vt.obj", format!("{TRI}vt 0 0\nf 1/1 2/1 3/5\n"));
-    load_err(&vt, &opts(), &["line 5", "texture coordinate index 5 is out of range"]);
+    let vt = write(
+        dir.path(),
+        "vt.obj",
+        format!("{TRI}vt 0 0\nf 1/1 2/1 3/5\n"),
+    );
+    load_err(
+        &vt,
+        &opts(),
+        &["line 5", "texture coordinate index 5 is out of range"],
+    );
 }
 
 #[test]
@@ -323,27 +448,66 @@ fn obj_negative_index_beyond_vertex_count() {
     let ok = write(dir.path(), "rel.obj", format!("{TRI}f -3 -2 -1\n"));
     assert_eq!(load(&ok).mesh.num_triangles(), 1);
     let p = write(dir.path(), "neg.obj", format!("{TRI}f -1 -2 -9\n"));
-    load_err(&p, &opts(), &["malformed OBJ", "line 4", "relative face vertex index -9 is out of range"]);
+    load_err(
+        &p,
+        &opts(),
+        &[
+            "malformed OBJ",
+            "line 4",
+            "relative face vertex index -9 is out of range",
+        ],
+    );
     // A relative texture index before the first vt overflows tobj's index
     // arithmetic (a panic in debug builds) unless caught first.
-    let vt = write(dir.path(), "neg_vt.obj", format!("{TRI}vt 0 0\nf 1/-1 2/-1 3/-7\n"));
-    load_err(&vt, &opts(), &["line 5", "relative face texture coordinate index -7"]);
-    let vn = write(dir.path(), "neg_vn.obj", format!("{TRI}vn 0 0 1\nf 1//-1 2//-1 3//-2\n"));
+    let vt = write(
+        dir.path(),
+        "neg_vt.obj",
+        format!("{TRI}vt 0 0\nf 1/-1 2/-1 3/-7\n"),
+    );
+    load_err(
+        &vt,
+        &opts(),
+        &["line 5", "relative face texture coordinate index -7"],
+    );
+    let vn = write(
+        dir.path(),
+        "neg_vn.obj",
+        format!("{TRI}vn 0 0 1\nf 1//-1 2//-1 3//-2\n"),
+    );
     load_err(&vn, &opts(), &["line 5", "relative face normal index -2"]);
-    let huge = write(dir.path(), "huge.obj", format!("{TRI}vt 0 0\nf 1/9223372036854775807 2/1 3/1\n"));
+    let huge = write(
+        dir.path(),
+        "huge.obj",
+        format!("{TRI}vt 0 0\nf 1/9223372036854775807 2/1 3/1\n"),
+    );
     load_err(&huge, &opts(), &["line 5", "out of range"]);
 }
 
 #[test]
 fn obj_nan_and_inf_vertices() {
     let dir = tempfile::tempdir().unwrap();
-    for (name, bad) in [("nan.obj", "NaN 0 0"), ("inf.obj", "0 inf 0"), ("overflow.obj", "0 0 1e39")] {
-        let p = write(dir.path(), name, format!("v 0 0 0\nv 1 0 0\nv {bad}\nf 1 2 3\n"));
+    for (name, bad) in [
+        ("nan.obj", "NaN 0 0"),
+        ("inf.obj", "0 inf 0"),
+        ("overflow.obj", "0 0 1e39"),
+    ] {
+        let p = write(
+            dir.path(),
+            name,
+            format!("v 0 0 0\nv 1 0 0\nv {bad}\nf 1 2 3\n"),
+        );
         let e = load_err(&p, &opts(), &["vertex 2 is not finite"]);
-        assert!(matches!(e, MeshError::NonFiniteVertex { index: 2, .. }), "{e:?}");
+        assert!(
+            matches!(e, MeshError::NonFiniteVertex { index: 2, .. }),
+            "{e:?}"
+        );
     }
     // An unused non-finite vertex is harmless.
-    let p = write(dir.path(), "unused.obj", format!("v nan nan nan\n{TRI}f 2 3 4\n"));
+    let p = write(
+        dir.path(),
+        "unused.obj",
+        format!("v nan nan nan\n{TRI}f 2 3 4\n"),
+    );
     assert_eq!(load(&p).mesh.num_triangles(), 1);
 }
 
@@ -365,7 +529,11 @@ fn obj_without_faces_has_no_triangles() {
 #[test]
 fn obj_with_only_zero_area_faces_has_no_triangles() {
     let dir = tempfile::tempdir().unwrap();
-    let p = write(dir.path(), "flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\nf 2 2 2\n");
+    let p = write(
+        dir.path(),
+        "flat.obj",
+        "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\nf 2 2 2\n",
+    );
     let e = load_err(&p, &opts(), &["no triangles", "3 faces, all of zero area"]);
     assert!(matches!(e, MeshError::NoTriangles { .. }));
 }
@@ -380,7 +548,10 @@ fn obj_zero_area_faces_are_dropped_and_counted() {
     );
     let m = load(&p);
     assert_eq!(m.mesh.num_triangles(), 2);
-    assert_eq!(m.dropped_degenerate, 3, "two zero-area triangles and one two-vertex face");
+    assert_eq!(
+        m.dropped_degenerate, 3,
+        "two zero-area triangles and one two-vertex face"
+    );
 }
 
 #[test]
@@ -397,20 +568,36 @@ fn obj_quads_and_polygons_are_triangulated_and_groups_merged() {
     assert_eq!(m.mesh.aabb().unwrap().extents(), [3.0, 2.0, 1.0]);
     // A missing .mtl is a warning naming both files, not an error.
     assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
-    assert!(m.warnings[0].contains("poly.obj") && m.warnings[0].contains("missing.mtl") && m.warnings[0].contains("not found"));
+    assert!(
+        m.warnings[0].contains("poly.obj")
+            && m.warnings[0].contains("missing.mtl")
+            && m.warnings[0].contains("not found")
+    );
 }
 
 #[test]
 fn obj_material_problems_are_warnings() {
     let dir = tempfile::tempdir().unwrap();
     // `Kd 1 1` makes tobj's MTL parser panic; it is never used.
-    write(dir.path(), "mat.mtl", "newmtl a\nKd 1 1\nmap_Kd -s 1 1 1 tex ture.png\nmap_Bump present.png\n");
+    write(
+        dir.path(),
+        "mat.mtl",
+        "newmtl a\nKd 1 1\nmap_Kd -s 1 1 1 tex ture.png\nmap_Bump present.png\n",
+    );
     write(dir.path(), "present.png", b"");
-    let p = write(dir.path(), "m.obj", format!("mtllib mat.mtl\nusemtl a\n{TRI}f 1 2 3\n"));
+    let p = write(
+        dir.path(),
+        "m.obj",
+        format!("mtllib mat.mtl\nusemtl a\n{TRI}f 1 2 3\n"),
+    );
     let m = load(&p);
     assert_eq!(m.mesh.num_triangles(), 1);
     assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
-    assert!(m.warnings[0].contains("tex ture.png") && m.warnings[0].contains("mat.mtl"), "{:?}", m.warnings);
+    assert!(
+        m.warnings[0].contains("tex ture.png") && m.warnings[0].contains("mat.mtl"),
+        "{:?}",
+        m.warnings
+    );
 }
 
 #[test]
@@ -420,13 +607,34 @@ fn obj_with_five_million_triangles_fails_fast() {
     let text = format!("{TRI}{}", "f 1 2 3\n".repeat(5_000_000));
     std::fs::write(&p, text).unwrap();
     let t = Instant::now();
-    let e = load_err(&p, &opts(), &["5000000 triangles exceed the limit of 2000000"]);
-    assert!(matches!(e, MeshError::TooManyTriangles { triangles: 5_000_000, limit: 2_000_000, .. }), "{e:?}");
+    let e = load_err(
+        &p,
+        &opts(),
+        &["5000000 triangles exceed the limit of 2000000"],
+    );
+    assert!(
+        matches!(
+            e,
+            MeshError::TooManyTriangles {
+                triangles: 5_000_000,
+                limit: 2_000_000,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
     let secs = t.elapsed().as_secs_f64();
     assert!(secs < 5.0, "the limit check took {secs:.2} s");
     // The limit is configurable and counts polygon triangles.
-    let small = write(dir.path(), "small.obj", format!("{TRI}v 1 1 0\nf 1 2 3 4\n"));
-    let low = LoadOptions { max_triangles: 1, ..opts() };
+    let small = write(
+        dir.path(),
+        "small.obj",
+        format!("{TRI}v 1 1 0\nf 1 2 3 4\n"),
+    );
+    let low = LoadOptions {
+        max_triangles: 1,
+        ..opts()
+    };
     load_err(&small, &low, &["2 triangles exceed the limit of 1"]);
 }
 
@@ -448,7 +656,8 @@ impl Asset {
         while self.bin.len() % 4 != 0 {
             self.bin.push(0);
         }
-        self.views.push(json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()}));
+        self.views
+            .push(json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()}));
         self.bin.extend_from_slice(bytes);
         self.views.len() - 1
     }
@@ -468,11 +677,19 @@ impl Asset {
     fn indices(&mut self, i: &[u32]) -> usize {
         let bytes: Vec<u8> = i.iter().flat_map(|x| x.to_le_bytes()).collect();
         let view = self.view(&bytes);
-        self.accessors.push(json!({"bufferView": view, "componentType": 5125, "count": i.len(), "type": "SCALAR"}));
+        self.accessors.push(
+            json!({"bufferView": view, "componentType": 5125, "count": i.len(), "type": "SCALAR"}),
+        );
         self.accessors.len() - 1
     }
     /// A mesh of one primitive and a node showing it; returns the node.
-    fn mesh(&mut self, positions: usize, indices: Option<usize>, mode: u32, node: serde_json::Value) -> usize {
+    fn mesh(
+        &mut self,
+        positions: usize,
+        indices: Option<usize>,
+        mode: u32,
+        node: serde_json::Value,
+    ) -> usize {
         let mut prim = json!({"attributes": {"POSITION": positions}, "mode": mode});
         if let Some(i) = indices {
             prim["indices"] = json!(i);
@@ -507,7 +724,11 @@ impl Asset {
     fn write_gltf(&self, dir: &Path, name: &str, roots: &[usize]) -> PathBuf {
         write(dir, &format!("{name}.bin"), &self.bin);
         let doc = self.document(Some(format!("{name}.bin")), roots);
-        write(dir, &format!("{name}.gltf"), serde_json::to_vec_pretty(&doc).unwrap())
+        write(
+            dir,
+            &format!("{name}.gltf"),
+            serde_json::to_vec_pretty(&doc).unwrap(),
+        )
     }
     fn glb(&self, roots: &[usize]) -> Vec<u8> {
         let mut js = serde_json::to_vec(&self.document(None, roots)).unwrap();
@@ -539,7 +760,9 @@ fn base64(data: &[u8]) -> String {
     const A: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut s = String::new();
     for c in data.chunks(3) {
-        let n = (u32::from(c[0]) << 16) | (u32::from(*c.get(1).unwrap_or(&0)) << 8) | u32::from(*c.get(2).unwrap_or(&0));
+        let n = (u32::from(c[0]) << 16)
+            | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
+            | u32::from(*c.get(2).unwrap_or(&0));
         for k in 0..4 {
             if k <= c.len() {
                 s.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
@@ -561,8 +784,14 @@ fn gltf_node_hierarchy_and_glb_blob() {
     let idx = a.indices(&[0, 1, 2]);
     // child: scale 2; parent: translate +10 in x; a mirrored sibling.
     let child = a.mesh(pos, Some(idx), 4, json!({"scale": [2.0, 2.0, 2.0]}));
-    let mirrored = a.mesh(pos, Some(idx), 4, json!({"matrix": [-1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1]}));
-    a.nodes.push(json!({"translation": [10.0, 0.0, 0.0], "children": [child]}));
+    let mirrored = a.mesh(
+        pos,
+        Some(idx),
+        4,
+        json!({"matrix": [-1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1]}),
+    );
+    a.nodes
+        .push(json!({"translation": [10.0, 0.0, 0.0], "children": [child]}));
     let parent = a.nodes.len() - 1;
     let glb = write(dir.path(), "scene.glb", a.glb(&[parent, mirrored]));
     let m = load(&glb);
@@ -585,10 +814,20 @@ fn gltf_node_hierarchy_and_glb_blob() {
 fn gltf_strips_fans_unindexed_and_lines() {
     let dir = tempfile::tempdir().unwrap();
     let mut a = Asset::default();
-    let quad = a.positions(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]]);
+    let quad = a.positions(&[
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+    ]);
     let n0 = a.mesh(quad, None, 5, json!({})); // strip: 2 triangles
     let fan_idx = a.indices(&[0, 1, 3, 2]);
-    let n1 = a.mesh(quad, Some(fan_idx), 6, json!({"translation": [0.0, 0.0, 1.0]})); // fan: 2
+    let n1 = a.mesh(
+        quad,
+        Some(fan_idx),
+        6,
+        json!({"translation": [0.0, 0.0, 1.0]}),
+    ); // fan: 2
     let tri = a.positions(&UNIT_TRI);
     let n2 = a.mesh(tri, None, 4, json!({"translation": [0.0, 0.0, 2.0]})); // list, unindexed: 1
     let n3 = a.mesh(tri, None, 1, json!({})); // lines: skipped
@@ -596,7 +835,11 @@ fn gltf_strips_fans_unindexed_and_lines() {
     let m = load(&p);
     assert_eq!(m.mesh.num_triangles(), 5);
     assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
-    assert!(m.warnings[0].contains("modes.gltf") && m.warnings[0].contains("Lines skipped"), "{:?}", m.warnings);
+    assert!(
+        m.warnings[0].contains("modes.gltf") && m.warnings[0].contains("Lines skipped"),
+        "{:?}",
+        m.warnings
+    );
     // Only lines: no triangles.
     let mut b = Asset::default();
     let tri = b.positions(&UNIT_TRI);
@@ -611,14 +854,25 @@ fn gltf_data_uri_buffer_and_missing_image_warning() {
     let mut a = Asset::default();
     let pos = a.positions(&UNIT_TRI);
     let n = a.mesh(pos, None, 4, json!({}));
-    a.extra.insert("images".into(), json!([{"uri": "textures/missing%20tex.png"}]));
+    a.extra.insert(
+        "images".into(),
+        json!([{"uri": "textures/missing%20tex.png"}]),
+    );
     let uri = format!("data:application/octet-stream;base64,{}", base64(&a.bin));
     let doc = a.document(Some(uri), &[n]);
-    let p = write(dir.path(), "embedded.gltf", serde_json::to_vec(&doc).unwrap());
+    let p = write(
+        dir.path(),
+        "embedded.gltf",
+        serde_json::to_vec(&doc).unwrap(),
+    );
     let m = load(&p);
     assert_eq!(m.mesh.num_triangles(), 1);
     assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
-    assert!(m.warnings[0].contains("embedded.gltf") && m.warnings[0].contains("missing tex.png"), "{:?}", m.warnings);
+    assert!(
+        m.warnings[0].contains("embedded.gltf") && m.warnings[0].contains("missing tex.png"),
+        "{:?}",
+        m.warnings
+    );
 }
 
 #[test]
@@ -633,7 +887,14 @@ fn gltf_whose_bin_is_missing() {
     assert!(matches!(e, MeshError::Io { .. }), "{e:?}");
     // A .bin shorter than its declared byteLength.
     std::fs::write(dir.path().join("tri.bin"), [0u8; 8]).unwrap();
-    load_err(&p, &opts(), &["malformed glTF", "buffer 0 holds 8 bytes but declares byteLength 36"]);
+    load_err(
+        &p,
+        &opts(),
+        &[
+            "malformed glTF",
+            "buffer 0 holds 8 bytes but declares byteLength 36",
+        ],
+    );
 }
 
 #[test]
@@ -645,7 +906,17 @@ fn gltf_with_an_index_out_of_range() {
     let n = a.mesh(pos, Some(idx), 4, json!({}));
     let p = a.write_gltf(dir.path(), "oob", &[n]);
     let e = load_err(&p, &opts(), &["face 1 references vertex 7", "3 vertices"]);
-    assert!(matches!(e, MeshError::IndexOutOfRange { index: 7, count: 3, .. }), "{e:?}");
+    assert!(
+        matches!(
+            e,
+            MeshError::IndexOutOfRange {
+                index: 7,
+                count: 3,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
     // Out of range within the merged mesh is still caught per primitive.
     let mut b = Asset::default();
     let pos = b.positions(&UNIT_TRI);
@@ -661,7 +932,15 @@ fn truncated_and_broken_glb() {
     let dir = tempfile::tempdir().unwrap();
     let full = std::fs::read(fixture(LAPTOP)).unwrap();
     let half = write(dir.path(), "half.glb", &full[..full.len() / 2]);
-    let e = load_err(&half, &opts(), &["malformed glTF", "truncated GLB", &format!("declares {} bytes", full.len())]);
+    let e = load_err(
+        &half,
+        &opts(),
+        &[
+            "malformed glTF",
+            "truncated GLB",
+            &format!("declares {} bytes", full.len()),
+        ],
+    );
     assert!(matches!(e, MeshError::Malformed { format: "glTF", .. }));
     let header = write(dir.path(), "header.glb", &full[..8]);
     load_err(&header, &opts(), &["truncated GLB"]);
@@ -684,47 +963,119 @@ fn gltf_malformed_documents_never_panic() {
     load_err(&garbage, &opts(), &["malformed glTF", "invalid JSON"]);
     let no_asset = write(dir.path(), "empty.gltf", "{}");
     load_err(&no_asset, &opts(), &["malformed glTF"]);
-    let no_mesh = write(dir.path(), "nomesh.gltf", r#"{"asset": {"version": "2.0"}}"#);
+    let no_mesh = write(
+        dir.path(),
+        "nomesh.gltf",
+        r#"{"asset": {"version": "2.0"}}"#,
+    );
     load_err(&no_mesh, &opts(), &["no triangles"]);
 
     let base = |f: &dyn Fn(&mut serde_json::Value)| {
         let mut a = Asset::default();
         let pos = a.positions(&UNIT_TRI);
         let n = a.mesh(pos, None, 4, json!({}));
-        let mut doc = a.document(Some(format!("data:application/octet-stream;base64,{}", base64(&a.bin))), &[n]);
+        let mut doc = a.document(
+            Some(format!(
+                "data:application/octet-stream;base64,{}",
+                base64(&a.bin)
+            )),
+            &[n],
+        );
         f(&mut doc);
         serde_json::to_vec(&doc).unwrap()
     };
     let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>, &str)> = vec![
-        ("count0", Box::new(|d| d["accessors"][0]["count"] = json!(0)), "no triangles"),
-        ("count_big", Box::new(|d| d["accessors"][0]["count"] = json!(1_000_000)), "exceed"),
-        ("view_past_end", Box::new(|d| d["bufferViews"][0]["byteOffset"] = json!(1000)), "buffer view 0"),
-        ("stride_small", Box::new(|d| d["bufferViews"][0]["byteStride"] = json!(4)), "byteStride"),
-        ("vec2", Box::new(|d| d["accessors"][0]["type"] = json!("VEC2")), "expected Vec3"),
-        ("bad_ref", Box::new(|d| d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(9)), "invalid document"),
-        ("cycle", Box::new(|d| d["nodes"][0]["children"] = json!([0])), "cycle"),
-        ("draco", Box::new(|d| d["extensionsRequired"] = json!(["KHR_draco_mesh_compression"])), "KHR_draco_mesh_compression"),
-        ("bad_uri", Box::new(|d| d["buffers"][0]["uri"] = json!("%FF.bin")), "percent-encoding"),
-        ("http", Box::new(|d| d["buffers"][0]["uri"] = json!("https://example.com/a.bin")), "unsupported URI scheme"),
-        ("bad_base64", Box::new(|d| d["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,@@@")), "data URI"),
+        (
+            "count0",
+            Box::new(|d| d["accessors"][0]["count"] = json!(0)),
+            "no triangles",
+        ),
+        (
+            "count_big",
+            Box::new(|d| d["accessors"][0]["count"] = json!(1_000_000)),
+            "exceed",
+        ),
+        (
+            "view_past_end",
+            Box::new(|d| d["bufferViews"][0]["byteOffset"] = json!(1000)),
+            "buffer view 0",
+        ),
+        (
+            "stride_small",
+            Box::new(|d| d["bufferViews"][0]["byteStride"] = json!(4)),
+            "byteStride",
+        ),
+        (
+            "vec2",
+            Box::new(|d| d["accessors"][0]["type"] = json!("VEC2")),
+            "expected Vec3",
+        ),
+        (
+            "bad_ref",
+            Box::new(|d| d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(9)),
+            "invalid document",
+        ),
+        (
+            "cycle",
+            Box::new(|d| d["nodes"][0]["children"] = json!([0])),
+            "cycle",
+        ),
+        (
+            "draco",
+            Box::new(|d| d["extensionsRequired"] = json!(["KHR_draco_mesh_compression"])),
+            "KHR_draco_mesh_compression",
+        ),
+        (
+            "bad_uri",
+            Box::new(|d| d["buffers"][0]["uri"] = json!("%FF.bin")),
+            "percent-encoding",
+        ),
+        (
+            "http",
+            Box::new(|d| d["buffers"][0]["uri"] = json!("https://example.com/a.bin")),
+            "unsupported URI scheme",
+        ),
+        (
+            "bad_base64",
+            Box::new(|d| {
+                d["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,@@@")
+            }),
+            "data URI",
+        ),
     ];
     for (name, edit, needle) in cases {
         let p = write(dir.path(), &format!("{name}.gltf"), base(&*edit));
         load_err(&p, &opts(), &[needle]);
     }
     // Required extensions that do not change geometry only warn.
-    let p = write(dir.path(), "unlit.gltf", base(&|d| d["extensionsRequired"] = json!(["KHR_texture_basisu"])));
+    let p = write(
+        dir.path(),
+        "unlit.gltf",
+        base(&|d| d["extensionsRequired"] = json!(["KHR_texture_basisu"])),
+    );
     let m = load(&p);
-    assert!(m.warnings.iter().any(|w| w.contains("KHR_texture_basisu")), "{:?}", m.warnings);
+    assert!(
+        m.warnings.iter().any(|w| w.contains("KHR_texture_basisu")),
+        "{:?}",
+        m.warnings
+    );
     // POSITION min/max are required by the spec but not needed here.
-    let p = write(dir.path(), "nominmax.gltf", base(&|d| {
-        let acc = d["accessors"][0].as_object_mut().unwrap();
-        acc.remove("min");
-        acc.remove("max");
-    }));
+    let p = write(
+        dir.path(),
+        "nominmax.gltf",
+        base(&|d| {
+            let acc = d["accessors"][0].as_object_mut().unwrap();
+            acc.remove("min");
+            acc.remove("max");
+        }),
+    );
     assert_eq!(load(&p).mesh.num_triangles(), 1);
     // No default scene: all scenes' roots are used.
-    let p = write(dir.path(), "noscene.gltf", base(&|d| drop(d.as_object_mut().unwrap().remove("scene"))));
+    let p = write(
+        dir.path(),
+        "noscene.gltf",
+        base(&|d| drop(d.as_object_mut().unwrap().remove("scene"))),
+    );
     assert_eq!(load(&p).mesh.num_triangles(), 1);
 }
 
@@ -735,7 +1086,10 @@ fn gltf_triangle_limit_is_checked_before_reading() {
     let pos = a.positions(&UNIT_TRI);
     let n = a.mesh(pos, None, 4, json!({}));
     let p = a.write_gltf(dir.path(), "limit", &[n, n]);
-    let low = LoadOptions { max_triangles: 1, ..opts() };
+    let low = LoadOptions {
+        max_triangles: 1,
+        ..opts()
+    };
     // The node is listed twice in the scene but is one instance.
     assert_eq!(load_mesh(&p, &low).unwrap().mesh.num_triangles(), 1);
     let mut b = Asset::default();
@@ -749,23 +1103,45 @@ fn gltf_triangle_limit_is_checked_before_reading() {
 // ---------------------------------------------------------------- layouts
 
 fn touch_obj(path: &Path) {
-    write(path.parent().unwrap(), path.file_name().unwrap().to_str().unwrap(), format!("{TRI}f 1 2 3\n"));
+    write(
+        path.parent().unwrap(),
+        path.file_name().unwrap().to_str().unwrap(),
+        format!("{TRI}f 1 2 3\n"),
+    );
 }
 
 #[test]
 fn layout_shapenet_v1() {
     let dir = tempfile::tempdir().unwrap();
     let root = dir.path();
-    for (synset, model) in [("03797390", "m2"), ("03797390", "m1"), ("02876657", "b1"), ("04379243", "table")] {
+    for (synset, model) in [
+        ("03797390", "m2"),
+        ("03797390", "m1"),
+        ("02876657", "b1"),
+        ("04379243", "table"),
+    ] {
         touch_obj(&root.join(synset).join(model).join("model.obj"));
     }
     std::fs::create_dir_all(root.join("03797390/no_mesh")).unwrap();
     assert_eq!(detect_layout(root), Some(Layout::ShapeNetV1));
     let found = discover(root, &Layout::ShapeNetV1).unwrap();
-    let ids: Vec<(Category, &str)> = found.iter().map(|e| (e.category, e.model_id.as_str())).collect();
-    assert_eq!(ids, vec![(Category::Bottle, "b1"), (Category::Mug, "m1"), (Category::Mug, "m2")]);
+    let ids: Vec<(Category, &str)> = found
+        .iter()
+        .map(|e| (e.category, e.model_id.as_str()))
+        .collect();
+    assert_eq!(
+        ids,
+        vec![
+            (Category::Bottle, "b1"),
+            (Category::Mug, "m1"),
+            (Category::Mug, "m2")
+        ]
+    );
     assert_eq!(found[1].path, root.join("03797390/m1/model.obj"));
-    assert!(matches!(discover(root, &Layout::ShapeNetV2), Err(LayoutError::NoModels { .. })));
+    assert!(matches!(
+        discover(root, &Layout::ShapeNetV2),
+        Err(LayoutError::NoModels { .. })
+    ));
 }
 
 #[test]
@@ -774,20 +1150,68 @@ fn layout_nocs_obj_models() {
     let root = dir.path();
     for split in ["train", "val"] {
         for model in ["a", "b"] {
-            touch_obj(&root.join("obj_models").join(split).join("02880940").join(format!("{split}_{model}")).join("model.obj"));
+            touch_obj(
+                &root
+                    .join("obj_models")
+                    .join(split)
+                    .join("02880940")
+                    .join(format!("{split}_{model}"))
+                    .join("model.obj"),
+            );
         }
     }
-    assert_eq!(detect_layout(root), Some(Layout::Nocs { split: "train".into() }));
-    let train = discover(root, &Layout::Nocs { split: "train".into() }).unwrap();
-    assert_eq!(train.iter().map(|e| e.model_id.as_str()).collect::<Vec<_>>(), ["train_a", "train_b"]);
+    assert_eq!(
+        detect_layout(root),
+        Some(Layout::Nocs {
+            split: "train".into()
+        })
+    );
+    let train = discover(
+        root,
+        &Layout::Nocs {
+            split: "train".into(),
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        train
+            .iter()
+            .map(|e| e.model_id.as_str())
+            .collect::<Vec<_>>(),
+        ["train_a", "train_b"]
+    );
     assert!(train.iter().all(|e| e.category == Category::Bowl));
     // The obj_models folder itself as the root.
     let inner = root.join("obj_models");
-    assert_eq!(detect_layout(&inner), Some(Layout::Nocs { split: "train".into() }));
-    let val = discover(&inner, &Layout::Nocs { split: "val".into() }).unwrap();
-    assert_eq!(val.iter().map(|e| e.model_id.as_str()).collect::<Vec<_>>(), ["val_a", "val_b"]);
-    let e = discover(root, &Layout::Nocs { split: "test".into() }).unwrap_err();
-    assert!(e.to_string().contains(&root.display().to_string()) && e.to_string().contains("obj_models/test"), "{e}");
+    assert_eq!(
+        detect_layout(&inner),
+        Some(Layout::Nocs {
+            split: "train".into()
+        })
+    );
+    let val = discover(
+        &inner,
+        &Layout::Nocs {
+            split: "val".into(),
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        val.iter().map(|e| e.model_id.as_str()).collect::<Vec<_>>(),
+        ["val_a", "val_b"]
+    );
+    let e = discover(
+        root,
+        &Layout::Nocs {
+            split: "test".into(),
+        },
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains(&root.display().to_string())
+            && e.to_string().contains("obj_models/test"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -802,15 +1226,28 @@ fn layout_plain_directory() {
     write(root, "notes.txt", "not a mesh");
     write(root, ".hidden.obj", "");
     touch_obj(&root.join("deep/models/model.obj")); // two levels down: ignored
-    let layout = Layout::Dir { category: Category::Mug };
+    let layout = Layout::Dir {
+        category: Category::Mug,
+    };
     let found = discover(root, &layout).unwrap();
-    let got: Vec<(&str, PathBuf)> = found.iter().map(|e| (e.model_id.as_str(), e.path.clone())).collect();
+    let got: Vec<(&str, PathBuf)> = found
+        .iter()
+        .map(|e| (e.model_id.as_str(), e.path.clone()))
+        .collect();
     assert_eq!(
         got,
-        vec![("alpha", root.join("alpha.GLB")), ("mug_a", root.join("mug_a/textured.obj")), ("zeta", root.join("zeta.obj"))]
+        vec![
+            ("alpha", root.join("alpha.GLB")),
+            ("mug_a", root.join("mug_a/textured.obj")),
+            ("zeta", root.join("zeta.obj"))
+        ]
     );
     assert!(found.iter().all(|e| e.category == Category::Mug));
-    assert_eq!(detect_layout(root), None, "a plain directory needs an explicit category");
+    assert_eq!(
+        detect_layout(root),
+        None,
+        "a plain directory needs an explicit category"
+    );
 }
 
 #[test]
@@ -818,23 +1255,48 @@ fn layout_errors_name_the_root() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("nowhere");
     let e = discover(&missing, &Layout::ShapeNetV2).unwrap_err();
-    assert!(matches!(e, LayoutError::RootNotFound { .. }) && e.to_string().contains("nowhere"), "{e}");
+    assert!(
+        matches!(e, LayoutError::RootNotFound { .. }) && e.to_string().contains("nowhere"),
+        "{e}"
+    );
     let empty = dir.path().join("empty");
     std::fs::create_dir(&empty).unwrap();
-    for layout in [Layout::ShapeNetV2, Layout::ShapeNetV1, Layout::Nocs { split: "train".into() }, Layout::Dir { category: Category::Can }] {
+    for layout in [
+        Layout::ShapeNetV2,
+        Layout::ShapeNetV1,
+        Layout::Nocs {
+            split: "train".into(),
+        },
+        Layout::Dir {
+            category: Category::Can,
+        },
+    ] {
         let e = discover(&empty, &layout).unwrap_err();
         assert!(matches!(e, LayoutError::NoModels { .. }), "{e:?}");
-        assert!(e.to_string().contains(&empty.display().to_string()) && e.to_string().contains("no models"), "{e}");
+        assert!(
+            e.to_string().contains(&empty.display().to_string())
+                && e.to_string().contains("no models"),
+            "{e}"
+        );
     }
     let file = write(dir.path(), "file.txt", "x");
-    assert!(matches!(discover(&file, &Layout::ShapeNetV1), Err(LayoutError::NotADirectory { .. })));
+    assert!(matches!(
+        discover(&file, &Layout::ShapeNetV1),
+        Err(LayoutError::NotADirectory { .. })
+    ));
     assert_eq!(detect_layout(&missing), None);
 }
 
 // ---------------------------------------------------------------- lists
 
 fn entries(category: Category, ids: impl IntoIterator<Item = String>) -> Vec<ModelEntry> {
-    ids.into_iter().map(|model_id| ModelEntry { category, path: PathBuf::from(format!("{model_id}.obj")), model_id }).collect()
+    ids.into_iter()
+        .map(|model_id| ModelEntry {
+            category,
+            path: PathBuf::from(format!("{model_id}.obj")),
+            model_id,
+        })
+        .collect()
 }
 
 #[test]
@@ -845,14 +1307,20 @@ fn split_is_deterministic_sorted_and_near_the_fraction() {
     e.reverse();
     let b = split_models(&e, 0.2, 7);
     assert_eq!(a, b, "input order does not matter");
-    assert_eq!(a.keys().copied().collect::<Vec<_>>(), vec![
-        (Category::Can, Split::Train),
-        (Category::Can, Split::Val),
-        (Category::Mug, Split::Train),
-        (Category::Mug, Split::Val)
-    ]);
+    assert_eq!(
+        a.keys().copied().collect::<Vec<_>>(),
+        vec![
+            (Category::Can, Split::Train),
+            (Category::Can, Split::Val),
+            (Category::Mug, Split::Train),
+            (Category::Mug, Split::Val)
+        ]
+    );
     let val = a[&(Category::Mug, Split::Val)].len();
-    assert!((50..=110).contains(&val), "{val} of 400 in val at fraction 0.2");
+    assert!(
+        (50..=110).contains(&val),
+        "{val} of 400 in val at fraction 0.2"
+    );
     assert_eq!(val + a[&(Category::Mug, Split::Train)].len(), 400);
     for ids in a.values() {
         assert!(ids.windows(2).all(|w| w[0] < w[1]), "sorted and unique");
@@ -870,8 +1338,15 @@ fn adding_a_model_moves_no_other_model() {
         let after = split_models(&entries(Category::Bottle, more), 0.25, 42);
         for split in Split::ALL {
             let old = &before[&(Category::Bottle, split)];
-            let new: Vec<&String> = after[&(Category::Bottle, split)].iter().filter(|id| *id != extra).collect();
-            assert_eq!(old.iter().collect::<Vec<_>>(), new, "adding {extra} moved models in {split}");
+            let new: Vec<&String> = after[&(Category::Bottle, split)]
+                .iter()
+                .filter(|id| *id != extra)
+                .collect();
+            assert_eq!(
+                old.iter().collect::<Vec<_>>(),
+                new,
+                "adding {extra} moved models in {split}"
+            );
         }
     }
 }
@@ -881,10 +1356,18 @@ fn small_categories_keep_usable_splits() {
     let one = split_models(&entries(Category::Laptop, ["only".to_string()]), 0.9, 1);
     assert_eq!(one[&(Category::Laptop, Split::Train)], ["only"]);
     assert!(one[&(Category::Laptop, Split::Val)].is_empty());
-    let two = split_models(&entries(Category::Laptop, ["a".to_string(), "b".to_string()]), 1e-9, 1);
+    let two = split_models(
+        &entries(Category::Laptop, ["a".to_string(), "b".to_string()]),
+        1e-9,
+        1,
+    );
     assert_eq!(two[&(Category::Laptop, Split::Val)].len(), 1);
     assert_eq!(two[&(Category::Laptop, Split::Train)].len(), 1);
-    let none = split_models(&entries(Category::Laptop, ["a".to_string(), "b".to_string()]), 0.0, 1);
+    let none = split_models(
+        &entries(Category::Laptop, ["a".to_string(), "b".to_string()]),
+        0.0,
+        1,
+    );
     assert!(none[&(Category::Laptop, Split::Val)].is_empty());
 }
 
@@ -893,29 +1376,53 @@ fn lists_round_trip_through_files() {
     let dir = tempfile::tempdir().unwrap();
     let lists_dir = dir.path().join("shapenet_lists");
     let mut lists = BTreeMap::new();
-    lists.insert((Category::Mug, Split::Train), vec!["b".to_string(), "a".to_string(), "c".to_string()]);
+    lists.insert(
+        (Category::Mug, Split::Train),
+        vec!["b".to_string(), "a".to_string(), "c".to_string()],
+    );
     lists.insert((Category::Mug, Split::Val), vec![]);
     write_lists(&lists_dir, &lists).unwrap();
     let text = std::fs::read_to_string(lists_dir.join("mug_train.txt")).unwrap();
     assert_eq!(text, "a\nb\nc\n");
-    assert_eq!(std::fs::read_to_string(list_path(&lists_dir, Category::Mug, Split::Val)).unwrap(), "");
-    assert_eq!(read_list(&lists_dir, Category::Mug, Split::Train).unwrap(), ["a", "b", "c"]);
-    assert!(read_list(&lists_dir, Category::Mug, Split::Val).unwrap().is_empty());
+    assert_eq!(
+        std::fs::read_to_string(list_path(&lists_dir, Category::Mug, Split::Val)).unwrap(),
+        ""
+    );
+    assert_eq!(
+        read_list(&lists_dir, Category::Mug, Split::Train).unwrap(),
+        ["a", "b", "c"]
+    );
+    assert!(read_list(&lists_dir, Category::Mug, Split::Val)
+        .unwrap()
+        .is_empty());
     // Overwrite in place; no temporary files are left behind.
     lists.insert((Category::Mug, Split::Train), vec!["z".to_string()]);
     write_lists(&lists_dir, &lists).unwrap();
-    assert_eq!(read_list(&lists_dir, Category::Mug, Split::Train).unwrap(), ["z"]);
-    let names: Vec<String> = std::fs::read_dir(&lists_dir).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    assert_eq!(
+        read_list(&lists_dir, Category::Mug, Split::Train).unwrap(),
+        ["z"]
+    );
+    let names: Vec<String> = std::fs::read_dir(&lists_dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
     assert_eq!(names.len(), 2, "{names:?}");
     // A real split survives the round trip.
-    let split = split_models(&entries(Category::Can, (0..30).map(|i| format!("can{i}"))), 0.3, 3);
+    let split = split_models(
+        &entries(Category::Can, (0..30).map(|i| format!("can{i}"))),
+        0.3,
+        3,
+    );
     write_lists(&lists_dir, &split).unwrap();
     for (&(c, s), ids) in &split {
         assert_eq!(&read_list(&lists_dir, c, s).unwrap(), ids);
     }
     // Comments, blank lines and CRLF are tolerated.
     write(&lists_dir, "bowl_val.txt", "# header\r\nx1\r\n\r\n  x2  \n");
-    assert_eq!(read_list(&lists_dir, Category::Bowl, Split::Val).unwrap(), ["x1", "x2"]);
+    assert_eq!(
+        read_list(&lists_dir, Category::Bowl, Split::Val).unwrap(),
+        ["x1", "x2"]
+    );
 }
 
 #[test]
@@ -923,10 +1430,16 @@ fn list_errors_name_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let e = read_list(dir.path(), Category::Camera, Split::Val).unwrap_err();
     assert!(matches!(e, LayoutError::ListNotFound { .. }));
-    assert!(e.to_string().contains("camera_val.txt") && e.to_string().contains("not found"), "{e}");
+    assert!(
+        e.to_string().contains("camera_val.txt") && e.to_string().contains("not found"),
+        "{e}"
+    );
     write(dir.path(), "camera_train.txt", "ok\ntwo ids\n");
     let e = read_list(dir.path(), Category::Camera, Split::Train).unwrap_err();
-    assert!(e.to_string().contains("camera_train.txt") && e.to_string().contains("line 2"), "{e}");
+    assert!(
+        e.to_string().contains("camera_train.txt") && e.to_string().contains("line 2"),
+        "{e}"
+    );
     assert_eq!("val".parse::<Split>().unwrap(), Split::Val);
     assert_eq!(Split::Train.name(), "train");
 }

@@ -11,7 +11,14 @@ const I: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 #[test]
 fn batches_match_single_renders_in_order_and_survive_sink_errors() {
     let mut r = DepthRenderer::new().unwrap();
-    let k = Intrinsics { width: 160, height: 120, fx: 150.0, fy: 150.0, cx: 79.5, cy: 59.5 };
+    let k = Intrinsics {
+        width: 160,
+        height: 120,
+        fx: 150.0,
+        fy: 150.0,
+        cx: 79.5,
+        cy: 59.5,
+    };
     let mug = r.upload(&procedural::generate(Category::Mug, 2).mesh);
     // 40 frames: more than one pass of tiles. The mug moves right frame by frame.
     let requests: Vec<FrameRequest> = (0..40)
@@ -33,7 +40,10 @@ fn batches_match_single_renders_in_order_and_survive_sink_errors() {
         })
         .unwrap();
     assert!(stats.batches >= 2, "{stats:?}");
-    assert_eq!(frames.iter().map(|(i, _)| *i).collect::<Vec<_>>(), (0..40).collect::<Vec<_>>());
+    assert_eq!(
+        frames.iter().map(|(i, _)| *i).collect::<Vec<_>>(),
+        (0..40).collect::<Vec<_>>()
+    );
     // Mask centroids move right monotonically.
     let cx: Vec<f64> = frames
         .iter()
@@ -52,18 +62,29 @@ fn batches_match_single_renders_in_order_and_survive_sink_errors() {
     for i in [0usize, 17, 39] {
         // The same frame index gives the same tile, so the same bits.
         let mut single = None;
-        r.render_indexed(i as u64, &requests[i..=i], Outputs { nocs: true }, |_, f| {
-            single = Some(f);
-            Ok::<(), RenderError>(())
-        })
+        r.render_indexed(
+            i as u64,
+            &requests[i..=i],
+            Outputs { nocs: true },
+            |_, f| {
+                single = Some(f);
+                Ok::<(), RenderError>(())
+            },
+        )
         .unwrap();
-        assert!(single.unwrap() == frames[i].1, "frame {i} differs between batch and single render");
+        assert!(
+            single.unwrap() == frames[i].1,
+            "frame {i} differs between batch and single render"
+        );
         // In another tile it may differ only in the last bits.
         let tile0 = r.render(&requests[i], Outputs { nocs: true }).unwrap();
         let (a, b) = (&tile0, &frames[i].1);
         let flips = a.mask.iter().zip(&b.mask).filter(|(x, y)| x != y).count();
         let object = a.count_mask(1);
-        assert!(flips * 200 <= object, "frame {i}: {flips} of {object} mask pixels differ between tiles");
+        assert!(
+            flips * 200 <= object,
+            "frame {i}: {flips} of {object} mask pixels differ between tiles"
+        );
         let worst = a
             .depth
             .iter()
@@ -71,10 +92,19 @@ fn batches_match_single_renders_in_order_and_survive_sink_errors() {
             .filter(|(x, y)| **x > 0.0 && **y > 0.0)
             .map(|(x, y)| (x - y).abs())
             .fold(0f32, f32::max);
-        assert!(worst < 1e-5, "frame {i}: depth differs by {worst} m between tiles");
+        assert!(
+            worst < 1e-5,
+            "frame {i}: depth differs by {worst} m between tiles"
+        );
     }
     // A sink that fails stops the batch with its error ...
-    let err = r.render_batch(&requests, Outputs::default(), |i, _| if i == 20 { Err(Stop) } else { Ok(()) });
+    let err = r.render_batch(&requests, Outputs::default(), |i, _| {
+        if i == 20 {
+            Err(Stop)
+        } else {
+            Ok(())
+        }
+    });
     assert_eq!(err.unwrap_err(), Stop);
     // ... and the renderer still works afterwards.
     let mut again = Vec::new();
@@ -104,15 +134,35 @@ fn culling_back_faces_of_closed_meshes_changes_nothing_visible() {
         let (open, closed) = (r.upload(&mesh), r.upload_closed(&mesh));
         assert!(closed.closed() && !open.closed());
         // A tilted view from above and one from below.
-        for rot in [[[1.0, 0.0, 0.0], [0.0, 0.6, -0.8], [0.0, 0.8, 0.6]], [[0.0, 0.0, 1.0], [0.8, 0.6, 0.0], [-0.6, 0.8, 0.0]]] {
+        for rot in [
+            [[1.0, 0.0, 0.0], [0.0, 0.6, -0.8], [0.0, 0.8, 0.6]],
+            [[0.0, 0.0, 1.0], [0.8, 0.6, 0.0], [-0.6, 0.8, 0.0]],
+        ] {
             let model = model_matrix(&rot, 0.25, &[0.01, -0.02, 0.5]);
             let mut frame = |m| {
-                let item = DrawItem { mesh: m, model, mask_id: 1, nocs: true };
-                r.render(&FrameRequest { intrinsics: k, items: vec![item] }, Outputs { nocs: true }).unwrap()
+                let item = DrawItem {
+                    mesh: m,
+                    model,
+                    mask_id: 1,
+                    nocs: true,
+                };
+                r.render(
+                    &FrameRequest {
+                        intrinsics: k,
+                        items: vec![item],
+                    },
+                    Outputs { nocs: true },
+                )
+                .unwrap()
             };
             let (a, b) = (frame(&open), frame(&closed));
             assert_eq!(a.mask, b.mask, "{c}: masks differ");
-            let worst = a.depth.iter().zip(&b.depth).map(|(x, y)| (x - y).abs()).fold(0f32, f32::max);
+            let worst = a
+                .depth
+                .iter()
+                .zip(&b.depth)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0f32, f32::max);
             assert!(worst < 1e-4, "{c}: depth differs by {worst} m with culling");
         }
     }

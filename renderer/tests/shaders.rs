@@ -18,9 +18,12 @@ fn all_shaders_parse_and_validate() {
         let src = std::fs::read_to_string(&path).unwrap();
         let module = naga::front::wgsl::parse_str(&src)
             .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{}: invalid: {e:?}", path.display()));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}: invalid: {e:?}", path.display()));
         count += 1;
     }
     assert!(count >= 1, "no .wgsl files in {}", shader_dir().display());
@@ -29,7 +32,11 @@ fn all_shaders_parse_and_validate() {
 #[test]
 fn render_shader_has_the_entry_points_the_pipelines_use() {
     let module = naga::front::wgsl::parse_str(sarnet_renderer::gpu::RENDER_WGSL).unwrap();
-    let names: Vec<&str> = module.entry_points.iter().map(|e| e.name.as_str()).collect();
+    let names: Vec<&str> = module
+        .entry_points
+        .iter()
+        .map(|e| e.name.as_str())
+        .collect();
     for want in ["vs_depth_mask", "fs_depth_mask", "vs_full", "fs_full"] {
         assert!(names.contains(&want), "render.wgsl lacks {want}: {names:?}");
     }

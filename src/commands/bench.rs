@@ -74,7 +74,11 @@ const TORCH_VENV_PYTHON: &str = ".cache/sarnet-torch-venv/bin/python";
 /// the folder this crate was built from.
 fn repo_root() -> PathBuf {
     if let Ok(exe) = std::env::current_exe() {
-        if let Some(root) = exe.ancestors().skip(1).find(|d| d.join(TORCH_SCRIPT).is_file()) {
+        if let Some(root) = exe
+            .ancestors()
+            .skip(1)
+            .find(|d| d.join(TORCH_SCRIPT).is_file())
+        {
             return root.to_path_buf();
         }
     }
@@ -88,8 +92,12 @@ fn torch_python(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
         }
         return Ok(python);
     }
-    let home = std::env::var_os("HOME").filter(|h| !h.is_empty()).map(PathBuf::from);
-    let python = home.map(|h| h.join(TORCH_VENV_PYTHON)).unwrap_or_else(|| PathBuf::from("~").join(TORCH_VENV_PYTHON));
+    let home = std::env::var_os("HOME")
+        .filter(|h| !h.is_empty())
+        .map(PathBuf::from);
+    let python = home
+        .map(|h| h.join(TORCH_VENV_PYTHON))
+        .unwrap_or_else(|| PathBuf::from("~").join(TORCH_VENV_PYTHON));
     if !python.is_file() {
         bail!(
             "the PyTorch venv for --vs-torch is missing ({} not found). Create it with\n  \
@@ -103,12 +111,20 @@ fn torch_python(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
 }
 
 /// Runs the PyTorch script and returns the JSON object it prints last.
-fn run_torch(python: &Path, opts: &sarnet_trainer::train::BenchOptions, split_heads: bool) -> anyhow::Result<serde_json::Value> {
+fn run_torch(
+    python: &Path,
+    opts: &sarnet_trainer::train::BenchOptions,
+    split_heads: bool,
+) -> anyhow::Result<serde_json::Value> {
     let script = repo_root().join(TORCH_SCRIPT);
     if !script.is_file() {
         bail!("{} not found", script.display());
     }
-    let device = if opts.backend == sarnet_trainer::model::Backend::Cpu { "cpu" } else { "cuda" };
+    let device = if opts.backend == sarnet_trainer::model::Backend::Cpu {
+        "cpu"
+    } else {
+        "cuda"
+    };
     let mut cmd = Command::new(python);
     cmd.arg(&script)
         .args(["--device", device])
@@ -120,13 +136,25 @@ fn run_torch(python: &Path, opts: &sarnet_trainer::train::BenchOptions, split_he
         .args(split_heads.then_some("--split-heads"))
         .stdin(Stdio::null())
         .stderr(Stdio::inherit());
-    let out = cmd.output().with_context(|| format!("cannot run {}", python.display()))?;
+    let out = cmd
+        .output()
+        .with_context(|| format!("cannot run {}", python.display()))?;
     let stdout = String::from_utf8_lossy(&out.stdout);
     if !out.status.success() {
-        bail!("{} {} failed ({}): {stdout}", python.display(), script.display(), out.status);
+        bail!(
+            "{} {} failed ({}): {stdout}",
+            python.display(),
+            script.display(),
+            out.status
+        );
     }
-    let line = stdout.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
-    serde_json::from_str(line).with_context(|| format!("{} printed no JSON object: {stdout}", script.display()))
+    let line = stdout
+        .lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("");
+    serde_json::from_str(line)
+        .with_context(|| format!("{} printed no JSON object: {stdout}", script.display()))
 }
 
 #[derive(Args)]
@@ -163,12 +191,18 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
                 ..Default::default()
             };
             // Before our run, so a missing venv fails at once.
-            let python = if a.vs_torch { Some(torch_python(a.torch_python)?) } else { None };
+            let python = if a.vs_torch {
+                Some(torch_python(a.torch_python)?)
+            } else {
+                None
+            };
             let report = sarnet_trainer::train::bench_train(&opts)?;
             let json = match python {
                 Some(python) => {
                     let torch = run_torch(&python, &opts, a.torch_split_heads)?;
-                    serde_json::to_string_pretty(&sarnet_trainer::train::torch_comparison(&report, torch)?)?
+                    serde_json::to_string_pretty(&sarnet_trainer::train::torch_comparison(
+                        &report, torch,
+                    )?)?
                 }
                 None => serde_json::to_string_pretty(&report)?,
             };

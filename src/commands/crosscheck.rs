@@ -29,7 +29,11 @@ pub struct LimitArgs {
 
 impl LimitArgs {
     fn thresholds(&self) -> Thresholds {
-        Thresholds { min_iou: self.min_iou, max_median_mm: self.max_median_mm, max_p99_mm: self.max_p99_mm }
+        Thresholds {
+            min_iou: self.min_iou,
+            max_median_mm: self.max_median_mm,
+            max_p99_mm: self.max_p99_mm,
+        }
     }
 }
 
@@ -98,7 +102,11 @@ pub fn run_crosscheck(a: CrosscheckArgs) -> anyhow::Result<()> {
             s.map_or("-".into(), |s| format!("{:.4}", s.median)),
             s.map_or("-".into(), |s| format!("{:.4}", s.p99)),
             s.map_or("-".into(), |s| format!("{:.3}", s.max)),
-            if row.failures.is_empty() { String::new() } else { format!(" ({})", row.failures.join("; ")) }
+            if row.failures.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", row.failures.join("; "))
+            }
         );
     }
     println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -119,20 +127,33 @@ pub fn run_compare_depth(a: CompareDepthArgs) -> anyhow::Result<()> {
     let db = DepthMap::read(&a.b, a.mask_b.as_deref())?;
     let c = crosscheck::compare(&da, &db, a.limits.thresholds())
         .map_err(|e| anyhow::anyhow!("{} vs {}: {e}", a.a.display(), a.b.display()))?;
-    let inputs: Vec<PathBuf> =
-        [Some(&a.a), a.mask_a.as_ref(), Some(&a.b), a.mask_b.as_ref()].into_iter().flatten().cloned().collect();
+    let inputs: Vec<PathBuf> = [Some(&a.a), a.mask_a.as_ref(), Some(&a.b), a.mask_b.as_ref()]
+        .into_iter()
+        .flatten()
+        .cloned()
+        .collect();
     let name = |p: &Path| p.display().to_string();
     let json = match &a.out {
         Some(dir) => {
-            let file = report::write(dir, &name(&a.a), &name(&a.b), inputs, &c, a.limits.diff_scale_mm)
-                .with_context(|| format!("writing the report into {}", dir.display()))?;
+            let file = report::write(
+                dir,
+                &name(&a.a),
+                &name(&a.b),
+                inputs,
+                &c,
+                a.limits.diff_scale_mm,
+            )
+            .with_context(|| format!("writing the report into {}", dir.display()))?;
             serde_json::to_string_pretty(&file)?
         }
         None => serde_json::to_string_pretty(&c.report)?,
     };
     println!("{json}");
     if !c.report.pass {
-        bail!("the depth maps differ beyond the limits: {}", c.report.failures.join("; "));
+        bail!(
+            "the depth maps differ beyond the limits: {}",
+            c.report.failures.join("; ")
+        );
     }
     Ok(())
 }

@@ -135,7 +135,10 @@ pub struct PreviewArgs {
 fn parse_range(s: &str) -> Result<(u32, u32), String> {
     let bad = || format!("'{s}': expected N or MIN..MAX (e.g. 1..5)");
     let (lo, hi) = match s.split_once("..") {
-        Some((a, b)) => (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?),
+        Some((a, b)) => (
+            a.trim().parse().map_err(|_| bad())?,
+            b.trim().parse().map_err(|_| bad())?,
+        ),
         None => {
             let n = s.trim().parse().map_err(|_| bad())?;
             (n, n)
@@ -151,7 +154,10 @@ fn parse_range(s: &str) -> Result<(u32, u32), String> {
 fn parse_shard(s: &str) -> Result<(u32, u32), String> {
     let bad = || format!("'{s}': expected I/N with 0 <= I < N (e.g. 0/8)");
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (i, n): (u32, u32) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    let (i, n): (u32, u32) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
     if n == 0 || i >= n {
         return Err(bad());
     }
@@ -163,7 +169,10 @@ pub fn run(c: DatasetCommand) -> anyhow::Result<()> {
         DatasetCommand::Build(a) => build(a),
         DatasetCommand::Merge(a) => {
             let m = dataset::merge(&a.out, &a.inputs)?;
-            println!("{}", serde_json::json!({"out": a.out, "shards": m.shards.len(), "samples": m.samples, "manifest": a.out.join("manifest.json")}));
+            println!(
+                "{}",
+                serde_json::json!({"out": a.out, "shards": m.shards.len(), "samples": m.samples, "manifest": a.out.join("manifest.json")})
+            );
             Ok(())
         }
         DatasetCommand::Check(a) => {
@@ -171,7 +180,10 @@ pub fn run(c: DatasetCommand) -> anyhow::Result<()> {
             for p in &r.problems {
                 eprintln!("{p}");
             }
-            println!("{}", serde_json::json!({"dir": a.dir, "shards": r.shards, "samples": r.samples, "problems": r.problems.len()}));
+            println!(
+                "{}",
+                serde_json::json!({"dir": a.dir, "shards": r.shards, "samples": r.samples, "problems": r.problems.len()})
+            );
             if !r.problems.is_empty() {
                 bail!("{}: {} problems found", a.dir.display(), r.problems.len());
             }
@@ -208,7 +220,10 @@ fn build(a: BuildArgs) -> anyhow::Result<()> {
         None => DatasetConfig::builtin(),
     };
     let abort_after_files = match std::env::var(ABORT_HOOK) {
-        Ok(v) => Some(v.parse::<usize>().with_context(|| format!("{ABORT_HOOK}={v}: expected a number of shard files"))?),
+        Ok(v) => Some(
+            v.parse::<usize>()
+                .with_context(|| format!("{ABORT_HOOK}={v}: expected a number of shard files"))?,
+        ),
         Err(_) => None,
     };
     let args: Vec<String> = std::env::args().collect();
@@ -229,7 +244,12 @@ fn build(a: BuildArgs) -> anyhow::Result<()> {
     let s = dataset::build(&opts)?;
     let note = match &s.manifest {
         Some(_) => "complete: manifest.json written".to_string(),
-        None => format!("shard {}/{} done; run `sarnet dataset merge --out {}` once every shard has run", opts.shard.0, opts.shard.1, opts.out.display()),
+        None => format!(
+            "shard {}/{} done; run `sarnet dataset merge --out {}` once every shard has run",
+            opts.shard.0,
+            opts.shard.1,
+            opts.out.display()
+        ),
     };
     let mut summary = serde_json::to_value(&s)?;
     summary["note"] = note.into();
@@ -258,7 +278,13 @@ pub struct DatasetBenchArgs {
 
 /// `sarnet bench dataset`: prints the figures as JSON.
 pub fn bench(a: DatasetBenchArgs) -> anyhow::Result<()> {
-    let mut opts = BuildOptions::new(SourceSpec::Procedural, Split::Train, PathBuf::new(), a.images, 0);
+    let mut opts = BuildOptions::new(
+        SourceSpec::Procedural,
+        Split::Train,
+        PathBuf::new(),
+        a.images,
+        0,
+    );
     opts.objects_per_image = a.objects_per_image;
     opts.noise = a.noise;
     opts.command_line = vec!["sarnet".into(), "bench".into(), "dataset".into()];

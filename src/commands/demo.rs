@@ -19,7 +19,8 @@ use sarnet_renderer::camera::Intrinsics;
 use sarnet_renderer::dataset::{self, BuildOptions, SourceSpec};
 use sarnet_renderer::mesh::lists::Split;
 use sarnet_trainer::eval::{
-    evaluate_set, write_evaluation, BoxStyle, ErrorSummary, EvalSetOptions, InstanceResult, Picture, PinholeCamera,
+    evaluate_set, write_evaluation, BoxStyle, ErrorSummary, EvalSetOptions, InstanceResult,
+    Picture, PinholeCamera,
 };
 use sarnet_trainer::metrics::{EvalResult, IouMode, Statistic, SummaryMetric};
 use sarnet_trainer::model::{load_model, Backend, HostWeights};
@@ -88,12 +89,24 @@ fn images_per_file(images: u64) -> u64 {
     images.div_ceil(4).clamp(1, 800)
 }
 
-fn build_set(a: &DemoArgs, split: Split, images: u64, dir: &Path, keep_images: bool) -> anyhow::Result<usize> {
+fn build_set(
+    a: &DemoArgs,
+    split: Split,
+    images: u64,
+    dir: &Path,
+    keep_images: bool,
+) -> anyhow::Result<usize> {
     let seed = match split {
         Split::Val => a.seed + 1,
         _ => a.seed,
     };
-    let mut opts = BuildOptions::new(SourceSpec::Procedural, split, dir.to_path_buf(), images, seed);
+    let mut opts = BuildOptions::new(
+        SourceSpec::Procedural,
+        split,
+        dir.to_path_buf(),
+        images,
+        seed,
+    );
     opts.keep_images = keep_images;
     opts.images_per_file = Some(images_per_file(images));
     opts.progress = !a.quiet;
@@ -121,11 +134,22 @@ fn evaluate(
 ) -> anyhow::Result<(EvalResult, ErrorSummary, Vec<InstanceResult>)> {
     let device = a.backend.parse::<Backend>()?.device()?;
     let model = weights.to_model(&device);
-    let opts = EvalSetOptions { points: a.points, seed: a.seed, limit: None, batch: 16 };
-    let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(set.len() as u64) };
+    let opts = EvalSetOptions {
+        points: a.points,
+        seed: a.seed,
+        limit: None,
+        batch: 16,
+    };
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(set.len() as u64)
+    };
     bar.set_style(
-        ProgressStyle::with_template(&format!("eval {label} {{bar:30}} {{pos}}/{{len}} eta {{eta}}"))
-            .expect("valid template"),
+        ProgressStyle::with_template(&format!(
+            "eval {label} {{bar:30}} {{pos}}/{{len}} eta {{eta}}"
+        ))
+        .expect("valid template"),
     );
     let evaluation = evaluate_set(&model, set, &opts, |done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
@@ -142,11 +166,17 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let run_dir = a.out.join("run");
 
     let s = Instant::now();
-    eprintln!("[1/5] training set: {} procedural images (train split)", a.train_images);
+    eprintln!(
+        "[1/5] training set: {} procedural images (train split)",
+        a.train_images
+    );
     let train_samples = build_set(&a, Split::Train, a.train_images, &train_dir, false)?;
     t.train_set = s.elapsed().as_secs_f64();
     let s = Instant::now();
-    eprintln!("[2/5] validation set: {} images of unseen procedural instances (val split)", a.val_images);
+    eprintln!(
+        "[2/5] validation set: {} images of unseen procedural instances (val split)",
+        a.val_images
+    );
     let val_samples = build_set(&a, Split::Val, a.val_images, &val_dir, true)?;
     t.val_set = s.elapsed().as_secs_f64();
 
@@ -177,9 +207,14 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
             e.train.sc,
             e.train.oc,
             e.train.os,
-            e.val.as_ref().map_or(String::new(), |v| format!(", val {:.4}", v.total))
+            e.val
+                .as_ref()
+                .map_or(String::new(), |v| format!(", val {:.4}", v.total))
                 + &e.val_pose.map_or(String::new(), |p| {
-                    format!(" ({:.1}°, {:.2} cm median)", p.rotation_deg_median, p.translation_cm_median)
+                    format!(
+                        " ({:.1}°, {:.2} cm median)",
+                        p.rotation_deg_median, p.translation_cm_median
+                    )
                 }),
             e.samples_per_second
         );
@@ -189,7 +224,13 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let val = Dataset::open(&val_dir)?;
     let s = Instant::now();
     eprintln!("[4/5] evaluating the untrained network on {val_samples} validation instances");
-    let (m0, e0, _) = evaluate(&a, &opts.init.weights(a.seed), &val, &a.out.join("eval-untrained"), "untrained")?;
+    let (m0, e0, _) = evaluate(
+        &a,
+        &opts.init.weights(a.seed),
+        &val,
+        &a.out.join("eval-untrained"),
+        "untrained",
+    )?;
     t.eval_untrained = s.elapsed().as_secs_f64();
     let s = Instant::now();
     eprintln!("[5/5] evaluating the trained network");
@@ -199,7 +240,17 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     m1.write_metrics_json(&a.out.join("metrics.json"))?;
 
     let overlays = draw_overlays(&a, &val_dir, &instances)?;
-    let report = report_md(&a, &opts, train_samples, val_samples, &t, started.elapsed().as_secs_f64(), [&m0, &m1], [&e0, &e1], &overlays);
+    let report = report_md(
+        &a,
+        &opts,
+        train_samples,
+        val_samples,
+        &t,
+        started.elapsed().as_secs_f64(),
+        [&m0, &m1],
+        [&e0, &e1],
+        &overlays,
+    );
     sarnet_trainer::atomic_file::write_atomic(&a.out.join("report.md"), report.as_bytes())
         .with_context(|| a.out.join("report.md").display().to_string())?;
     println!("{}", side_by_side([&m0, &m1], [&e0, &e1]));
@@ -214,15 +265,27 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
 
 /// Colour-mapped depth of the first validation images with the predicted (magenta, with
 /// axes) and true (white) boxes of every instance. Returns the files relative to `out`.
-fn draw_overlays(a: &DemoArgs, val_dir: &Path, instances: &[InstanceResult]) -> anyhow::Result<Vec<String>> {
+fn draw_overlays(
+    a: &DemoArgs,
+    val_dir: &Path,
+    instances: &[InstanceResult],
+) -> anyhow::Result<Vec<String>> {
     let k = Intrinsics::parse("camera").map_err(anyhow::Error::msg)?;
-    let camera = PinholeCamera { fx: k.fx, fy: k.fy, cx: k.cx, cy: k.cy };
+    let camera = PinholeCamera {
+        fx: k.fx,
+        fy: k.fy,
+        cx: k.cx,
+        cy: k.cy,
+    };
     let per_file = images_per_file(a.val_images);
     let dir = a.out.join("overlays");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let mut files = Vec::new();
     for image in 0..a.overlays.min(a.val_images) {
-        let stem = val_dir.join("images").join(format!("{:05}", image / per_file)).join(format!("{:04}", image % per_file));
+        let stem = val_dir
+            .join("images")
+            .join(format!("{:05}", image / per_file))
+            .join(format!("{:04}", image % per_file));
         let depth_path = PathBuf::from(format!("{}_depth.png", stem.display()));
         if !depth_path.is_file() {
             continue;
@@ -230,14 +293,27 @@ fn draw_overlays(a: &DemoArgs, val_dir: &Path, instances: &[InstanceResult]) -> 
         let (w, h, depth) = super::predict::read_depth_m(&depth_path)?;
         let mask_path = PathBuf::from(format!("{}_mask.png", stem.display()));
         let (_, _, mask) = super::predict::read_mask(&mask_path)?;
-        let mut picture = Picture::from_depth_masked(w, h, &depth, |i| mask.get(i).is_some_and(|&m| m != 255));
+        let mut picture =
+            Picture::from_depth_masked(w, h, &depth, |i| mask.get(i).is_some_and(|&m| m != 255));
         for inst in instances.iter().filter(|i| i.image_index == image as u32) {
             let size = Vector3::from(inst.gt_extents) * inst.gt_nocs_scale;
-            picture.draw_pose(&camera, &rows(&inst.gt_pose_cv), &size, BoxStyle::GroundTruth);
-            picture.draw_pose(&camera, &rows(&inst.pred_pose_cv), &Vector3::from(inst.pred_size_m), BoxStyle::Prediction);
+            picture.draw_pose(
+                &camera,
+                &rows(&inst.gt_pose_cv),
+                &size,
+                BoxStyle::GroundTruth,
+            );
+            picture.draw_pose(
+                &camera,
+                &rows(&inst.pred_pose_cv),
+                &Vector3::from(inst.pred_size_m),
+                BoxStyle::Prediction,
+            );
         }
         let name = format!("val-{image:04}.png");
-        picture.write_png(&dir.join(&name)).with_context(|| dir.join(&name).display().to_string())?;
+        picture
+            .write_png(&dir.join(&name))
+            .with_context(|| dir.join(&name).display().to_string())?;
         files.push(format!("overlays/{name}"));
     }
     Ok(files)
@@ -256,16 +332,26 @@ fn side_by_side(m: [&EvalResult; 2], e: [&ErrorSummary; 2]) -> String {
     let mut s = String::from("| validation set | untrained | trained |\n|---|---:|---:|\n");
     let rows: [(&str, fn(&ErrorSummary) -> f64); 4] = [
         ("median rotation error (°)", |e| e.all.rotation_deg_median),
-        ("median translation error (cm)", |e| e.all.translation_cm_median),
+        ("median translation error (cm)", |e| {
+            e.all.translation_cm_median
+        }),
         ("median size error (%)", |e| e.all.size_percent_median),
-        ("within 10° and 5 cm (%)", |e| e.all.within_10deg_5cm_percent),
+        ("within 10° and 5 cm (%)", |e| {
+            e.all.within_10deg_5cm_percent
+        }),
     ];
     for (name, f) in rows {
         let _ = writeln!(s, "| {name} | {:.2} | {:.2} |", f(e[0]), f(e[1]));
     }
     for metric in SummaryMetric::AP {
         let v = |r: &EvalResult| fmt(r.value(Statistic::Ap, metric, None).map(|x| x * 100.0));
-        let _ = writeln!(s, "| mAP {} (%) | {} | {} |", metric.key(), v(m[0]), v(m[1]));
+        let _ = writeln!(
+            s,
+            "| mAP {} (%) | {} | {} |",
+            metric.key(),
+            v(m[0]),
+            v(m[1])
+        );
     }
     s
 }

@@ -79,7 +79,11 @@ pub fn run(c: MeshesCommand) -> anyhow::Result<()> {
 }
 
 fn procedural_meshes(a: ProceduralArgs) -> anyhow::Result<()> {
-    let cats = if a.categories.is_empty() { Category::ALL.to_vec() } else { a.categories.clone() };
+    let cats = if a.categories.is_empty() {
+        Category::ALL.to_vec()
+    } else {
+        a.categories.clone()
+    };
     let mut index = Vec::new();
     for c in cats {
         let dir = a.out.join(c.name());
@@ -88,7 +92,11 @@ fn procedural_meshes(a: ProceduralArgs) -> anyhow::Result<()> {
             let seed = a.seed + i;
             let m = procedural::generate(c, seed);
             let path = dir.join(format!("{}.obj", m.name));
-            write_obj(&path, &m.mesh, &format!("sarnet procedural {} seed {seed}", c.name()))?;
+            write_obj(
+                &path,
+                &m.mesh,
+                &format!("sarnet procedural {} seed {seed}", c.name()),
+            )?;
             index.push(serde_json::json!({
                 "category": c, "seed": seed, "name": m.name, "path": path.strip_prefix(&a.out).unwrap_or(&path),
                 "triangles": m.mesh.num_triangles(), "params": m.params,
@@ -96,13 +104,22 @@ fn procedural_meshes(a: ProceduralArgs) -> anyhow::Result<()> {
         }
     }
     let json = serde_json::to_string_pretty(&index)? + "\n";
-    sarnet_renderer::atomic_file::write_bytes_atomic(&a.out.join("procedural.json"), json.as_bytes())?;
-    println!("{}", serde_json::json!({"out": a.out, "meshes": index.len()}));
+    sarnet_renderer::atomic_file::write_bytes_atomic(
+        &a.out.join("procedural.json"),
+        json.as_bytes(),
+    )?;
+    println!(
+        "{}",
+        serde_json::json!({"out": a.out, "meshes": index.len()})
+    );
     Ok(())
 }
 
 fn info(a: InfoArgs) -> anyhow::Result<()> {
-    let opts = LoadOptions { up_axis: a.up_axis, max_triangles: a.max_triangles };
+    let opts = LoadOptions {
+        up_axis: a.up_axis,
+        max_triangles: a.max_triangles,
+    };
     let n = load_normalized(&a.file, &opts)?;
     let src = n.info.source_aabb;
     let out = serde_json::json!({
@@ -122,11 +139,17 @@ fn info(a: InfoArgs) -> anyhow::Result<()> {
 
 fn write_lists(a: ListsArgs) -> anyhow::Result<()> {
     let layout = match a.layout.as_str() {
-        "auto" => layout::detect_layout(&a.root)
-            .with_context(|| format!("{}: cannot tell the layout; pass --layout", a.root.display()))?,
+        "auto" => layout::detect_layout(&a.root).with_context(|| {
+            format!(
+                "{}: cannot tell the layout; pass --layout",
+                a.root.display()
+            )
+        })?,
         "shapenet-v2" => Layout::ShapeNetV2,
         "shapenet-v1" => Layout::ShapeNetV1,
-        s if s.starts_with("nocs:") => Layout::Nocs { split: s["nocs:".len()..].to_string() },
+        s if s.starts_with("nocs:") => Layout::Nocs {
+            split: s["nocs:".len()..].to_string(),
+        },
         s => bail!("unknown layout '{s}' (shapenet-v2, shapenet-v1, nocs:<split>, auto)"),
     };
     if !(0.0..=1.0).contains(&a.val_fraction) {
@@ -134,9 +157,15 @@ fn write_lists(a: ListsArgs) -> anyhow::Result<()> {
     }
     let entries = layout::discover(&a.root, &layout)?;
     let split = lists::split_models(&entries, a.val_fraction, a.seed);
-    lists::write_lists(&a.out, &split).with_context(|| format!("writing lists to {}", a.out.display()))?;
-    let counts: serde_json::Map<String, serde_json::Value> =
-        split.iter().map(|((c, s), ids)| (format!("{}_{}", c.name(), s.name()), ids.len().into())).collect();
-    println!("{}", serde_json::json!({"out": a.out, "models": entries.len(), "lists": counts}));
+    lists::write_lists(&a.out, &split)
+        .with_context(|| format!("writing lists to {}", a.out.display()))?;
+    let counts: serde_json::Map<String, serde_json::Value> = split
+        .iter()
+        .map(|((c, s), ids)| (format!("{}_{}", c.name(), s.name()), ids.len().into()))
+        .collect();
+    println!(
+        "{}",
+        serde_json::json!({"out": a.out, "models": entries.len(), "lists": counts})
+    );
     Ok(())
 }

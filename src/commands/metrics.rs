@@ -25,14 +25,26 @@ pub struct MetricsArgs {
 }
 
 pub fn run(a: MetricsArgs) -> anyhow::Result<()> {
-    let opts = EvalOptions { iou_mode: if a.nocs_iou { IouMode::NocsBug } else { IouMode::Fixed }, ..Default::default() };
-    let result = metrics::evaluate_file(&a.input, &opts).with_context(|| a.input.display().to_string())?;
+    let opts = EvalOptions {
+        iou_mode: if a.nocs_iou {
+            IouMode::NocsBug
+        } else {
+            IouMode::Fixed
+        },
+        ..Default::default()
+    };
+    let result =
+        metrics::evaluate_file(&a.input, &opts).with_context(|| a.input.display().to_string())?;
     println!("{}", result.table());
     if let Some(out) = &a.out {
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         result.write_metrics_json(&out.join("metrics.json"))?;
         let plots = metrics::write_plots(out, &result)?;
-        eprintln!("wrote {} and {} plots", out.join("metrics.json").display(), plots.len());
+        eprintln!(
+            "wrote {} and {} plots",
+            out.join("metrics.json").display(),
+            plots.len()
+        );
     }
     Ok(())
 }

@@ -4,7 +4,9 @@ use anyhow::{bail, Context};
 use clap::Args;
 use sarnet_renderer::camera::Intrinsics;
 use sarnet_renderer::image_io::{read_depth_exr, read_png};
-use sarnet_trainer::eval::{predict_depth_instance, BoxStyle, DepthAndMask, Picture, PinholeCamera};
+use sarnet_trainer::eval::{
+    predict_depth_instance, BoxStyle, DepthAndMask, Picture, PinholeCamera,
+};
 use sarnet_trainer::model::{load_model, Backend};
 use sarnet_trainer::train::dataset::{read_templates, CATEGORY_NAMES};
 use std::path::{Path, PathBuf};
@@ -58,7 +60,9 @@ pub struct PredictArgs {
 
 /// Depth in metres from an EXR or PNG.
 pub fn read_depth_m(path: &Path) -> anyhow::Result<(u32, u32, Vec<f32>)> {
-    let is_exr = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    let is_exr = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
     if is_exr {
         let d = read_depth_exr(path)?;
         return Ok((d.width, d.height, d.depth));
@@ -84,7 +88,9 @@ pub fn read_depth_m(path: &Path) -> anyhow::Result<(u32, u32, Vec<f32>)> {
 
 fn is_16_bit(path: &Path) -> anyhow::Result<bool> {
     let file = std::fs::File::open(path).with_context(|| path.display().to_string())?;
-    let info = png::Decoder::new(std::io::BufReader::new(file)).read_info().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let info = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     Ok(info.info().bit_depth == png::BitDepth::Sixteen)
 }
 
@@ -92,7 +98,11 @@ fn is_16_bit(path: &Path) -> anyhow::Result<bool> {
 pub fn read_mask(path: &Path) -> anyhow::Result<(u32, u32, Vec<u16>)> {
     let img = read_png(path)?;
     // Gray (+alpha): the gray value; RGB(A): the red channel.
-    let ids = img.samples.chunks_exact(img.channels as usize).map(|p| p[0]).collect();
+    let ids = img
+        .samples
+        .chunks_exact(img.channels as usize)
+        .map(|p| p[0])
+        .collect();
     Ok((img.width, img.height, ids))
 }
 
@@ -105,7 +115,13 @@ fn read_color(path: &Path) -> anyhow::Result<(u32, u32, Vec<u8>)> {
     let rgb = img
         .samples
         .chunks_exact(c)
-        .flat_map(|p| if c >= 3 { [scale(p[0]), scale(p[1]), scale(p[2])] } else { [scale(p[0]); 3] })
+        .flat_map(|p| {
+            if c >= 3 {
+                [scale(p[0]), scale(p[1]), scale(p[2])]
+            } else {
+                [scale(p[0]); 3]
+            }
+        })
         .collect();
     Ok((img.width, img.height, rgb))
 }
@@ -114,20 +130,34 @@ pub fn category_index(name: &str) -> anyhow::Result<usize> {
     CATEGORY_NAMES
         .iter()
         .position(|c| c.eq_ignore_ascii_case(name.trim()))
-        .with_context(|| format!("unknown category `{name}` (expected one of {})", CATEGORY_NAMES.join(", ")))
+        .with_context(|| {
+            format!(
+                "unknown category `{name}` (expected one of {})",
+                CATEGORY_NAMES.join(", ")
+            )
+        })
 }
 
 pub fn run(a: PredictArgs) -> anyhow::Result<()> {
     let category = category_index(&a.category)?;
     let k = Intrinsics::parse(&a.intrinsics).map_err(anyhow::Error::msg)?;
-    let camera = PinholeCamera { fx: k.fx, fy: k.fy, cx: k.cx, cy: k.cy };
+    let camera = PinholeCamera {
+        fx: k.fx,
+        fy: k.fy,
+        cx: k.cx,
+        cy: k.cy,
+    };
     if a.points < 32 {
         bail!("--points must be at least 32");
     }
     let (w, h, depth) = read_depth_m(&a.depth)?;
     let (mw, mh, mask) = read_mask(&a.mask)?;
     if (mw, mh) != (w, h) {
-        bail!("{}: mask is {mw}x{mh}, the depth image {} is {w}x{h}", a.mask.display(), a.depth.display());
+        bail!(
+            "{}: mask is {mw}x{mh}, the depth image {} is {w}x{h}",
+            a.mask.display(),
+            a.depth.display()
+        );
     }
     if (k.width, k.height) != (w, h) {
         bail!(
@@ -145,26 +175,54 @@ pub fn run(a: PredictArgs) -> anyhow::Result<()> {
     let templates = read_templates(&template_dir)
         .context("reading templates (pass --templates with the training set's folder)")?;
     let model = load_model(&a.model)?.to_model(&a.backend.parse::<Backend>()?.device()?);
-    let image = DepthAndMask { width: w as usize, height: h as usize, depth_m: &depth, mask: &mask };
-    let (prediction, estimate) =
-        predict_depth_instance(&model, &templates[category], category, &image, a.instance, &camera, a.points, a.seed)
-            .with_context(|| format!("{} / {}", a.depth.display(), a.mask.display()))?;
+    let image = DepthAndMask {
+        width: w as usize,
+        height: h as usize,
+        depth_m: &depth,
+        mask: &mask,
+    };
+    let (prediction, estimate) = predict_depth_instance(
+        &model,
+        &templates[category],
+        category,
+        &image,
+        a.instance,
+        &camera,
+        a.points,
+        a.seed,
+    )
+    .with_context(|| format!("{} / {}", a.depth.display(), a.mask.display()))?;
     let json = serde_json::to_string_pretty(&prediction)?;
-    sarnet_trainer::atomic_file::write_atomic(&a.out, json.as_bytes()).with_context(|| a.out.display().to_string())?;
+    sarnet_trainer::atomic_file::write_atomic(&a.out, json.as_bytes())
+        .with_context(|| a.out.display().to_string())?;
     println!("{json}");
     if let Some(path) = &a.overlay {
         let mut picture = match &a.color {
             Some(c) => {
                 let (cw, ch, rgb) = read_color(c)?;
                 if (cw, ch) != (w, h) {
-                    bail!("{}: colour image is {cw}x{ch}, the depth image is {w}x{h}", c.display());
+                    bail!(
+                        "{}: colour image is {cw}x{ch}, the depth image is {w}x{h}",
+                        c.display()
+                    );
                 }
-                Picture { width: w, height: h, rgb }
+                Picture {
+                    width: w,
+                    height: h,
+                    rgb,
+                }
             }
             None => Picture::from_depth_masked(w, h, &depth, |i| mask[i] == a.instance),
         };
-        picture.draw_pose(&camera, &estimate.pose_cv(), &estimate.size_m, BoxStyle::Prediction);
-        picture.write_png(path).with_context(|| path.display().to_string())?;
+        picture.draw_pose(
+            &camera,
+            &estimate.pose_cv(),
+            &estimate.size_m,
+            BoxStyle::Prediction,
+        );
+        picture
+            .write_png(path)
+            .with_context(|| path.display().to_string())?;
         eprintln!("wrote {}", path.display());
     }
     Ok(())

@@ -88,9 +88,15 @@ pub fn train(a: TrainArgs) -> anyhow::Result<()> {
     opts.checkpoint_every = a.checkpoint_every;
     opts.workers = a.workers;
     let summary = train::train(&opts, |e| {
-        let mut val = e.val.as_ref().map_or(String::new(), |v| format!(", val {:.4}", v.total));
+        let mut val = e
+            .val
+            .as_ref()
+            .map_or(String::new(), |v| format!(", val {:.4}", v.total));
         if let Some(p) = &e.val_pose {
-            val += &format!(" ({:.1}°, {:.2} cm median)", p.rotation_deg_median, p.translation_cm_median);
+            val += &format!(
+                " ({:.1}°, {:.2} cm median)",
+                p.rotation_deg_median, p.translation_cm_median
+            );
         }
         eprintln!(
             "epoch {}: loss {:.4} (sa {:.4} sc {:.4} oc {:.4} os {:.4}){val}, lr {:.2e}, {:.1} samples/s",

@@ -13,12 +13,19 @@ pub fn sarnet() -> Command {
 
 /// Runs sarnet with `args`; returns the output.
 pub fn run(args: &[&str]) -> Output {
-    sarnet().args(args).output().expect("cannot start the sarnet binary")
+    sarnet()
+        .args(args)
+        .output()
+        .expect("cannot start the sarnet binary")
 }
 
 /// stdout and stderr of an output, for assertion messages.
 pub fn text(o: &Output) -> String {
-    format!("stdout:\n{}\nstderr:\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    format!(
+        "stdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }
 
 /// The Python with bpy the cross-check uses ($SARNET_BLENDER_PYTHON, else
@@ -33,7 +40,10 @@ pub fn blender_python() -> Option<PathBuf> {
         return Some(p);
     }
     if std::env::var("SARNET_SKIP_BLENDER_TESTS").as_deref() == Ok("1") {
-        eprintln!("skipping: no Blender Python at {} (SARNET_SKIP_BLENDER_TESTS=1)", p.display());
+        eprintln!(
+            "skipping: no Blender Python at {} (SARNET_SKIP_BLENDER_TESTS=1)",
+            p.display()
+        );
         return None;
     }
     panic!(
@@ -45,8 +55,14 @@ pub fn blender_python() -> Option<PathBuf> {
 
 /// A fixture mesh under ../shared/fixtures/meshes; panics naming it if absent.
 pub fn fixture(rel: &str) -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/meshes").join(rel);
-    assert!(p.is_file(), "fixture mesh missing: {} (expected the shared/ folder beside the repository)", p.display());
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/fixtures/meshes")
+        .join(rel);
+    assert!(
+        p.is_file(),
+        "fixture mesh missing: {} (expected the shared/ folder beside the repository)",
+        p.display()
+    );
     p
 }
 
@@ -69,7 +85,14 @@ pub fn mul(a: [[f64; 3]; 3], b: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
 }
 
 /// One scene object as JSON.
-pub fn object(mesh: &str, category: &str, up_axis: &str, scale: f64, r: [[f64; 3]; 3], t: [f64; 3]) -> Value {
+pub fn object(
+    mesh: &str,
+    category: &str,
+    up_axis: &str,
+    scale: f64,
+    r: [[f64; 3]; 3],
+    t: [f64; 3],
+) -> Value {
     json!({"mesh": mesh, "category": category, "nocs_scale": scale, "rotation": r, "translation": t, "up_axis": up_axis})
 }
 

@@ -132,7 +132,10 @@ fn the_halving_max_equals_max_dim_for_every_point_count() {
     let device = Device::flex();
     for n in (1..=40).chain([1023, 1024, 2048]) {
         let x: Tensor<3> = Tensor::random([2, n, 5], Distribution::Uniform(-1.0, 1.0), &device);
-        let tree: Vec<f32> = max_over_points(x.clone()).into_data().try_to_vec::<f32>().unwrap();
+        let tree: Vec<f32> = max_over_points(x.clone())
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap();
         let reference: Vec<f32> = x.max_dim(1).into_data().try_to_vec::<f32>().unwrap();
         assert_eq!(tree, reference, "n = {n}");
     }

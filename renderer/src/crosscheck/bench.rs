@@ -61,7 +61,11 @@ pub fn bench_scenes(n: usize, seed: u64) -> Vec<Scene> {
             let objects = (0..count)
                 .map(|j| {
                     let category = Category::ALL[(i + j) % 6];
-                    let axis = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                    let axis = Vector3::new(
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    );
                     let r = Rotation3::from_scaled_axis(axis * 2.0);
                     let m = r.matrix();
                     let off = if count == 1 { [0.0, 0.0] } else { offsets[j] };
@@ -80,9 +84,15 @@ pub fn bench_scenes(n: usize, seed: u64) -> Vec<Scene> {
                 })
                 .collect();
             Scene {
-                camera: CameraSpec::Preset { preset: "real".into() },
+                camera: CameraSpec::Preset {
+                    preset: "real".into(),
+                },
                 objects,
-                plane: Some(Plane { point: [0.0, 0.15, 0.8], normal: [0.0, -1.0, -0.2], size: 20.0 }),
+                plane: Some(Plane {
+                    point: [0.0, 0.15, 0.8],
+                    normal: [0.0, -1.0, -0.2],
+                    size: 20.0,
+                }),
             }
         })
         .collect()
@@ -90,7 +100,12 @@ pub fn bench_scenes(n: usize, seed: u64) -> Vec<Scene> {
 
 /// Renders `n` scenes with both renderers (work files under `work`) and
 /// returns the figures; ours is timed over `repeats` batches.
-pub fn bench_vs_blender(n: usize, repeats: usize, blender: &Blender, work: &Path) -> Result<VsBlender, CrosscheckError> {
+pub fn bench_vs_blender(
+    n: usize,
+    repeats: usize,
+    blender: &Blender,
+    work: &Path,
+) -> Result<VsBlender, CrosscheckError> {
     let scenes = bench_scenes(n.max(1), 11);
     let mut renderer = DepthRenderer::new()?;
     let loaded: Vec<LoadedScene> = scenes
@@ -106,13 +121,23 @@ pub fn bench_vs_blender(n: usize, repeats: usize, blender: &Blender, work: &Path
             l.meshes
                 .iter()
                 .zip(&l.closed)
-                .map(|(m, &closed)| if closed { renderer.upload_closed(m) } else { renderer.upload(m) })
+                .map(|(m, &closed)| {
+                    if closed {
+                        renderer.upload_closed(m)
+                    } else {
+                        renderer.upload(m)
+                    }
+                })
                 .collect()
         })
         .collect();
     let planes: Vec<_> = scenes
         .iter()
-        .map(|s| s.plane.as_ref().map(|p| renderer.upload(&plane_mesh(p.point, p.normal, p.size))))
+        .map(|s| {
+            s.plane
+                .as_ref()
+                .map(|p| renderer.upload(&plane_mesh(p.point, p.normal, p.size)))
+        })
         .collect();
     let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     let requests: Vec<FrameRequest> = loaded
@@ -133,12 +158,23 @@ pub fn bench_vs_blender(n: usize, repeats: usize, blender: &Blender, work: &Path
                 })
                 .collect();
             if let Some(p) = &planes[i] {
-                items.push(DrawItem { mesh: p, model: model_matrix(&identity, 1.0, &[0.0; 3]), mask_id: MASK_BACKGROUND, nocs: false });
+                items.push(DrawItem {
+                    mesh: p,
+                    model: model_matrix(&identity, 1.0, &[0.0; 3]),
+                    mask_id: MASK_BACKGROUND,
+                    nocs: false,
+                });
             }
-            FrameRequest { intrinsics: l.intrinsics, items }
+            FrameRequest {
+                intrinsics: l.intrinsics,
+                items,
+            }
         })
         .collect();
-    let triangles: u64 = requests.iter().flat_map(|r| r.items.iter().map(|i| u64::from(i.mesh.triangles()))).sum();
+    let triangles: u64 = requests
+        .iter()
+        .flat_map(|r| r.items.iter().map(|i| u64::from(i.mesh.triangles())))
+        .sum();
     let mut ours = Vec::with_capacity(requests.len());
     renderer.render_batch(&requests, Outputs::default(), |_, f| {
         ours.push(f);
@@ -147,7 +183,9 @@ pub fn bench_vs_blender(n: usize, repeats: usize, blender: &Blender, work: &Path
     let repeats = repeats.max(1);
     let start = Instant::now();
     for _ in 0..repeats {
-        renderer.render_batch(&requests, Outputs::default(), |_, _| Ok::<(), RenderError>(()))?;
+        renderer.render_batch(&requests, Outputs::default(), |_, _| {
+            Ok::<(), RenderError>(())
+        })?;
     }
     let sarnet_s = start.elapsed().as_secs_f64();
 
@@ -155,22 +193,37 @@ pub fn bench_vs_blender(n: usize, repeats: usize, blender: &Blender, work: &Path
     let mut writer = MeshWriter::new(&work.join("meshes"));
     let mut jobs = Vec::new();
     for (i, s) in scenes.iter().enumerate() {
-        let rewritten =
-            writer.rewrite(s, work).map_err(|message| CrosscheckError::Invalid { path: work.to_path_buf(), message })?;
+        let rewritten = writer
+            .rewrite(s, work)
+            .map_err(|message| CrosscheckError::Invalid {
+                path: work.to_path_buf(),
+                message,
+            })?;
         let path = work.join(format!("scene_{i:02}.json"));
         let json = serde_json::to_string_pretty(&rewritten).map_err(std::io::Error::other)?;
         crate::atomic_file::write_bytes_atomic(&path, json.as_bytes())?;
-        jobs.push(super::blender::BlenderJob { scene: path, out: work.join(format!("blender_{i:02}")) });
+        jobs.push(super::blender::BlenderJob {
+            scene: path,
+            out: work.join(format!("blender_{i:02}")),
+        });
     }
     let summary = blender.render(&jobs, work, 0)?;
     let blender_render_s: f64 = summary.jobs.iter().map(|j| j.seconds.render).sum();
 
     let mut min_iou = 1.0f64;
     for (f, job) in ours.iter().zip(&jobs) {
-        let a = DepthMap { width: f.width, height: f.height, depth: f.depth.clone(), mask: Some(f.mask.clone()) };
+        let a = DepthMap {
+            width: f.width,
+            height: f.height,
+            depth: f.depth.clone(),
+            mask: Some(f.mask.clone()),
+        };
         let b = DepthMap::read(&job.out.join("depth.exr"), Some(&job.out.join("mask.png")))?;
-        let c = compare(&a, &b, Thresholds::default())
-            .map_err(|message| CrosscheckError::Invalid { path: job.out.clone(), message })?;
+        let c =
+            compare(&a, &b, Thresholds::default()).map_err(|message| CrosscheckError::Invalid {
+                path: job.out.clone(),
+                message,
+            })?;
         min_iou = min_iou.min(c.report.mask_iou);
     }
     let sarnet_ips = (requests.len() * repeats) as f64 / sarnet_s;

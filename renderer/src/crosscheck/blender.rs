@@ -34,12 +34,18 @@ pub enum BlenderError {
          which installs bpy {BPY_VERSION} into .venv, or set {PYTHON_ENV} to a Python that has bpy"
     )]
     NoPython { path: PathBuf, source_of: String },
-    #[error("the Blender script {path} is missing (set {SCRIPT_ENV} or run sarnet from its checkout)")]
+    #[error(
+        "the Blender script {path} is missing (set {SCRIPT_ENV} or run sarnet from its checkout)"
+    )]
     NoScript { path: PathBuf },
     #[error("{python}: cannot start it: {message}")]
     Spawn { python: PathBuf, message: String },
     #[error("Blender failed (exit status {status}): {message}\n(full output in {log})")]
-    Failed { status: String, message: String, log: PathBuf },
+    Failed {
+        status: String,
+        message: String,
+        log: PathBuf,
+    },
     #[error("{path}: {message}")]
     Output { path: PathBuf, message: String },
     #[error(transparent)]
@@ -102,7 +108,11 @@ pub struct Blender {
 /// holds the Blender script, else the source tree of this crate.
 pub fn repo_root() -> PathBuf {
     if let Ok(exe) = std::env::current_exe() {
-        if let Some(root) = exe.ancestors().skip(1).find(|d| d.join(SCRIPT_IN_REPO).is_file()) {
+        if let Some(root) = exe
+            .ancestors()
+            .skip(1)
+            .find(|d| d.join(SCRIPT_IN_REPO).is_file())
+        {
             return root.to_path_buf();
         }
     }
@@ -118,10 +128,16 @@ impl Blender {
         let (python, source_of) = match (python, std::env::var_os(PYTHON_ENV)) {
             (Some(p), _) => (p.to_path_buf(), "the command line".to_string()),
             (None, Some(p)) if !p.is_empty() => (PathBuf::from(p), PYTHON_ENV.to_string()),
-            _ => (root.join(VENV_PYTHON_IN_REPO), format!("the default, {VENV_PYTHON_IN_REPO} of {}", root.display())),
+            _ => (
+                root.join(VENV_PYTHON_IN_REPO),
+                format!("the default, {VENV_PYTHON_IN_REPO} of {}", root.display()),
+            ),
         };
         if !python.is_file() {
-            return Err(BlenderError::NoPython { path: python, source_of });
+            return Err(BlenderError::NoPython {
+                path: python,
+                source_of,
+            });
         }
         let script = match std::env::var_os(SCRIPT_ENV) {
             Some(s) if !s.is_empty() => PathBuf::from(s),
@@ -136,16 +152,24 @@ impl Blender {
     /// Renders `jobs` in one Blender process (one start-up). Writes
     /// `blender_jobs.json`, `blender_summary.json` and `blender.log` (all
     /// of Blender's output) into `work_dir`. `threads` 0 = all cores.
-    pub fn render(&self, jobs: &[BlenderJob], work_dir: &Path, threads: usize) -> Result<BlenderSummary, BlenderError> {
-        std::fs::create_dir_all(work_dir).map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", work_dir.display())))?;
+    pub fn render(
+        &self,
+        jobs: &[BlenderJob],
+        work_dir: &Path,
+        threads: usize,
+    ) -> Result<BlenderSummary, BlenderError> {
+        std::fs::create_dir_all(work_dir)
+            .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", work_dir.display())))?;
         let jobs_file = work_dir.join("blender_jobs.json");
         let summary_file = work_dir.join("blender_summary.json");
         let log_file = work_dir.join("blender.log");
-        let mut json = serde_json::to_string_pretty(&serde_json::json!({ "jobs": jobs })).map_err(io::Error::other)?;
+        let mut json = serde_json::to_string_pretty(&serde_json::json!({ "jobs": jobs }))
+            .map_err(io::Error::other)?;
         json.push('\n');
         crate::atomic_file::write_bytes_atomic(&jobs_file, json.as_bytes())?;
         let _ = std::fs::remove_file(&summary_file);
-        let log = std::fs::File::create(&log_file).map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", log_file.display())))?;
+        let log = std::fs::File::create(&log_file)
+            .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", log_file.display())))?;
         let start = Instant::now();
         let status = Command::new(&self.python)
             .arg(&self.script)
@@ -161,12 +185,17 @@ impl Blender {
             .stdout(log.try_clone()?)
             .stderr(log)
             .status()
-            .map_err(|e| BlenderError::Spawn { python: self.python.clone(), message: e.to_string() })?;
+            .map_err(|e| BlenderError::Spawn {
+                python: self.python.clone(),
+                message: e.to_string(),
+            })?;
         let process_s = start.elapsed().as_secs_f64();
         if !status.success() {
             let text = std::fs::read_to_string(&log_file).unwrap_or_default();
             return Err(BlenderError::Failed {
-                status: status.code().map_or_else(|| "killed by a signal".to_string(), |c| c.to_string()),
+                status: status
+                    .code()
+                    .map_or_else(|| "killed by a signal".to_string(), |c| c.to_string()),
                 message: failure_message(&text),
                 log: log_file,
             });
@@ -175,8 +204,11 @@ impl Blender {
             path: summary_file.clone(),
             message: format!("Blender exited successfully but wrote no summary: {e}"),
         })?;
-        let mut summary: BlenderSummary = serde_json::from_str(&text)
-            .map_err(|e| BlenderError::Output { path: summary_file.clone(), message: format!("unreadable summary: {e}") })?;
+        let mut summary: BlenderSummary =
+            serde_json::from_str(&text).map_err(|e| BlenderError::Output {
+                path: summary_file.clone(),
+                message: format!("unreadable summary: {e}"),
+            })?;
         if summary.jobs.len() != jobs.len() {
             return Err(BlenderError::Output {
                 path: summary_file,
@@ -204,7 +236,10 @@ mod tests {
 
     #[test]
     fn failure_message_prefers_error_lines() {
-        assert_eq!(failure_message("noise\nerror: a.json: bad\nmore"), "error: a.json: bad");
+        assert_eq!(
+            failure_message("noise\nerror: a.json: bad\nmore"),
+            "error: a.json: bad"
+        );
         let many: String = (0..30).map(|i| format!("line {i}\n")).collect();
         let m = failure_message(&many);
         assert!(m.starts_with("line 15") && m.ends_with("line 29"), "{m}");
@@ -212,7 +247,14 @@ mod tests {
 
     #[test]
     fn a_missing_python_is_a_clear_error() {
-        let e = Blender::locate(Some(Path::new("/nonexistent/python"))).unwrap_err().to_string();
-        assert!(e.contains("/nonexistent/python") && e.contains("setup_blender.sh") && e.contains(PYTHON_ENV), "{e}");
+        let e = Blender::locate(Some(Path::new("/nonexistent/python")))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("/nonexistent/python")
+                && e.contains("setup_blender.sh")
+                && e.contains(PYTHON_ENV),
+            "{e}"
+        );
     }
 }

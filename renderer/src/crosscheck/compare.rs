@@ -40,7 +40,10 @@ impl DepthMap {
                 if png.channels != 1 || png.samples.iter().any(|&s| s > 255) {
                     return Err(CompareError::Invalid {
                         path: p.to_path_buf(),
-                        message: format!("a mask must be an 8-bit single-channel PNG (got {} channels)", png.channels),
+                        message: format!(
+                            "a mask must be an 8-bit single-channel PNG (got {} channels)",
+                            png.channels
+                        ),
                     });
                 }
                 if (png.width, png.height) != (d.width, d.height) {
@@ -59,7 +62,12 @@ impl DepthMap {
                 Some(png.samples.iter().map(|&s| s as u8).collect())
             }
         };
-        Ok(DepthMap { width: d.width, height: d.height, depth: d.depth, mask })
+        Ok(DepthMap {
+            width: d.width,
+            height: d.height,
+            depth: d.depth,
+            mask,
+        })
     }
 
     fn valid(&self, i: usize) -> bool {
@@ -71,7 +79,13 @@ impl DepthMap {
     /// where depth is valid, INVALID elsewhere.
     fn labels(&self) -> Vec<u16> {
         (0..self.depth.len())
-            .map(|i| if !self.valid(i) { INVALID } else { self.mask.as_ref().map_or(0, |m| u16::from(m[i])) })
+            .map(|i| {
+                if !self.valid(i) {
+                    INVALID
+                } else {
+                    self.mask.as_ref().map_or(0, |m| u16::from(m[i]))
+                }
+            })
             .collect()
     }
 
@@ -99,7 +113,11 @@ pub struct Thresholds {
 impl Default for Thresholds {
     /// The cross-check's CI limits: IoU ≥ 0.995, median ≤ 0.05 mm, p99 ≤ 1 mm.
     fn default() -> Self {
-        Thresholds { min_iou: 0.995, max_median_mm: 0.05, max_p99_mm: 1.0 }
+        Thresholds {
+            min_iou: 0.995,
+            max_median_mm: 0.05,
+            max_p99_mm: 1.0,
+        }
     }
 }
 
@@ -182,7 +200,10 @@ pub struct Comparison {
 /// must have a mask.
 pub fn compare(a: &DepthMap, b: &DepthMap, thresholds: Thresholds) -> Result<Comparison, String> {
     if (a.width, a.height) != (b.width, b.height) {
-        return Err(format!("image sizes differ: {}x{} and {}x{}", a.width, a.height, b.width, b.height));
+        return Err(format!(
+            "image sizes differ: {}x{} and {}x{}",
+            a.width, a.height, b.width, b.height
+        ));
     }
     if a.mask.is_some() != b.mask.is_some() {
         return Err("give a mask for both depth maps or for neither".into());
@@ -190,7 +211,11 @@ pub fn compare(a: &DepthMap, b: &DepthMap, thresholds: Thresholds) -> Result<Com
     let (w, h) = (a.width as usize, a.height as usize);
     let n = w * h;
     if a.depth.len() != n || b.depth.len() != n {
-        return Err(format!("depth maps hold {} and {} values for {w}x{h} pixels", a.depth.len(), b.depth.len()));
+        return Err(format!(
+            "depth maps hold {} and {} values for {w}x{h} pixels",
+            a.depth.len(),
+            b.depth.len()
+        ));
     }
     let (ia, ib) = (erode(&a.labels(), w, h), erode(&b.labels(), w, h));
     let mut pixels = Vec::with_capacity(n);
@@ -232,10 +257,16 @@ pub fn compare(a: &DepthMap, b: &DepthMap, thresholds: Thresholds) -> Result<Com
         None => failures.push("no object pixel is inside both eroded masks".into()),
         Some(s) => {
             if s.median > thresholds.max_median_mm {
-                failures.push(format!("median |Δ| {:.4} mm > {} mm", s.median, thresholds.max_median_mm));
+                failures.push(format!(
+                    "median |Δ| {:.4} mm > {} mm",
+                    s.median, thresholds.max_median_mm
+                ));
             }
             if s.p99 > thresholds.max_p99_mm {
-                failures.push(format!("p99 |Δ| {:.4} mm > {} mm", s.p99, thresholds.max_p99_mm));
+                failures.push(format!(
+                    "p99 |Δ| {:.4} mm > {} mm",
+                    s.p99, thresholds.max_p99_mm
+                ));
             }
         }
     }
@@ -306,8 +337,18 @@ fn mask_agreement(a: &DepthMap, b: &DepthMap) -> (f64, Vec<ObjectAgreement>) {
 mod tests {
     use super::*;
 
-    fn map(w: u32, h: u32, depth: impl Fn(u32, u32) -> f32, mask: Option<&dyn Fn(u32, u32) -> u8>) -> DepthMap {
-        let px = |f: &dyn Fn(u32, u32) -> f32| (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| f(x, y)).collect();
+    fn map(
+        w: u32,
+        h: u32,
+        depth: impl Fn(u32, u32) -> f32,
+        mask: Option<&dyn Fn(u32, u32) -> u8>,
+    ) -> DepthMap {
+        let px = |f: &dyn Fn(u32, u32) -> f32| {
+            (0..h)
+                .flat_map(|y| (0..w).map(move |x| (x, y)))
+                .map(|(x, y)| f(x, y))
+                .collect()
+        };
         DepthMap {
             width: w,
             height: h,
@@ -318,7 +359,12 @@ mod tests {
 
     #[test]
     fn identical_maps_agree_exactly() {
-        let a = map(20, 10, |x, _| if x < 15 { 0.5 + x as f32 * 0.01 } else { 0.0 }, Some(&|x, _| if x < 8 { 1 } else { 255 }));
+        let a = map(
+            20,
+            10,
+            |x, _| if x < 15 { 0.5 + x as f32 * 0.01 } else { 0.0 },
+            Some(&|x, _| if x < 8 { 1 } else { 255 }),
+        );
         let c = compare(&a, &a, Thresholds::default()).unwrap();
         let r = &c.report;
         assert_eq!(r.mask_iou, 1.0);
@@ -330,7 +376,15 @@ mod tests {
         assert_eq!(r.compared_pixels, 8 * 6);
         assert_eq!(r.compared_pixels_all_valid, 8 * (6 + 5));
         assert!(r.pass);
-        assert_eq!(r.objects, vec![ObjectAgreement { id: 1, pixels_a: 80, pixels_b: 80, iou: 1.0 }]);
+        assert_eq!(
+            r.objects,
+            vec![ObjectAgreement {
+                id: 1,
+                pixels_a: 80,
+                pixels_b: 80,
+                iou: 1.0
+            }]
+        );
     }
 
     #[test]
@@ -368,8 +422,14 @@ mod tests {
         assert!((r.signed_mean_mm.unwrap() - s.mean).abs() < 1e-9);
         // All valid: plus 6 pixels at 2 mm and 30 at 0.
         let s = r.abs_diff_mm_all_valid.unwrap();
-        assert!((s.max - 2.0).abs() < 1e-4 && (s.p99 - 2.0).abs() < 1e-4, "{s:?}");
-        assert!((s.mean - (6.0 * 0.1 + 6.0 * 2.0) / 60.0).abs() < 1e-4, "{s:?}");
+        assert!(
+            (s.max - 2.0).abs() < 1e-4 && (s.p99 - 2.0).abs() < 1e-4,
+            "{s:?}"
+        );
+        assert!(
+            (s.mean - (6.0 * 0.1 + 6.0 * 2.0) / 60.0).abs() < 1e-4,
+            "{s:?}"
+        );
         // Only the IoU fails: the 2 mm are on the background.
         assert!(!r.pass);
         assert_eq!(r.failures.len(), 1);
@@ -386,11 +446,21 @@ mod tests {
     fn mismatched_inputs_are_refused() {
         let a = map(4, 4, |_, _| 1.0, None);
         let b = map(5, 4, |_, _| 1.0, None);
-        assert!(compare(&a, &b, Thresholds::default()).unwrap_err().contains("sizes differ"));
+        assert!(compare(&a, &b, Thresholds::default())
+            .unwrap_err()
+            .contains("sizes differ"));
         let c = map(4, 4, |_, _| 1.0, Some(&|_, _| 1));
-        assert!(compare(&a, &c, Thresholds::default()).unwrap_err().contains("mask"));
+        assert!(compare(&a, &c, Thresholds::default())
+            .unwrap_err()
+            .contains("mask"));
         // Without masks IoU is that of the valid sets.
         let d = map(4, 4, |x, _| if x == 0 { 0.0 } else { 1.0 }, None);
-        assert_eq!(compare(&a, &d, Thresholds::default()).unwrap().report.mask_iou, 0.75);
+        assert_eq!(
+            compare(&a, &d, Thresholds::default())
+                .unwrap()
+                .report
+                .mask_iou,
+            0.75
+        );
     }
 }

@@ -24,7 +24,11 @@ pub fn colour(class: PixelClass, scale_mm: f32) -> [u8; 3] {
         PixelClass::OnlyB => ONLY_B,
         PixelClass::Boundary => BOUNDARY,
         PixelClass::Compared(d) => {
-            let t = if scale_mm > 0.0 { (d.abs() / scale_mm).min(1.0) } else { 1.0 };
+            let t = if scale_mm > 0.0 {
+                (d.abs() / scale_mm).min(1.0)
+            } else {
+                1.0
+            };
             let fade = (255.0 * (1.0 - t)).round() as u8;
             if d >= 0.0 {
                 [255, fade, fade]
@@ -50,6 +54,9 @@ mod tests {
         assert_eq!(colour(PixelClass::Compared(0.5), 1.0), [255, 128, 128]);
         assert_eq!(colour(PixelClass::Compared(-3.0), 1.0), [0, 0, 255]);
         assert_eq!(colour(PixelClass::OnlyB, 1.0), ONLY_B);
-        assert_eq!(render(&[PixelClass::Neither, PixelClass::Boundary], 1.0), vec![0, 0, 0, 128, 128, 128]);
+        assert_eq!(
+            render(&[PixelClass::Neither, PixelClass::Boundary], 1.0),
+            vec![0, 0, 0, 128, 128, 128]
+        );
     }
 }

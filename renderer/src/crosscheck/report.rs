@@ -31,8 +31,16 @@ pub const LEGEND: &str = "white = equal, red = B deeper, blue = B nearer (satura
 grey = region boundary (not compared), green = depth only in A, magenta = depth only in B, black = neither";
 
 /// Writes `report.json` and `diff.png` into `dir` (created), atomically.
-pub fn write(dir: &Path, a: &str, b: &str, inputs: Vec<PathBuf>, c: &Comparison, scale_mm: f32) -> io::Result<ReportFile> {
-    std::fs::create_dir_all(dir).map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", dir.display())))?;
+pub fn write(
+    dir: &Path,
+    a: &str,
+    b: &str,
+    inputs: Vec<PathBuf>,
+    c: &Comparison,
+    scale_mm: f32,
+) -> io::Result<ReportFile> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", dir.display())))?;
     let rgb = diffmap::render(&c.pixels, scale_mm);
     image_io::write_png_rgb8(&dir.join("diff.png"), c.report.width, c.report.height, &rgb)?;
     let file = ReportFile {

@@ -57,7 +57,11 @@ pub struct CrosscheckOptions {
 
 impl Default for CrosscheckOptions {
     fn default() -> Self {
-        CrosscheckOptions { thresholds: Thresholds::default(), diff_scale_mm: 1.0, blender_threads: 0 }
+        CrosscheckOptions {
+            thresholds: Thresholds::default(),
+            diff_scale_mm: 1.0,
+            blender_threads: 0,
+        }
     }
 }
 
@@ -103,7 +107,10 @@ fn scene_dirs(scenes: &[PathBuf], out: &Path) -> Vec<PathBuf> {
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            let stem = s.file_stem().map(|x| x.to_string_lossy().into_owned()).unwrap_or_else(|| format!("scene_{i}"));
+            let stem = s
+                .file_stem()
+                .map(|x| x.to_string_lossy().into_owned())
+                .unwrap_or_else(|| format!("scene_{i}"));
             let mut name = stem.clone();
             let mut k = 1;
             while !used.insert(name.clone()) {
@@ -131,12 +138,19 @@ pub fn crosscheck(
     opts: &CrosscheckOptions,
 ) -> Result<(Summary, Vec<ReportFile>), CrosscheckError> {
     if scenes.is_empty() {
-        return Err(CrosscheckError::Invalid { path: out.to_path_buf(), message: "no scene to cross-check".into() });
+        return Err(CrosscheckError::Invalid {
+            path: out.to_path_buf(),
+            message: "no scene to cross-check".into(),
+        });
     }
-    std::fs::create_dir_all(out).map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", out.display())))?;
+    std::fs::create_dir_all(out)
+        .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", out.display())))?;
     let out = absolute(out);
     let dirs = scene_dirs(scenes, &out);
-    let loaded: Vec<LoadedScene> = scenes.iter().map(|s| LoadedScene::read(s)).collect::<Result<_, _>>()?;
+    let loaded: Vec<LoadedScene> = scenes
+        .iter()
+        .map(|s| LoadedScene::read(s))
+        .collect::<Result<_, _>>()?;
 
     // Blender's copies of the scenes first: a bad mesh fails before any render.
     let mut writer = MeshWriter::new(&out.join("meshes"));
@@ -144,11 +158,20 @@ pub fn crosscheck(
     for ((path, l), dir) in scenes.iter().zip(&loaded).zip(&dirs) {
         let base = path.parent().unwrap_or(Path::new("."));
         let rewritten =
-            writer.rewrite(&l.scene, base).map_err(|message| CrosscheckError::Invalid { path: path.clone(), message })?;
-        std::fs::create_dir_all(dir).map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", dir.display())))?;
+            writer
+                .rewrite(&l.scene, base)
+                .map_err(|message| CrosscheckError::Invalid {
+                    path: path.clone(),
+                    message,
+                })?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", dir.display())))?;
         let scene_file = dir.join("blender_scene.json");
         write_json(&scene_file, &rewritten)?;
-        jobs.push(BlenderJob { scene: scene_file, out: dir.join("blender") });
+        jobs.push(BlenderJob {
+            scene: scene_file,
+            out: dir.join("blender"),
+        });
     }
 
     let mut renderer = DepthRenderer::new()?;
@@ -173,9 +196,18 @@ pub fn crosscheck(
         ];
         let a = DepthMap::read(&inputs[0], Some(&inputs[1]))?;
         let b = DepthMap::read(&inputs[2], Some(&inputs[3]))?;
-        let c = compare(&a, &b, opts.thresholds)
-            .map_err(|message| CrosscheckError::Invalid { path: inputs[2].clone(), message })?;
-        let file = report::write(dir, SIDE_SARNET, SIDE_BLENDER, inputs.to_vec(), &c, opts.diff_scale_mm)?;
+        let c = compare(&a, &b, opts.thresholds).map_err(|message| CrosscheckError::Invalid {
+            path: inputs[2].clone(),
+            message,
+        })?;
+        let file = report::write(
+            dir,
+            SIDE_SARNET,
+            SIDE_BLENDER,
+            inputs.to_vec(),
+            &c,
+            opts.diff_scale_mm,
+        )?;
         let r = &file.report;
         rows.push(SceneRow {
             scene: path.clone(),
@@ -211,8 +243,25 @@ mod tests {
     #[test]
     fn scene_directories_are_unique() {
         let out = Path::new("/o");
-        assert_eq!(scene_dirs(&[PathBuf::from("a/s.json")], out), vec![PathBuf::from("/o")]);
-        let d = scene_dirs(&[PathBuf::from("a/s.json"), PathBuf::from("b/s.json"), PathBuf::from("t.json")], out);
-        assert_eq!(d, vec![PathBuf::from("/o/s"), PathBuf::from("/o/s_2"), PathBuf::from("/o/t")]);
+        assert_eq!(
+            scene_dirs(&[PathBuf::from("a/s.json")], out),
+            vec![PathBuf::from("/o")]
+        );
+        let d = scene_dirs(
+            &[
+                PathBuf::from("a/s.json"),
+                PathBuf::from("b/s.json"),
+                PathBuf::from("t.json"),
+            ],
+            out,
+        );
+        assert_eq!(
+            d,
+            vec![
+                PathBuf::from("/o/s"),
+                PathBuf::from("/o/s_2"),
+                PathBuf::from("/o/t")
+            ]
+        );
     }
 }

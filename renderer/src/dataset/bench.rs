@@ -34,11 +34,16 @@ pub struct DatasetBench {
 
 /// Builds `images` procedural images into `out` (a fresh temporary folder
 /// when None, removed afterwards) and reports the throughput.
-pub fn bench_dataset(mut opts: BuildOptions, out: Option<PathBuf>) -> Result<DatasetBench, DatasetError> {
+pub fn bench_dataset(
+    mut opts: BuildOptions,
+    out: Option<PathBuf>,
+) -> Result<DatasetBench, DatasetError> {
     opts.source = SourceSpec::Procedural;
     opts.split = Split::Train;
     let temporary = out.is_none();
-    let dir = out.unwrap_or_else(|| std::env::temp_dir().join(format!("sarnet-bench-dataset-{}", std::process::id())));
+    let dir = out.unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("sarnet-bench-dataset-{}", std::process::id()))
+    });
     if temporary && dir.exists() {
         std::fs::remove_dir_all(&dir).map_err(|e| DatasetError::io(&dir, e))?;
     }

@@ -15,14 +15,24 @@
 
 use super::config::DatasetConfig;
 use super::error::write_error;
-use super::extract::{empty_skip_counts, extract_frame, InstanceSpec, Sample, SkipCounts, SkipReason};
-use super::manifest::{claim_build_dir, finalize, BuildParams, Manifest, TemplateEntry, IMAGE_DIR, TEMPLATE_DIR};
+use super::extract::{
+    empty_skip_counts, extract_frame, InstanceSpec, Sample, SkipCounts, SkipReason,
+};
+use super::manifest::{
+    claim_build_dir, finalize, BuildParams, Manifest, TemplateEntry, IMAGE_DIR, TEMPLATE_DIR,
+};
 use super::nocs_files::{write_image_files, MetaLine};
 use super::noise::{DepthSource, NoiseKind};
 use super::scene_plan::{choose_models, place, ImagePlan, ModelKey};
-use super::shard::{sha256_bytes, shard_file_name, sidecar_file_name, sidecar_text, write_shard, Columns, ShardMeta, SidecarLine, FORMAT_VERSION, MAX_SAMPLES_PER_SHARD};
+use super::shard::{
+    sha256_bytes, shard_file_name, sidecar_file_name, sidecar_text, write_shard, Columns,
+    ShardMeta, SidecarLine, FORMAT_VERSION, MAX_SAMPLES_PER_SHARD,
+};
 use super::source::{template_model, Catalogue, ModelRef, SourceSpec};
-use super::template::{read_template, template_file_name, template_from_mesh, template_obj_text, template_path, TEMPLATE_SIZES};
+use super::template::{
+    read_template, template_file_name, template_from_mesh, template_obj_text, template_path,
+    TEMPLATE_SIZES,
+};
 use super::DatasetError;
 use crate::atomic_file::write_bytes_atomic;
 use crate::gpu::{DepthRenderer, DrawItem, Frame, FrameRequest, GpuMesh, Outputs, MASK_BACKGROUND};
@@ -80,7 +90,13 @@ pub struct BuildOptions {
 
 impl BuildOptions {
     /// Options with the defaults of the command line.
-    pub fn new(source: SourceSpec, split: Split, out: PathBuf, images: u64, seed: u64) -> BuildOptions {
+    pub fn new(
+        source: SourceSpec,
+        split: Split,
+        out: PathBuf,
+        images: u64,
+        seed: u64,
+    ) -> BuildOptions {
         BuildOptions {
             source,
             split,
@@ -130,19 +146,27 @@ pub struct BuildSummary {
 pub fn build(opts: &BuildOptions) -> Result<BuildSummary, DatasetError> {
     let start = Instant::now();
     let plan = Plan::new(opts)?;
-    std::fs::create_dir_all(&opts.out).map_err(|e| DatasetError::io(&opts.out, format!("cannot create: {e}")))?;
+    std::fs::create_dir_all(&opts.out)
+        .map_err(|e| DatasetError::io(&opts.out, format!("cannot create: {e}")))?;
     let (params, template_files) = plan.params(opts);
     claim_build_dir(&opts.out, &params)?;
     for (name, text) in &template_files {
         let path = opts.out.join(TEMPLATE_DIR).join(name);
-        std::fs::create_dir_all(path.parent().unwrap_or(&opts.out)).map_err(|e| DatasetError::io(&opts.out, e))?;
+        std::fs::create_dir_all(path.parent().unwrap_or(&opts.out))
+            .map_err(|e| DatasetError::io(&opts.out, e))?;
         if std::fs::read(&path).ok().as_deref() != Some(text.as_slice()) {
             write_bytes_atomic(&path, text).map_err(|e| write_error(&path, e))?;
         }
     }
     let (index, count) = opts.shard;
-    let mine: Vec<usize> = (0..plan.files).filter(|k| k % count as usize == index as usize).collect();
-    let pending: Vec<usize> = mine.iter().copied().filter(|&k| !opts.out.join(shard_file_name(k)).is_file()).collect();
+    let mine: Vec<usize> = (0..plan.files)
+        .filter(|k| k % count as usize == index as usize)
+        .collect();
+    let pending: Vec<usize> = mine
+        .iter()
+        .copied()
+        .filter(|&k| !opts.out.join(shard_file_name(k)).is_file())
+        .collect();
     let mut summary = BuildSummary {
         out: opts.out.clone(),
         files_total: plan.files,
@@ -163,13 +187,29 @@ pub fn build(opts: &BuildOptions) -> Result<BuildSummary, DatasetError> {
         let mut renderer = DepthRenderer::new()?;
         summary.adapter = Some(renderer.context().describe());
         let models = plan.load_models(opts, &pending, &mut renderer)?;
-        let table = renderer.upload(&plane_mesh([0.0; 3], [0.0, 1.0, 0.0], opts.config.scene.table_size_m));
+        let table = renderer.upload(&plane_mesh(
+            [0.0; 3],
+            [0.0, 1.0, 0.0],
+            opts.config.scene.table_size_m,
+        ));
         summary.setup_seconds = start.elapsed().as_secs_f64();
-        let total_images: u64 = pending.iter().map(|&k| plan.images_of(k).count() as u64).sum();
+        let total_images: u64 = pending
+            .iter()
+            .map(|&k| plan.images_of(k).count() as u64)
+            .sum();
         let bar = progress_bar(opts.progress, total_images, "images");
         let run_start = Instant::now();
         for &k in &pending {
-            let out = plan.run_file(opts, k, &mut renderer, &models, &table, &bar, summary.samples_written, run_start)?;
+            let out = plan.run_file(
+                opts,
+                k,
+                &mut renderer,
+                &models,
+                &table,
+                &bar,
+                summary.samples_written,
+                run_start,
+            )?;
             summary.files_built += 1;
             summary.images_rendered += out.images;
             summary.samples_written += out.samples;
@@ -178,7 +218,10 @@ pub fn build(opts: &BuildOptions) -> Result<BuildSummary, DatasetError> {
             }
             if opts.abort_after_files == Some(summary.files_built) {
                 bar.abandon();
-                eprintln!("SARNET_TEST_ABORT_AFTER_SHARDS: aborting after {} shard files", summary.files_built);
+                eprintln!(
+                    "SARNET_TEST_ABORT_AFTER_SHARDS: aborting after {} shard files",
+                    summary.files_built
+                );
                 std::process::abort();
             }
         }
@@ -238,14 +281,19 @@ impl Plan {
         }
         let (lo, hi) = opts.objects_per_image;
         if lo == 0 || lo > hi || hi > 254 {
-            return bad(format!("--objects-per-image {lo}..{hi}: need 1 <= min <= max <= 254"));
+            return bad(format!(
+                "--objects-per-image {lo}..{hi}: need 1 <= min <= max <= 254"
+            ));
         }
         let (index, count) = opts.shard;
         if count == 0 || index >= count {
             return bad(format!("--shard {index}/{count}: need 0 <= I < N"));
         }
         if !TEMPLATE_SIZES.contains(&opts.template_points) {
-            return bad(format!("--template-points {}: expected one of 16, 36, 128", opts.template_points));
+            return bad(format!(
+                "--template-points {}: expected one of 16, 36, 128",
+                opts.template_points
+            ));
         }
         let max_per_file = (MAX_SAMPLES_PER_SHARD as u64) / u64::from(hi);
         let images_per_file = opts.images_per_file.unwrap_or(max_per_file);
@@ -255,8 +303,20 @@ impl Plan {
             ));
         }
         let files = opts.images.div_ceil(images_per_file) as usize;
-        let wanted: Vec<Category> = opts.config.categories.iter().filter(|(_, c)| c.weight > 0.0).map(|(k, _)| *k).collect();
-        let catalogue = Catalogue::new(&opts.source, opts.split, &wanted, opts.config.procedural.pool_size, &opts.lists)?;
+        let wanted: Vec<Category> = opts
+            .config
+            .categories
+            .iter()
+            .filter(|(_, c)| c.weight > 0.0)
+            .map(|(k, _)| *k)
+            .collect();
+        let catalogue = Catalogue::new(
+            &opts.source,
+            opts.split,
+            &wanted,
+            opts.config.procedural.pool_size,
+            &opts.lists,
+        )?;
         let pools = catalogue
             .by_category
             .iter()
@@ -266,7 +326,14 @@ impl Plan {
         for c in catalogue.categories() {
             templates.insert(c, Self::template(opts, c)?);
         }
-        Ok(Plan { catalogue, pools, images: opts.images, images_per_file, files, templates })
+        Ok(Plan {
+            catalogue,
+            pools,
+            images: opts.images,
+            images_per_file,
+            files,
+            templates,
+        })
     }
 
     /// The template file's bytes and where they came from.
@@ -278,7 +345,12 @@ impl Plan {
             let bytes = std::fs::read(&path).map_err(|e| DatasetError::io(&path, e))?;
             return Ok((bytes, path.display().to_string()));
         }
-        let model = template_model(&opts.source, c, opts.config.procedural.pool_size, &opts.lists)?;
+        let model = template_model(
+            &opts.source,
+            c,
+            opts.config.procedural.pool_size,
+            &opts.lists,
+        )?;
         let mesh = model.load(opts.up_axis)?;
         let t = &opts.config.templates;
         let points = template_from_mesh(&mesh, c, n, t.surface_samples, t.sampling_seed);
@@ -290,7 +362,14 @@ impl Plan {
         let mut files = Vec::new();
         for (c, (bytes, from)) in &self.templates {
             let name = template_file_name(*c, opts.template_points);
-            entries.insert(*c, TemplateEntry { file: format!("{TEMPLATE_DIR}/{name}"), from: from.clone(), sha256: sha256_bytes(bytes) });
+            entries.insert(
+                *c,
+                TemplateEntry {
+                    file: format!("{TEMPLATE_DIR}/{name}"),
+                    from: from.clone(),
+                    sha256: sha256_bytes(bytes),
+                },
+            );
             files.push((name, bytes.clone()));
         }
         let params = BuildParams {
@@ -306,7 +385,12 @@ impl Plan {
             noise: opts.noise,
             keep_images: opts.keep_images,
             up_axis: opts.up_axis,
-            models: self.catalogue.by_category.iter().map(|(c, m)| (*c, m.len())).collect(),
+            models: self
+                .catalogue
+                .by_category
+                .iter()
+                .map(|(c, m)| (*c, m.len()))
+                .collect(),
             model_selection: self.catalogue.selection.clone(),
             template_points: opts.template_points,
             templates: entries,
@@ -330,19 +414,41 @@ impl Plan {
     }
 
     /// Loads and uploads every model the pending files show.
-    fn load_models(&self, opts: &BuildOptions, pending: &[usize], renderer: &mut DepthRenderer) -> Result<Models, DatasetError> {
+    fn load_models(
+        &self,
+        opts: &BuildOptions,
+        pending: &[usize],
+        renderer: &mut DepthRenderer,
+    ) -> Result<Models, DatasetError> {
         let images: Vec<u64> = pending.iter().flat_map(|&k| self.images_of(k)).collect();
-        let used: BTreeSet<ModelKey> = images.par_iter().map(|&i| self.choose(opts, i)).collect::<Vec<_>>().into_iter().flatten().collect();
+        let used: BTreeSet<ModelKey> = images
+            .par_iter()
+            .map(|&i| self.choose(opts, i))
+            .collect::<Vec<_>>()
+            .into_iter()
+            .flatten()
+            .collect();
         let used: Vec<ModelKey> = used.into_iter().collect();
         let bar = progress_bar(opts.progress, used.len() as u64, "meshes");
-        let mut models = Models { index: BTreeMap::new(), meshes: Vec::with_capacity(used.len()), extents: Vec::with_capacity(used.len()) };
+        let mut models = Models {
+            index: BTreeMap::new(),
+            meshes: Vec::with_capacity(used.len()),
+            extents: Vec::with_capacity(used.len()),
+        };
         for chunk in used.chunks(LOAD_CHUNK) {
-            let meshes: Vec<TriMesh> = chunk.par_iter().map(|key| self.model(key).load(opts.up_axis)).collect::<Result<_, _>>()?;
+            let meshes: Vec<TriMesh> = chunk
+                .par_iter()
+                .map(|key| self.model(key).load(opts.up_axis))
+                .collect::<Result<_, _>>()?;
             for (key, mesh) in chunk.iter().zip(meshes) {
                 let e = mesh.aabb().map(|b| b.extents()).unwrap_or_default();
                 models.index.insert(*key, models.meshes.len());
                 models.extents.push(e.map(f64::from));
-                let gpu = if self.model(key).is_closed() { renderer.upload_closed(&mesh) } else { renderer.upload(&mesh) };
+                let gpu = if self.model(key).is_closed() {
+                    renderer.upload_closed(&mesh)
+                } else {
+                    renderer.upload(&mesh)
+                };
                 models.meshes.push(gpu);
                 bar.inc(1);
             }
@@ -372,7 +478,13 @@ impl Plan {
             .into_par_iter()
             .map(|i| {
                 let chosen = self.choose(opts, i);
-                let plan = place(opts.seed, i, &chosen, |slot| models.extents[models.get(&chosen[slot])], config);
+                let plan = place(
+                    opts.seed,
+                    i,
+                    &chosen,
+                    |slot| models.extents[models.get(&chosen[slot])],
+                    config,
+                );
                 (chosen, plan)
             })
             .collect();
@@ -385,12 +497,21 @@ impl Plan {
                     .enumerate()
                     .map(|(j, o)| DrawItem {
                         mesh: &models.meshes[models.get(&chosen[o.slot])],
-                        model: model_matrix(&super::geometry::to_rows(&o.rot_cv), o.nocs_scale, &[o.t_cv.x, o.t_cv.y, o.t_cv.z]),
+                        model: model_matrix(
+                            &super::geometry::to_rows(&o.rot_cv),
+                            o.nocs_scale,
+                            &[o.t_cv.x, o.t_cv.y, o.t_cv.z],
+                        ),
                         mask_id: (j + 1) as u8,
                         nocs: true,
                     })
                     .collect();
-                items.push(DrawItem { mesh: table, model: plan.camera.world_to_camera(), mask_id: MASK_BACKGROUND, nocs: false });
+                items.push(DrawItem {
+                    mesh: table,
+                    model: plan.camera.world_to_camera(),
+                    mask_id: MASK_BACKGROUND,
+                    nocs: false,
+                });
                 FrameRequest { intrinsics, items }
             })
             .collect();
@@ -418,7 +539,18 @@ impl Plan {
             let depth = DepthSource::new(&frame.depth, frame.width, noise, opts.seed, image);
             let mut out = ImageOutput::default();
             out.skipped[SkipReason::Unplaced as usize] = plan.unplaced as u64;
-            for (n, r) in extract_frame(&frame, &depth, &intrinsics, &instances, config, opts.seed, image).into_iter().enumerate() {
+            for (n, r) in extract_frame(
+                &frame,
+                &depth,
+                &intrinsics,
+                &instances,
+                config,
+                opts.seed,
+                image,
+            )
+            .into_iter()
+            .enumerate()
+            {
                 match r {
                     Ok(s) => out.samples.push((s, chosen[plan.objects[n].slot])),
                     Err(reason) => out.skipped[reason as usize] += 1,
@@ -428,7 +560,11 @@ impl Plan {
                 let lines: Vec<MetaLine> = instances
                     .iter()
                     .zip(&plan.objects)
-                    .map(|(s, o)| MetaLine { instance_id: s.instance_id, category: s.category, model_id: &self.model(&chosen[o.slot]).model_id })
+                    .map(|(s, o)| MetaLine {
+                        instance_id: s.instance_id,
+                        category: s.category,
+                        model_id: &self.model(&chosen[o.slot]).model_id,
+                    })
                     .collect();
                 let dir = opts.out.join(IMAGE_DIR).join(format!("{k:05}"));
                 write_image_files(&dir, &format!("{j:04}"), &frame, &depth.image(), &lines)?;
@@ -440,13 +576,16 @@ impl Plan {
         // most FRAMES_IN_FLIGHT wait. Finished images are folded into the
         // columns in image order as soon as they are ready.
         let permits = Permits::new(FRAMES_IN_FLIGHT);
-        let results: Mutex<Vec<Option<Result<ImageOutput, DatasetError>>>> = Mutex::new((0..plans.len()).map(|_| None).collect());
+        let results: Mutex<Vec<Option<Result<ImageOutput, DatasetError>>>> =
+            Mutex::new((0..plans.len()).map(|_| None).collect());
         let most = plans.len() * opts.objects_per_image.1 as usize;
         let mut acc = Accumulator::new(config.instance.points, most, samples_before);
         let drain = |acc: &mut Accumulator| -> Result<(), DatasetError> {
             loop {
                 let next = {
-                    let mut r = results.lock().map_err(|_| DatasetError::Options("a worker panicked".into()))?;
+                    let mut r = results
+                        .lock()
+                        .map_err(|_| DatasetError::Options("a worker panicked".into()))?;
                     match r.get_mut(acc.next) {
                         Some(slot @ Some(_)) => slot.take(),
                         _ => None,
@@ -455,32 +594,47 @@ impl Plan {
                 let Some(out) = next else { return Ok(()) };
                 acc.add(self, out?);
                 let secs = run_start.elapsed().as_secs_f64().max(1e-9);
-                bar.set_message(format!("{} instances, {:.0} instances/s,", acc.total_samples, acc.total_samples as f64 / secs));
+                bar.set_message(format!(
+                    "{} instances, {:.0} instances/s,",
+                    acc.total_samples,
+                    acc.total_samples as f64 / secs
+                ));
             }
         };
         let render = rayon::in_place_scope(|scope| {
-            renderer.render_batch(&requests, Outputs { nocs: opts.keep_images }, |j, frame| {
-                let permit = permits.acquire();
-                let (process, results) = (&process, &results);
-                scope.spawn(move |_| {
-                    let r = process(j, frame);
-                    if let Ok(mut slots) = results.lock() {
-                        slots[j] = Some(r);
-                    }
-                    bar.inc(1);
-                    drop(permit);
-                });
-                drain(&mut acc)
-            })
+            renderer.render_batch(
+                &requests,
+                Outputs {
+                    nocs: opts.keep_images,
+                },
+                |j, frame| {
+                    let permit = permits.acquire();
+                    let (process, results) = (&process, &results);
+                    scope.spawn(move |_| {
+                        let r = process(j, frame);
+                        if let Ok(mut slots) = results.lock() {
+                            slots[j] = Some(r);
+                        }
+                        bar.inc(1);
+                        drop(permit);
+                    });
+                    drain(&mut acc)
+                },
+            )
         });
         render?;
         drain(&mut acc)?;
         if acc.next != plans.len() {
-            return Err(DatasetError::Options(format!("file {k}: only {} of {} images were processed", acc.next, plans.len())));
+            return Err(DatasetError::Options(format!(
+                "file {k}: only {} of {} images were processed",
+                acc.next,
+                plans.len()
+            )));
         }
         let sidecar = sidecar_text(&acc.sidecar);
         let sidecar_path = opts.out.join(sidecar_file_name(k));
-        write_bytes_atomic(&sidecar_path, sidecar.as_bytes()).map_err(|e| write_error(&sidecar_path, e))?;
+        write_bytes_atomic(&sidecar_path, sidecar.as_bytes())
+            .map_err(|e| write_error(&sidecar_path, e))?;
         let meta = ShardMeta {
             format_version: FORMAT_VERSION,
             file_index: k,
@@ -491,7 +645,11 @@ impl Plan {
             sidecar_sha256: sha256_bytes(sidecar.as_bytes()),
         };
         write_shard(&opts.out.join(shard_file_name(k)), &acc.columns, &meta)?;
-        Ok(FileOutcome { images: plans.len() as u64, samples: acc.columns.len() as u64, skipped: acc.skipped })
+        Ok(FileOutcome {
+            images: plans.len() as u64,
+            samples: acc.columns.len() as u64,
+            skipped: acc.skipped,
+        })
     }
 }
 
@@ -508,14 +666,26 @@ impl Accumulator {
     /// Room for `most` samples up front: no reallocation copies (untouched
     /// capacity costs no resident memory).
     fn new(points: usize, most: usize, samples_before: u64) -> Accumulator {
-        Accumulator { next: 0, columns: Columns::with_capacity(points, most), sidecar: Vec::with_capacity(most), skipped: empty_skip_counts(), total_samples: samples_before }
+        Accumulator {
+            next: 0,
+            columns: Columns::with_capacity(points, most),
+            sidecar: Vec::with_capacity(most),
+            skipped: empty_skip_counts(),
+            total_samples: samples_before,
+        }
     }
 
     fn add(&mut self, plan: &Plan, out: ImageOutput) {
         for (s, key) in &out.samples {
             self.columns.push(s);
             let m = plan.model(key);
-            self.sidecar.push(SidecarLine { image_index: s.image_index, instance_id: s.instance_id, category: m.category, model_id: m.model_id.clone(), mesh: m.mesh.clone() });
+            self.sidecar.push(SidecarLine {
+                image_index: s.image_index,
+                instance_id: s.instance_id,
+                category: m.category,
+                model_id: m.model_id.clone(),
+                mesh: m.mesh.clone(),
+            });
         }
         for (reason, n) in SkipReason::ALL.iter().zip(out.skipped) {
             *self.skipped.entry(reason.name().to_string()).or_default() += n;
@@ -535,7 +705,10 @@ struct Permit<'a>(&'a Permits);
 
 impl Permits {
     fn new(n: usize) -> Permits {
-        Permits { free: Mutex::new(n), freed: Condvar::new() }
+        Permits {
+            free: Mutex::new(n),
+            freed: Condvar::new(),
+        }
     }
 
     /// Waits for a permit. On a rayon worker (a build run inside a pool's
@@ -554,7 +727,9 @@ impl Permits {
             }
             let free = self.free.lock().unwrap_or_else(|e| e.into_inner());
             if *free == 0 {
-                let _ = self.freed.wait_timeout(free, std::time::Duration::from_millis(5));
+                let _ = self
+                    .freed
+                    .wait_timeout(free, std::time::Duration::from_millis(5));
             }
         }
     }
@@ -574,7 +749,9 @@ fn progress_bar(show: bool, len: u64, unit: &str) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::new(len);
-    let template = format!("{{elapsed_precise}} [{{bar:32}}] {{pos}}/{{len}} {unit} ({{per_sec}}) {{msg}} ETA {{eta}}");
+    let template = format!(
+        "{{elapsed_precise}} [{{bar:32}}] {{pos}}/{{len}} {unit} ({{per_sec}}) {{msg}} ETA {{eta}}"
+    );
     let style = ProgressStyle::with_template(&template)
         .unwrap_or_else(|_| ProgressStyle::default_bar())
         .progress_chars("=> ");
@@ -585,11 +762,18 @@ fn progress_bar(show: bool, len: u64, unit: &str) -> ProgressBar {
 /// Removes temporary files a killed run left for shard file k (its own
 /// files only, so parallel shard runs in one folder are untouched).
 fn remove_stale_temp_files(out: &Path, k: usize) -> Result<(), DatasetError> {
-    let prefixes = [format!(".{}.tmp", shard_file_name(k)), format!(".{}.tmp", sidecar_file_name(k))];
-    remove_matching(out, |name| prefixes.iter().any(|p| name.starts_with(p.as_str())))?;
+    let prefixes = [
+        format!(".{}.tmp", shard_file_name(k)),
+        format!(".{}.tmp", sidecar_file_name(k)),
+    ];
+    remove_matching(out, |name| {
+        prefixes.iter().any(|p| name.starts_with(p.as_str()))
+    })?;
     let images = out.join(IMAGE_DIR).join(format!("{k:05}"));
     if images.is_dir() {
-        remove_matching(&images, |name| name.starts_with('.') && name.contains(".tmp"))?;
+        remove_matching(&images, |name| {
+            name.starts_with('.') && name.contains(".tmp")
+        })?;
     }
     Ok(())
 }
@@ -599,7 +783,12 @@ fn remove_matching(dir: &Path, matches: impl Fn(&str) -> bool) -> Result<(), Dat
     for entry in entries {
         let entry = entry.map_err(|e| DatasetError::io(dir, e))?;
         if entry.file_name().to_str().is_some_and(&matches) {
-            std::fs::remove_file(entry.path()).map_err(|e| DatasetError::io(&entry.path(), format!("cannot remove stale temporary file: {e}")))?;
+            std::fs::remove_file(entry.path()).map_err(|e| {
+                DatasetError::io(
+                    &entry.path(),
+                    format!("cannot remove stale temporary file: {e}"),
+                )
+            })?;
         }
     }
     Ok(())

@@ -159,23 +159,31 @@ fn strip_comments(v: &mut serde_json::Value) {
 impl DatasetConfig {
     /// The compiled-in default config.
     pub fn builtin() -> DatasetConfig {
-        Self::parse(DEFAULT_CONFIG_JSON, "built-in config").expect("the built-in dataset config is valid")
+        Self::parse(DEFAULT_CONFIG_JSON, "built-in config")
+            .expect("the built-in dataset config is valid")
     }
 
     /// Reads and validates a config file.
     pub fn read(path: &Path) -> Result<DatasetConfig, ConfigError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError { origin: origin.clone(), message: format!("cannot read: {e}") })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+            origin: origin.clone(),
+            message: format!("cannot read: {e}"),
+        })?;
         Self::parse(&text, &origin)
     }
 
     /// Parses and validates config text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<DatasetConfig, ConfigError> {
-        let err = |message: String| ConfigError { origin: origin.to_string(), message };
-        let mut value: serde_json::Value = serde_json::from_str(text).map_err(|e| err(format!("not JSON: {e}")))?;
+        let err = |message: String| ConfigError {
+            origin: origin.to_string(),
+            message,
+        };
+        let mut value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| err(format!("not JSON: {e}")))?;
         strip_comments(&mut value);
-        let config: DatasetConfig = serde_json::from_value(value).map_err(|e| err(e.to_string()))?;
+        let config: DatasetConfig =
+            serde_json::from_value(value).map_err(|e| err(e.to_string()))?;
         config.validate().map_err(err)?;
         Ok(config)
     }
@@ -188,15 +196,25 @@ impl DatasetConfig {
     /// Checks every value JSON cannot.
     pub fn validate(&self) -> Result<(), String> {
         if self.format_version != CONFIG_FORMAT_VERSION {
-            return Err(format!("format_version {} (this build reads {CONFIG_FORMAT_VERSION})", self.format_version));
+            return Err(format!(
+                "format_version {} (this build reads {CONFIG_FORMAT_VERSION})",
+                self.format_version
+            ));
         }
-        self.camera.intrinsics().map_err(|e| format!("camera: {e}"))?;
+        self.camera
+            .intrinsics()
+            .map_err(|e| format!("camera: {e}"))?;
         let s = &self.scene;
         range("scene.distance_m", s.distance_m, 0.05, 100.0)?;
         range("scene.elevation_deg", s.elevation_deg, 0.0, 90.0)?;
         range("scene.azimuth_deg", s.azimuth_deg, -720.0, 720.0)?;
         range("scene.roll_deg", s.roll_deg, -180.0, 180.0)?;
-        range("scene.object_azimuth_deg", s.object_azimuth_deg, -720.0, 720.0)?;
+        range(
+            "scene.object_azimuth_deg",
+            s.object_azimuth_deg,
+            -720.0,
+            720.0,
+        )?;
         nonneg("scene.look_at_jitter_m", s.look_at_jitter_m)?;
         positive("scene.placement_radius_per_m", s.placement_radius_per_m)?;
         nonneg("scene.min_gap_m", s.min_gap_m)?;
@@ -210,14 +228,24 @@ impl DatasetConfig {
         let mut total = 0.0;
         for (c, cc) in &self.categories {
             if !(cc.weight.is_finite() && cc.weight >= 0.0) {
-                return Err(format!("categories.{c}.weight must be a number >= 0 (got {})", cc.weight));
+                return Err(format!(
+                    "categories.{c}.weight must be a number >= 0 (got {})",
+                    cc.weight
+                ));
             }
             total += cc.weight;
-            range(&format!("categories.{c}.nocs_scale_m"), cc.nocs_scale_m, 1e-3, 10.0)?;
+            range(
+                &format!("categories.{c}.nocs_scale_m"),
+                cc.nocs_scale_m,
+                1e-3,
+                10.0,
+            )?;
             let d = cc.sym_matrix();
             let err = (d * d.transpose() - Matrix3::identity()).abs().max();
             if !d.iter().all(|v| v.is_finite()) || err > 1e-6 {
-                return Err(format!("categories.{c}.sym_operator is not orthogonal (|D·Dᵀ − I| = {err:.2e})"));
+                return Err(format!(
+                    "categories.{c}.sym_operator is not orthogonal (|D·Dᵀ − I| = {err:.2e})"
+                ));
             }
         }
         if total <= 0.0 {
@@ -228,7 +256,10 @@ impl DatasetConfig {
             return Err("instance.min_pixels must be at least 1".into());
         }
         if !(1..=1 << 20).contains(&i.points) {
-            return Err(format!("instance.points must be between 1 and 1048576 (got {})", i.points));
+            return Err(format!(
+                "instance.points must be between 1 and 1048576 (got {})",
+                i.points
+            ));
         }
         if i.max_bbox_px.contains(&0) {
             return Err("instance.max_bbox_px must be positive".into());
@@ -240,7 +271,10 @@ impl DatasetConfig {
         if self.templates.surface_samples < 128 {
             return Err("templates.surface_samples must be at least 128".into());
         }
-        for (name, m) in [("kinect", &self.noise.kinect), ("realsense", &self.noise.realsense)] {
+        for (name, m) in [
+            ("kinect", &self.noise.kinect),
+            ("realsense", &self.noise.realsense),
+        ] {
             m.validate().map_err(|e| format!("noise.{name}.{e}"))?;
         }
         Ok(())
@@ -255,19 +289,29 @@ impl NoiseModel {
             return Err("axial_offset_m is not finite".into());
         }
         nonneg("edge_threshold_m", self.edge_threshold_m)?;
-        for (n, p) in [("edge_dropout", self.edge_dropout), ("missing", self.missing)] {
+        for (n, p) in [
+            ("edge_dropout", self.edge_dropout),
+            ("missing", self.missing),
+        ] {
             if !(0.0..=1.0).contains(&p) {
                 return Err(format!("{n} must be a probability in [0, 1] (got {p})"));
             }
         }
-        range("min_range_m..max_range_m", [self.min_range_m, self.max_range_m], 0.0, 1000.0)?;
+        range(
+            "min_range_m..max_range_m",
+            [self.min_range_m, self.max_range_m],
+            0.0,
+            1000.0,
+        )?;
         nonneg("quantization_m", self.quantization_m)
     }
 }
 
 fn range(name: &str, r: [f64; 2], lo: f64, hi: f64) -> Result<(), String> {
     if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1] && r[0] >= lo && r[1] <= hi) {
-        return Err(format!("{name} must be [lo, hi] with {lo} <= lo <= hi <= {hi} (got {r:?})"));
+        return Err(format!(
+            "{name} must be [lo, hi] with {lo} <= lo <= hi <= {hi} (got {r:?})"
+        ));
     }
     Ok(())
 }
@@ -305,7 +349,9 @@ mod tests {
         for cat in Category::ALL {
             let d = c.categories[&cat].sym_matrix();
             match cat {
-                Category::Bottle | Category::Bowl | Category::Can => assert_eq!(d, half_turn, "{cat}"),
+                Category::Bottle | Category::Bowl | Category::Can => {
+                    assert_eq!(d, half_turn, "{cat}")
+                }
                 _ => assert_eq!(d, reflect_z, "{cat}"),
             }
         }
@@ -319,22 +365,42 @@ mod tests {
     fn bad_configs_name_the_origin_and_the_problem() {
         let mut v: serde_json::Value = serde_json::from_str(DEFAULT_CONFIG_JSON).unwrap();
         v["scene"]["distnce_m"] = serde_json::json!([1, 2]);
-        let e = DatasetConfig::parse(&v.to_string(), "my.json").unwrap_err().to_string();
-        assert!(e.starts_with("my.json: invalid dataset config") && e.contains("distnce_m"), "{e}");
+        let e = DatasetConfig::parse(&v.to_string(), "my.json")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("my.json: invalid dataset config") && e.contains("distnce_m"),
+            "{e}"
+        );
 
         let mut v: serde_json::Value = serde_json::from_str(DEFAULT_CONFIG_JSON).unwrap();
         v["categories"]["mug"]["nocs_scale_m"] = serde_json::json!([0.3, 0.1]);
-        let e = DatasetConfig::parse(&v.to_string(), "my.json").unwrap_err().to_string();
+        let e = DatasetConfig::parse(&v.to_string(), "my.json")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("categories.mug.nocs_scale_m"), "{e}");
 
         let mut v: serde_json::Value = serde_json::from_str(DEFAULT_CONFIG_JSON).unwrap();
-        v["categories"]["can"]["sym_operator"] = serde_json::json!([[1, 0, 0], [0, 2, 0], [0, 0, 1]]);
-        let e = DatasetConfig::parse(&v.to_string(), "my.json").unwrap_err().to_string();
-        assert!(e.contains("categories.can.sym_operator is not orthogonal"), "{e}");
+        v["categories"]["can"]["sym_operator"] =
+            serde_json::json!([[1, 0, 0], [0, 2, 0], [0, 0, 1]]);
+        let e = DatasetConfig::parse(&v.to_string(), "my.json")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("categories.can.sym_operator is not orthogonal"),
+            "{e}"
+        );
 
-        let e = DatasetConfig::parse("{", "broken.json").unwrap_err().to_string();
+        let e = DatasetConfig::parse("{", "broken.json")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("broken.json") && e.contains("not JSON"), "{e}");
-        let e = DatasetConfig::read(Path::new("/nonexistent/cfg.json")).unwrap_err().to_string();
-        assert!(e.contains("/nonexistent/cfg.json") && e.contains("cannot read"), "{e}");
+        let e = DatasetConfig::read(Path::new("/nonexistent/cfg.json"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("/nonexistent/cfg.json") && e.contains("cannot read"),
+            "{e}"
+        );
     }
 }

@@ -25,18 +25,28 @@ pub enum DatasetError {
     Invalid { path: PathBuf, message: String },
     /// A sample of a shard breaks an invariant.
     #[error("{path}: sample {sample}: {message}")]
-    Sample { path: PathBuf, sample: usize, message: String },
+    Sample {
+        path: PathBuf,
+        sample: usize,
+        message: String,
+    },
 }
 
 impl DatasetError {
     /// An I/O error on `path`.
     pub fn io(path: &Path, e: impl std::fmt::Display) -> DatasetError {
-        DatasetError::Io { path: path.to_path_buf(), message: e.to_string() }
+        DatasetError::Io {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        }
     }
 
     /// Invalid content of `path`.
     pub fn invalid(path: &Path, message: impl Into<String>) -> DatasetError {
-        DatasetError::Invalid { path: path.to_path_buf(), message: message.into() }
+        DatasetError::Invalid {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
     }
 }
 
@@ -45,6 +55,12 @@ impl DatasetError {
 pub(crate) fn write_error(path: &Path, e: std::io::Error) -> DatasetError {
     let text = e.to_string();
     let shown = path.display().to_string();
-    let message = text.strip_prefix(&format!("{shown}: ")).map(str::to_string).unwrap_or(text);
-    DatasetError::Io { path: path.to_path_buf(), message }
+    let message = text
+        .strip_prefix(&format!("{shown}: "))
+        .map(str::to_string)
+        .unwrap_or(text);
+    DatasetError::Io {
+        path: path.to_path_buf(),
+        message,
+    }
 }

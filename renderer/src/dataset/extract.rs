@@ -59,7 +59,12 @@ pub enum SkipReason {
 
 impl SkipReason {
     /// All reasons.
-    pub const ALL: [SkipReason; 4] = [SkipReason::Unplaced, SkipReason::NotVisible, SkipReason::TooFewPixels, SkipReason::BboxTooLarge];
+    pub const ALL: [SkipReason; 4] = [
+        SkipReason::Unplaced,
+        SkipReason::NotVisible,
+        SkipReason::TooFewPixels,
+        SkipReason::BboxTooLarge,
+    ];
 
     /// The name used in manifests.
     pub fn name(self) -> &'static str {
@@ -77,7 +82,10 @@ pub type SkipCounts = BTreeMap<String, u64>;
 
 /// Zero counts for every reason.
 pub fn empty_skip_counts() -> SkipCounts {
-    SkipReason::ALL.iter().map(|r| (r.name().to_string(), 0)).collect()
+    SkipReason::ALL
+        .iter()
+        .map(|r| (r.name().to_string(), 0))
+        .collect()
 }
 
 /// One training sample, as stored (see `dataset::shard` for the tensors).
@@ -162,13 +170,30 @@ pub fn extract_frame(
             if b[2] - b[0] + 1 > max_w || b[3] - b[1] + 1 > max_h {
                 return Err(SkipReason::BboxTooLarge);
             }
-            let valid: Vec<(u32, f32)> = pixels.iter().map(|&i| (i, depth.at(i as usize))).filter(|p| p.1 > 0.0).collect();
+            let valid: Vec<(u32, f32)> = pixels
+                .iter()
+                .map(|&i| (i, depth.at(i as usize)))
+                .filter(|p| p.1 > 0.0)
+                .collect();
             if valid.len() < config.instance.min_pixels {
                 return Err(SkipReason::TooFewPixels);
             }
-            let handle = if spec.category == Category::Mug { handle_visible(frame, k, spec, pixels, config.instance.handle_margin) } else { true };
+            let handle = if spec.category == Category::Mug {
+                handle_visible(frame, k, spec, pixels, config.instance.handle_margin)
+            } else {
+                true
+            };
             let mut rng = Stream::new(seed, image, Purpose::Subsample, u64::from(spec.instance_id));
-            Ok(build_sample(frame.width, k, spec, &valid, handle, config, &mut rng, image))
+            Ok(build_sample(
+                frame.width,
+                k,
+                spec,
+                &valid,
+                handle,
+                config,
+                &mut rng,
+                image,
+            ))
         })
         .collect()
 }
@@ -181,7 +206,13 @@ fn back_project(width: u32, k: &Intrinsics, i: u32, z: f32) -> Vector3<f64> {
 
 /// Whether any visible pixel of a mug lies on its handle (see the module
 /// documentation for the rule).
-pub fn handle_visible(frame: &Frame, k: &Intrinsics, spec: &InstanceSpec, pixels: &[u32], margin: f64) -> bool {
+pub fn handle_visible(
+    frame: &Frame,
+    k: &Intrinsics,
+    spec: &InstanceSpec,
+    pixels: &[u32],
+    margin: f64,
+) -> bool {
     let [ex, _, ez] = spec.extents;
     let threshold = -0.5 * ex + ez + margin;
     let to_object = spec.rot_cv.transpose();
@@ -215,12 +246,28 @@ pub fn choose_points(count: usize, n: usize, rng: &mut Stream) -> (Vec<usize>, u
 }
 
 #[allow(clippy::too_many_arguments)]
-fn build_sample(width: u32, k: &Intrinsics, spec: &InstanceSpec, valid: &[(u32, f32)], handle: bool, config: &DatasetConfig, rng: &mut Stream, image: u64) -> Sample {
+fn build_sample(
+    width: u32,
+    k: &Intrinsics,
+    spec: &InstanceSpec,
+    valid: &[(u32, f32)],
+    handle: bool,
+    config: &DatasetConfig,
+    rng: &mut Stream,
+    image: u64,
+) -> Sample {
     let n = config.instance.points;
     let (order, distinct) = choose_points(valid.len(), n, rng);
-    let q: Vec<Vector3<f64>> = order.iter().map(|&j| cv_to_gl(back_project(width, k, valid[j].0, valid[j].1))).collect();
+    let q: Vec<Vector3<f64>> = order
+        .iter()
+        .map(|&j| cv_to_gl(back_project(width, k, valid[j].0, valid[j].1)))
+        .collect();
     let c = q[..distinct].iter().sum::<Vector3<f64>>() / distinct as f64;
-    let s = q[..distinct].iter().map(|p| (p - c).norm()).fold(0.0, f64::max).max(1e-9);
+    let s = q[..distinct]
+        .iter()
+        .map(|p| (p - c).norm())
+        .fold(0.0, f64::max)
+        .max(1e-9);
     let r = rotation_cv_to_gl(&spec.rot_cv);
     let t = cv_to_gl(spec.t_cv);
     let oc = (t - c) / s;
@@ -284,8 +331,21 @@ mod tests {
     #[test]
     fn targets_follow_the_spec_formulas() {
         let config = DatasetConfig::builtin();
-        let k = Intrinsics { width: 64, height: 48, fx: 60.0, fy: 60.0, cx: 31.5, cy: 23.5 };
-        let mut frame = Frame { width: 64, height: 48, depth: vec![0.0; 64 * 48], mask: vec![MASK_BACKGROUND; 64 * 48], nocs: None };
+        let k = Intrinsics {
+            width: 64,
+            height: 48,
+            fx: 60.0,
+            fy: 60.0,
+            cx: 31.5,
+            cy: 23.5,
+        };
+        let mut frame = Frame {
+            width: 64,
+            height: 48,
+            depth: vec![0.0; 64 * 48],
+            mask: vec![MASK_BACKGROUND; 64 * 48],
+            nocs: None,
+        };
         for v in 10..30 {
             for u in 20..44 {
                 frame.depth[v * 64 + u] = 1.0;
@@ -293,14 +353,28 @@ mod tests {
             }
         }
         let rot_cv = *nalgebra::Rotation3::from_euler_angles(0.2, 0.4, -0.3).matrix();
-        let spec = InstanceSpec { instance_id: 1, category: Category::Bowl, nocs_scale: 0.2, extents: [0.7, 0.2, 0.68], rot_cv, t_cv: Vector3::new(0.01, 0.02, 1.05) };
+        let spec = InstanceSpec {
+            instance_id: 1,
+            category: Category::Bowl,
+            nocs_scale: 0.2,
+            extents: [0.7, 0.2, 0.68],
+            rot_cv,
+            t_cv: Vector3::new(0.01, 0.02, 1.05),
+        };
         let depth = DepthSource::new(&frame.depth, 64, None, 0, 0);
         let out = extract_frame(&frame, &depth, &k, &[spec], &config, 0, 7);
         let s = out[0].as_ref().unwrap();
         assert_eq!(s.num_valid, 480);
-        assert_eq!((s.image_index, s.instance_id, s.category, s.handle_visible), (7, 1, 1, 1));
+        assert_eq!(
+            (s.image_index, s.instance_id, s.category, s.handle_visible),
+            (7, 1, 1, 1)
+        );
         // Points: distinct ones have mean 0 and max radius 1; padding wraps.
-        let p: Vec<Vector3<f64>> = s.points.iter().map(|p| Vector3::from(p.map(f64::from))).collect();
+        let p: Vec<Vector3<f64>> = s
+            .points
+            .iter()
+            .map(|p| Vector3::from(p.map(f64::from)))
+            .collect();
         let mean = p[..480].iter().sum::<Vector3<f64>>() / 480.0;
         assert!(mean.norm() < 1e-6);
         let rmax = p[..480].iter().map(|v| v.norm()).fold(0.0, f64::max);
@@ -311,7 +385,9 @@ mod tests {
         let q0 = Vector3::new((20.0 - 31.5) / 60.0, -(10.0 - 23.5) / 60.0, -1.0);
         assert!(((q0 - c) / f64::from(s.radius) - p[0]).norm() < 1e-6);
         // The patch is at z = −1 in GL; its centroid is the patch centre.
-        assert!((c - Vector3::new((31.5 - 31.5) / 60.0, -(19.5 - 23.5) / 60.0, -1.0)).norm() < 1e-6);
+        assert!(
+            (c - Vector3::new((31.5 - 31.5) / 60.0, -(19.5 - 23.5) / 60.0, -1.0)).norm() < 1e-6
+        );
         // R = F·R_cv, OC = (F·t − c)/s, OS = scale·ext/s.
         let r = Matrix3::from_fn(|i, j| f64::from(s.rotation[i][j]));
         let f = Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0));
@@ -333,8 +409,21 @@ mod tests {
     fn skip_reasons_are_reported() {
         let mut config = DatasetConfig::builtin();
         config.instance.max_bbox_px = [20, 440];
-        let k = Intrinsics { width: 64, height: 48, fx: 60.0, fy: 60.0, cx: 31.5, cy: 23.5 };
-        let mut frame = Frame { width: 64, height: 48, depth: vec![1.0; 64 * 48], mask: vec![MASK_BACKGROUND; 64 * 48], nocs: None };
+        let k = Intrinsics {
+            width: 64,
+            height: 48,
+            fx: 60.0,
+            fy: 60.0,
+            cx: 31.5,
+            cy: 23.5,
+        };
+        let mut frame = Frame {
+            width: 64,
+            height: 48,
+            depth: vec![1.0; 64 * 48],
+            mask: vec![MASK_BACKGROUND; 64 * 48],
+            nocs: None,
+        };
         for i in 0..10 {
             frame.mask[i] = 1; // 10 pixels: too few
         }
@@ -343,12 +432,37 @@ mod tests {
         }
         for i in 0..100 {
             frame.mask[40 * 64 + i % 16 + (i / 16) * 64] = 4;
-            frame.depth[40 * 64 + i % 16 + (i / 16) * 64] = if i < 50 { 0.0 } else { 1.0 }; // 50 with depth
+            frame.depth[40 * 64 + i % 16 + (i / 16) * 64] = if i < 50 { 0.0 } else { 1.0 };
+            // 50 with depth
         }
-        let spec = |id| InstanceSpec { instance_id: id, category: Category::Can, nocs_scale: 0.1, extents: [0.5, 0.7, 0.5], rot_cv: Matrix3::identity(), t_cv: Vector3::new(0.0, 0.0, 1.0) };
+        let spec = |id| InstanceSpec {
+            instance_id: id,
+            category: Category::Can,
+            nocs_scale: 0.1,
+            extents: [0.5, 0.7, 0.5],
+            rot_cv: Matrix3::identity(),
+            t_cv: Vector3::new(0.0, 0.0, 1.0),
+        };
         let depth = DepthSource::new(&frame.depth, 64, None, 0, 0);
-        let out = extract_frame(&frame, &depth, &k, &[spec(1), spec(2), spec(3), spec(4)], &config, 0, 0);
-        let reasons: Vec<Option<SkipReason>> = out.iter().map(|r| r.as_ref().err().copied()).collect();
-        assert_eq!(reasons, [Some(SkipReason::TooFewPixels), Some(SkipReason::BboxTooLarge), Some(SkipReason::NotVisible), Some(SkipReason::TooFewPixels)]);
+        let out = extract_frame(
+            &frame,
+            &depth,
+            &k,
+            &[spec(1), spec(2), spec(3), spec(4)],
+            &config,
+            0,
+            0,
+        );
+        let reasons: Vec<Option<SkipReason>> =
+            out.iter().map(|r| r.as_ref().err().copied()).collect();
+        assert_eq!(
+            reasons,
+            [
+                Some(SkipReason::TooFewPixels),
+                Some(SkipReason::BboxTooLarge),
+                Some(SkipReason::NotVisible),
+                Some(SkipReason::TooFewPixels)
+            ]
+        );
     }
 }

@@ -25,26 +25,55 @@ pub fn rotation_cv_to_gl(r_cv: &Matrix3<f64>) -> Matrix3<f64> {
 /// The symmetric partner of a normalized point (SARNET_SPEC.md §2.3 step
 /// 6): `R·D·Rᵀ·(p − OC) + OC`, i.e. into the object frame, apply D about
 /// the object origin, and back.
-pub fn sym_point(p: &Vector3<f64>, r: &Matrix3<f64>, d: &Matrix3<f64>, oc: &Vector3<f64>) -> Vector3<f64> {
+pub fn sym_point(
+    p: &Vector3<f64>,
+    r: &Matrix3<f64>,
+    d: &Matrix3<f64>,
+    oc: &Vector3<f64>,
+) -> Vector3<f64> {
     r * d * r.transpose() * (p - oc) + oc
 }
 
 /// |R·Rᵀ − I| (max entry) and |det R − 1|: how far R is from a rotation.
 pub fn rotation_error(r: &Matrix3<f64>) -> (f64, f64) {
-    ((r * r.transpose() - Matrix3::identity()).abs().max(), (r.determinant() - 1.0).abs())
+    (
+        (r * r.transpose() - Matrix3::identity()).abs().max(),
+        (r.determinant() - 1.0).abs(),
+    )
 }
 
 /// The 8 corners (±sx/2, ±sy/2, ±sz/2) of a box of extents `size`, in the
 /// order of SARNET_SPEC.md §4 step 14.
 pub fn box_corners(size: &Vector3<f64>) -> [Vector3<f64>; 8] {
     let h = size * 0.5;
-    let s = [(1.0, 1.0, 1.0), (1.0, 1.0, -1.0), (-1.0, 1.0, 1.0), (-1.0, 1.0, -1.0), (1.0, -1.0, 1.0), (1.0, -1.0, -1.0), (-1.0, -1.0, 1.0), (-1.0, -1.0, -1.0)];
+    let s = [
+        (1.0, 1.0, 1.0),
+        (1.0, 1.0, -1.0),
+        (-1.0, 1.0, 1.0),
+        (-1.0, 1.0, -1.0),
+        (1.0, -1.0, 1.0),
+        (1.0, -1.0, -1.0),
+        (-1.0, -1.0, 1.0),
+        (-1.0, -1.0, -1.0),
+    ];
     s.map(|(a, b, c)| Vector3::new(a * h.x, b * h.y, c * h.z))
 }
 
 /// The 12 edges of [`box_corners`] as corner index pairs.
-pub const BOX_EDGES: [(usize, usize); 12] =
-    [(0, 1), (0, 2), (1, 3), (2, 3), (4, 5), (4, 6), (5, 7), (6, 7), (0, 4), (1, 5), (2, 6), (3, 7)];
+pub const BOX_EDGES: [(usize, usize); 12] = [
+    (0, 1),
+    (0, 2),
+    (1, 3),
+    (2, 3),
+    (4, 5),
+    (4, 6),
+    (5, 7),
+    (6, 7),
+    (0, 4),
+    (1, 5),
+    (2, 6),
+    (3, 7),
+];
 
 /// Rotation about +y by `angle` radians.
 pub fn rot_y(angle: f64) -> Matrix3<f64> {
@@ -60,7 +89,11 @@ pub fn rot_z(angle: f64) -> Matrix3<f64> {
 
 /// A row-major 3x3 array from a matrix.
 pub fn to_rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
-    [[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]]
+    [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ]
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ use super::config::DatasetConfig;
 use super::error::write_error;
 use super::extract::{empty_skip_counts, SkipCounts};
 use super::noise::NoiseKind;
-use super::shard::{shard_file_name, sha256_file, sidecar_file_name, ShardFile};
+use super::shard::{sha256_file, shard_file_name, sidecar_file_name, ShardFile};
 use super::DatasetError;
 use crate::atomic_file::write_bytes_atomic;
 use crate::mesh::lists::Split;
@@ -73,15 +73,28 @@ impl BuildParams {
     pub fn differences(&self, other: &BuildParams) -> Vec<String> {
         let a = serde_json::to_value(self).expect("params serialize");
         let b = serde_json::to_value(other).expect("params serialize");
-        let (serde_json::Value::Object(a), serde_json::Value::Object(b)) = (a, b) else { return vec![] };
+        let (serde_json::Value::Object(a), serde_json::Value::Object(b)) = (a, b) else {
+            return vec![];
+        };
         a.iter()
             .filter(|(k, v)| k.as_str() != "command_line" && b.get(k.as_str()) != Some(v))
             .map(|(k, v)| {
                 let short = |v: &serde_json::Value| {
                     let s = v.to_string();
-                    if s.len() > 60 { format!("{}…", &s[..s.char_indices().nth(57).map_or(s.len(), |c| c.0)]) } else { s }
+                    if s.len() > 60 {
+                        format!(
+                            "{}…",
+                            &s[..s.char_indices().nth(57).map_or(s.len(), |c| c.0)]
+                        )
+                    } else {
+                        s
+                    }
                 };
-                format!("{k}: {} vs {}", short(v), b.get(k.as_str()).map_or("missing".into(), short))
+                format!(
+                    "{k}: {} vs {}",
+                    short(v),
+                    b.get(k.as_str()).map_or("missing".into(), short)
+                )
             })
             .collect()
     }
@@ -142,12 +155,23 @@ pub fn to_json_text<T: Serialize>(v: &T) -> String {
 pub fn read_build(dir: &Path) -> Result<BuildParams, DatasetError> {
     let path = dir.join(BUILD_FILE);
     let text = std::fs::read_to_string(&path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => DatasetError::invalid(&path, "not found: not a sarnet dataset folder"),
+        std::io::ErrorKind::NotFound => {
+            DatasetError::invalid(&path, "not found: not a sarnet dataset folder")
+        }
         _ => DatasetError::io(&path, e),
     })?;
-    let params: BuildParams = serde_json::from_str(&text).map_err(|e| DatasetError::invalid(&path, format!("bad build description: {e}")))?;
-    if params.images_per_file == 0 || params.files as u64 != params.images.div_ceil(params.images_per_file) {
-        return Err(DatasetError::invalid(&path, format!("{} files of {} images do not cover {} images", params.files, params.images_per_file, params.images)));
+    let params: BuildParams = serde_json::from_str(&text)
+        .map_err(|e| DatasetError::invalid(&path, format!("bad build description: {e}")))?;
+    if params.images_per_file == 0
+        || params.files as u64 != params.images.div_ceil(params.images_per_file)
+    {
+        return Err(DatasetError::invalid(
+            &path,
+            format!(
+                "{} files of {} images do not cover {} images",
+                params.files, params.images_per_file, params.images
+            ),
+        ));
     }
     Ok(params)
 }
@@ -159,7 +183,8 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
         std::io::ErrorKind::NotFound => DatasetError::invalid(&path, "not found: the dataset is unfinished (run the remaining shards, then sarnet dataset merge)"),
         _ => DatasetError::io(&path, e),
     })?;
-    serde_json::from_str(&text).map_err(|e| DatasetError::invalid(&path, format!("bad manifest: {e}")))
+    serde_json::from_str(&text)
+        .map_err(|e| DatasetError::invalid(&path, format!("bad manifest: {e}")))
 }
 
 /// Writes `build.json` for a new build, or checks that an existing one
@@ -178,7 +203,8 @@ pub fn claim_build_dir(dir: &Path, params: &BuildParams) -> Result<BuildParams, 
         }
         return Ok(old);
     }
-    write_bytes_atomic(&path, to_json_text(params).as_bytes()).map_err(|e| write_error(&path, e))?;
+    write_bytes_atomic(&path, to_json_text(params).as_bytes())
+        .map_err(|e| write_error(&path, e))?;
     Ok(params.clone())
 }
 
@@ -186,16 +212,28 @@ pub fn claim_build_dir(dir: &Path, params: &BuildParams) -> Result<BuildParams, 
 /// naming the missing files when the build is incomplete.
 pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
     let build = read_build(dir)?;
-    let missing: Vec<usize> = (0..build.files).filter(|&k| !dir.join(shard_file_name(k)).is_file()).collect();
+    let missing: Vec<usize> = (0..build.files)
+        .filter(|&k| !dir.join(shard_file_name(k)).is_file())
+        .collect();
     if !missing.is_empty() {
         let list: Vec<String> = missing.iter().take(10).map(|k| k.to_string()).collect();
-        let more = if missing.len() > 10 { format!(" and {} more", missing.len() - 10) } else { String::new() };
+        let more = if missing.len() > 10 {
+            format!(" and {} more", missing.len() - 10)
+        } else {
+            String::new()
+        };
         return Err(DatasetError::invalid(
             dir,
-            format!("{} of {} shard files missing (files {}{more}); run the remaining --shard builds", missing.len(), build.files, list.join(", ")),
+            format!(
+                "{} of {} shard files missing (files {}{more}); run the remaining --shard builds",
+                missing.len(),
+                build.files,
+                list.join(", ")
+            ),
         ));
     }
-    let mut category_counts: BTreeMap<Category, u64> = build.models.keys().map(|&c| (c, 0)).collect();
+    let mut category_counts: BTreeMap<Category, u64> =
+        build.models.keys().map(|&c| (c, 0)).collect();
     let mut skipped = empty_skip_counts();
     let mut shards = Vec::with_capacity(build.files);
     let mut samples = 0u64;
@@ -206,17 +244,33 @@ pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
         let first = k as u64 * build.images_per_file;
         let images = build.images_per_file.min(build.images - first);
         if meta.file_index != k || meta.first_image != first || meta.images != images {
-            return Err(DatasetError::invalid(&path, format!("covers images {}..{} as file {}, expected file {k} with images {first}..{}", meta.first_image, meta.first_image + meta.images, meta.file_index, first + images)));
+            return Err(DatasetError::invalid(
+                &path,
+                format!(
+                    "covers images {}..{} as file {}, expected file {k} with images {first}..{}",
+                    meta.first_image,
+                    meta.first_image + meta.images,
+                    meta.file_index,
+                    first + images
+                ),
+            ));
         }
         let sidecar = dir.join(sidecar_file_name(k));
         let sidecar_sha = sha256_file(&sidecar)?;
         if sidecar_sha != meta.sidecar_sha256 {
-            return Err(DatasetError::invalid(&sidecar, "SHA-256 differs from the one its shard file records"));
+            return Err(DatasetError::invalid(
+                &sidecar,
+                "SHA-256 differs from the one its shard file records",
+            ));
         }
         let st = file.tensors()?;
-        let cats = st.tensor("category").map_err(|e| DatasetError::invalid(&path, format!("tensor category: {e}")))?;
+        let cats = st
+            .tensor("category")
+            .map_err(|e| DatasetError::invalid(&path, format!("tensor category: {e}")))?;
         for &c in cats.data() {
-            let cat = Category::from_index(usize::from(c)).ok_or_else(|| DatasetError::invalid(&path, format!("category index {c} out of range")))?;
+            let cat = Category::from_index(usize::from(c)).ok_or_else(|| {
+                DatasetError::invalid(&path, format!("category index {c} out of range"))
+            })?;
             *category_counts.entry(cat).or_default() += 1;
         }
         for (reason, n) in &meta.skipped {
@@ -233,11 +287,20 @@ pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
             sidecar_sha256: sidecar_sha,
         });
     }
-    let manifest = Manifest { build, samples, category_counts, skipped, shards };
+    let manifest = Manifest {
+        build,
+        samples,
+        category_counts,
+        skipped,
+        shards,
+    };
     if manifest.build.keep_images {
         let list: String = (0..manifest.build.images)
             .map(|i| {
-                let (k, j) = (i / manifest.build.images_per_file, i % manifest.build.images_per_file);
+                let (k, j) = (
+                    i / manifest.build.images_per_file,
+                    i % manifest.build.images_per_file,
+                );
                 format!("{k:05}/{j:04}\n")
             })
             .collect();
@@ -245,7 +308,8 @@ pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
         write_bytes_atomic(&path, list.as_bytes()).map_err(|e| write_error(&path, e))?;
     }
     let path = dir.join(MANIFEST_FILE);
-    write_bytes_atomic(&path, to_json_text(&manifest).as_bytes()).map_err(|e| write_error(&path, e))?;
+    write_bytes_atomic(&path, to_json_text(&manifest).as_bytes())
+        .map_err(|e| write_error(&path, e))?;
     Ok(manifest)
 }
 
@@ -255,7 +319,24 @@ mod tests {
 
     #[test]
     fn shard_option_is_left_out_of_the_recorded_command_line() {
-        let args: Vec<String> = ["/usr/bin/sarnet", "dataset", "build", "--shard", "1/4", "--seed", "3", "--shard=2/4", "--out", "d"].iter().map(|s| s.to_string()).collect();
-        assert_eq!(recorded_command_line(&args), ["sarnet", "dataset", "build", "--seed", "3", "--out", "d"]);
+        let args: Vec<String> = [
+            "/usr/bin/sarnet",
+            "dataset",
+            "build",
+            "--shard",
+            "1/4",
+            "--seed",
+            "3",
+            "--shard=2/4",
+            "--out",
+            "d",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        assert_eq!(
+            recorded_command_line(&args),
+            ["sarnet", "dataset", "build", "--seed", "3", "--out", "d"]
+        );
     }
 }

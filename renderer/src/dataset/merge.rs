@@ -18,15 +18,24 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<Manifest, DatasetError> {
     let reference = if out.join(BUILD_FILE).is_file() {
         read_build(out)?
     } else {
-        let (first, params) = builds.first().ok_or_else(|| DatasetError::invalid(&out.join(BUILD_FILE), "not found and no input folders given"))?;
-        std::fs::create_dir_all(out).map_err(|e| DatasetError::io(out, format!("cannot create: {e}")))?;
+        let (first, params) = builds.first().ok_or_else(|| {
+            DatasetError::invalid(
+                &out.join(BUILD_FILE),
+                "not found and no input folders given",
+            )
+        })?;
+        std::fs::create_dir_all(out)
+            .map_err(|e| DatasetError::io(out, format!("cannot create: {e}")))?;
         copy_atomic(&first.join(BUILD_FILE), &out.join(BUILD_FILE))?;
         params.clone()
     };
     for (dir, params) in &builds {
         let diff = reference.differences(params);
         if !diff.is_empty() {
-            return Err(DatasetError::invalid(&dir.join(BUILD_FILE), format!("another build than {} ({})", out.display(), diff.join("; "))));
+            return Err(DatasetError::invalid(
+                &dir.join(BUILD_FILE),
+                format!("another build than {} ({})", out.display(), diff.join("; ")),
+            ));
         }
     }
     let out_id = std::fs::canonicalize(out).map_err(|e| DatasetError::io(out, e))?;
@@ -46,7 +55,9 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<Manifest, DatasetError> {
                 let images = dir.join(IMAGE_DIR).join(format!("{k:05}"));
                 if images.is_dir() {
                     let target = out.join(IMAGE_DIR).join(format!("{k:05}"));
-                    for entry in std::fs::read_dir(&images).map_err(|e| DatasetError::io(&images, e))? {
+                    for entry in
+                        std::fs::read_dir(&images).map_err(|e| DatasetError::io(&images, e))?
+                    {
                         let entry = entry.map_err(|e| DatasetError::io(&images, e))?;
                         let name = entry.file_name();
                         if !name.to_string_lossy().starts_with('.') {
@@ -56,7 +67,10 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<Manifest, DatasetError> {
                 }
             }
             // The sidecar first: a shard file that exists is complete.
-            copy_or_compare(&dir.join(sidecar_file_name(k)), &out.join(sidecar_file_name(k)))?;
+            copy_or_compare(
+                &dir.join(sidecar_file_name(k)),
+                &out.join(sidecar_file_name(k)),
+            )?;
             copy_or_compare(&shard, &out.join(shard_file_name(k)))?;
         }
     }
@@ -68,19 +82,29 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<Manifest, DatasetError> {
 fn copy_or_compare(from: &Path, to: &Path) -> Result<(), DatasetError> {
     if to.is_file() {
         if sha256_file(from)? != sha256_file(to)? {
-            return Err(DatasetError::invalid(from, format!("differs from {}, which should be the same file", to.display())));
+            return Err(DatasetError::invalid(
+                from,
+                format!(
+                    "differs from {}, which should be the same file",
+                    to.display()
+                ),
+            ));
         }
         return Ok(());
     }
     if let Some(dir) = to.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| DatasetError::io(dir, format!("cannot create: {e}")))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| DatasetError::io(dir, format!("cannot create: {e}")))?;
     }
     copy_atomic(from, to)
 }
 
 /// Copies a file through a temporary name in the target folder.
 fn copy_atomic(from: &Path, to: &Path) -> Result<(), DatasetError> {
-    let name = to.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = to
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = to.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     let result = (|| {
         std::fs::copy(from, &tmp)?;
@@ -89,7 +113,10 @@ fn copy_atomic(from: &Path, to: &Path) -> Result<(), DatasetError> {
     })();
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
-        return Err(DatasetError::io(to, format!("cannot copy from {}: {e}", from.display())));
+        return Err(DatasetError::io(
+            to,
+            format!("cannot copy from {}: {e}", from.display()),
+        ));
     }
     Ok(())
 }

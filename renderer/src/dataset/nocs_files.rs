@@ -29,7 +29,10 @@ pub struct MetaLine<'a> {
 
 /// The CAMERA-style depth encoding: RGB8 with R = low byte, G = high byte.
 pub fn encode_depth_rgb(depth_m: &[f32]) -> Vec<u8> {
-    depth_to_mm(depth_m).iter().flat_map(|&mm| [(mm & 0xff) as u8, (mm >> 8) as u8, 0]).collect()
+    depth_to_mm(depth_m)
+        .iter()
+        .flat_map(|&mm| [(mm & 0xff) as u8, (mm >> 8) as u8, 0])
+        .collect()
 }
 
 /// The NOCS coord map with blue flipped on object pixels.
@@ -48,8 +51,15 @@ pub fn encode_coord(frame: &Frame) -> Option<Vec<u8>> {
 
 /// Writes `{stem}_depth.png`, `_mask.png`, `_coord.png` (when the frame has
 /// a NOCS map) and `_meta.txt` into `dir` (created).
-pub fn write_image_files(dir: &Path, stem: &str, frame: &Frame, sensor_depth: &[f32], objects: &[MetaLine]) -> Result<(), DatasetError> {
-    std::fs::create_dir_all(dir).map_err(|e| DatasetError::io(dir, format!("cannot create: {e}")))?;
+pub fn write_image_files(
+    dir: &Path,
+    stem: &str,
+    frame: &Frame,
+    sensor_depth: &[f32],
+    objects: &[MetaLine],
+) -> Result<(), DatasetError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| DatasetError::io(dir, format!("cannot create: {e}")))?;
     let (w, h) = (frame.width, frame.height);
     let p = dir.join(format!("{stem}_depth.png"));
     write_png_rgb8(&p, w, h, &encode_depth_rgb(sensor_depth)).map_err(|e| write_error(&p, e))?;
@@ -61,7 +71,15 @@ pub fn write_image_files(dir: &Path, stem: &str, frame: &Frame, sensor_depth: &[
     }
     let meta: String = objects
         .iter()
-        .map(|o| format!("{} {} {} {}\n", o.instance_id, o.category.index() + 1, o.category.synset(), o.model_id))
+        .map(|o| {
+            format!(
+                "{} {} {} {}\n",
+                o.instance_id,
+                o.category.index() + 1,
+                o.category.synset(),
+                o.model_id
+            )
+        })
         .collect();
     let p = dir.join(format!("{stem}_meta.txt"));
     crate::atomic_file::write_bytes_atomic(&p, meta.as_bytes()).map_err(|e| write_error(&p, e))
@@ -82,7 +100,11 @@ mod tests {
             mask: vec![1, MASK_BACKGROUND],
             nocs: Some(vec![10, 20, 30, 40, 50, 60]),
         };
-        let objects = [MetaLine { instance_id: 1, category: Category::Mug, model_id: "abc" }];
+        let objects = [MetaLine {
+            instance_id: 1,
+            category: Category::Mug,
+            model_id: "abc",
+        }];
         write_image_files(dir.path(), "0003", &frame, &frame.depth, &objects).unwrap();
         let d = read_png(&dir.path().join("0003_depth.png")).unwrap();
         assert_eq!(d.channels, 3);

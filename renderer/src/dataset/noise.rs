@@ -43,7 +43,9 @@ impl FromStr for NoiseKind {
             "none" => Ok(NoiseKind::None),
             "kinect" => Ok(NoiseKind::Kinect),
             "realsense" => Ok(NoiseKind::Realsense),
-            _ => Err(format!("unknown noise model '{s}' (expected none, kinect or realsense)")),
+            _ => Err(format!(
+                "unknown noise model '{s}' (expected none, kinect or realsense)"
+            )),
         }
     }
 }
@@ -69,16 +71,29 @@ pub struct DepthSource<'a> {
 impl<'a> DepthSource<'a> {
     /// Depth of a `width`-pixel-wide image seen through `model` (None:
     /// clean); the noise key comes from (seed, image).
-    pub fn new(depth: &'a [f32], width: u32, model: Option<NoiseModel>, seed: u64, image: u64) -> DepthSource<'a> {
+    pub fn new(
+        depth: &'a [f32],
+        width: u32,
+        model: Option<NoiseModel>,
+        seed: u64,
+        image: u64,
+    ) -> DepthSource<'a> {
         let width = width as usize;
         let noise = model.map(|m| (m, Stream::new(seed, image, Purpose::Noise, 0).next_u64()));
-        DepthSource { depth, width, height: depth.len() / width.max(1), noise }
+        DepthSource {
+            depth,
+            width,
+            height: depth.len() / width.max(1),
+            noise,
+        }
     }
 
     /// Depth of pixel `i` (row-major) in metres; 0 = no measurement.
     pub fn at(&self, i: usize) -> f32 {
         let z = self.depth[i];
-        let Some((m, key)) = &self.noise else { return z };
+        let Some((m, key)) = &self.noise else {
+            return z;
+        };
         if !(z > 0.0) {
             return 0.0;
         }
@@ -92,7 +107,10 @@ impl<'a> DepthSource<'a> {
         if hash_unit(h0) < m.missing {
             return 0.0;
         }
-        if m.edge_dropout > 0.0 && self.is_edge(i, z, m.edge_threshold_m) && hash_unit(h1) < m.edge_dropout {
+        if m.edge_dropout > 0.0
+            && self.is_edge(i, z, m.edge_threshold_m)
+            && hash_unit(h1) < m.edge_dropout
+        {
             return 0.0;
         }
         let sigma = m.axial_base_m + m.axial_quadratic_m * (z - m.axial_offset_m).powi(2);
@@ -104,7 +122,11 @@ impl<'a> DepthSource<'a> {
         if m.quantization_m > 0.0 {
             noisy = (noisy / m.quantization_m).round() * m.quantization_m;
         }
-        if noisy > 0.0 { noisy as f32 } else { 0.0 }
+        if noisy > 0.0 {
+            noisy as f32
+        } else {
+            0.0
+        }
     }
 
     /// Whether a 4-neighbour of pixel `i` jumps by more than `threshold`
@@ -144,13 +166,19 @@ mod tests {
         let src = DepthSource::new(&depth, w, Some(m), 3, 9);
         let img = src.image();
         // Quantized to whole millimetres.
-        assert!(img.iter().all(|&z| z == 0.0 || ((f64::from(z) * 1000.0) - (f64::from(z) * 1000.0).round()).abs() < 1e-3));
-        let valid: Vec<f64> = img.iter().filter(|&&z| z > 0.0).map(|&z| f64::from(z)).collect();
+        assert!(img.iter().all(|&z| z == 0.0
+            || ((f64::from(z) * 1000.0) - (f64::from(z) * 1000.0).round()).abs() < 1e-3));
+        let valid: Vec<f64> = img
+            .iter()
+            .filter(|&&z| z > 0.0)
+            .map(|&z| f64::from(z))
+            .collect();
         let missing = 1.0 - valid.len() as f64 / img.len() as f64;
         // Only random dropout inside (the border has no depth edge).
         assert!((missing - m.missing).abs() < 0.003, "missing {missing}");
         let mean = valid.iter().sum::<f64>() / valid.len() as f64;
-        let sd = (valid.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / valid.len() as f64).sqrt();
+        let sd =
+            (valid.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / valid.len() as f64).sqrt();
         let expected = m.axial_base_m + m.axial_quadratic_m * (1.0 - m.axial_offset_m).powi(2);
         assert!((mean - 1.0).abs() < 1e-4, "mean {mean}");
         // Quantization adds about q²/12 of variance.
@@ -159,7 +187,11 @@ mod tests {
         // Noise at 2 m is larger than at 1 m.
         let far = vec![2.0f32; w as usize * h];
         let img2 = DepthSource::new(&far, w, Some(m), 3, 9).image();
-        let v2: Vec<f64> = img2.iter().filter(|&&z| z > 0.0).map(|&z| f64::from(z)).collect();
+        let v2: Vec<f64> = img2
+            .iter()
+            .filter(|&&z| z > 0.0)
+            .map(|&z| f64::from(z))
+            .collect();
         let sd2 = (v2.iter().map(|z| (z - 2.0).powi(2)).sum::<f64>() / v2.len() as f64).sqrt();
         assert!(sd2 > 2.0 * sd, "{sd2} vs {sd}");
     }
@@ -172,7 +204,15 @@ mod tests {
         m.missing = 0.0;
         // A near square (0.5 m) in front of a far wall (1.5 m).
         let w = 64usize;
-        let depth: Vec<f32> = (0..w * w).map(|i| if (16..48).contains(&(i % w)) && (16..48).contains(&(i / w)) { 0.5 } else { 1.5 }).collect();
+        let depth: Vec<f32> = (0..w * w)
+            .map(|i| {
+                if (16..48).contains(&(i % w)) && (16..48).contains(&(i / w)) {
+                    0.5
+                } else {
+                    1.5
+                }
+            })
+            .collect();
         let src = DepthSource::new(&depth, w as u32, Some(m), 1, 2);
         let img = src.image();
         assert_eq!(img[16 * w + 30], 0.0, "edge pixel of the square kept");
@@ -183,9 +223,18 @@ mod tests {
         }
         // Out of range is missing; clean depth passes through untouched.
         let near = vec![0.1f32; 4];
-        assert!(DepthSource::new(&near, 2, Some(m), 1, 2).image().iter().all(|&z| z == 0.0));
-        assert_eq!(DepthSource::new(&depth, w as u32, None, 1, 2).image(), depth);
-        assert_eq!("RealSense".parse::<NoiseKind>().unwrap(), NoiseKind::Realsense);
+        assert!(DepthSource::new(&near, 2, Some(m), 1, 2)
+            .image()
+            .iter()
+            .all(|&z| z == 0.0));
+        assert_eq!(
+            DepthSource::new(&depth, w as u32, None, 1, 2).image(),
+            depth
+        );
+        assert_eq!(
+            "RealSense".parse::<NoiseKind>().unwrap(),
+            NoiseKind::Realsense
+        );
         assert!("lidar".parse::<NoiseKind>().is_err());
     }
 }

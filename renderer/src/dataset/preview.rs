@@ -5,9 +5,9 @@
 //! view (x right, y up) and the top view (x right, −z up). `--ply` writes
 //! the same as coloured points plus box edges.
 
+use super::extract::Sample;
 use super::geometry::{box_corners, BOX_EDGES};
 use super::manifest::read_manifest;
-use super::extract::Sample;
 use super::shard::{read_sidecar, ShardFile, SidecarLine};
 use super::template::read_template;
 use super::DatasetError;
@@ -44,16 +44,33 @@ pub fn load_sample(dir: &Path, index: u64) -> Result<PreviewSample, DatasetError
             let columns = ShardFile::open(&shard)?.columns()?;
             let lines = read_sidecar(&dir.join(&e.sidecar))?;
             let sample = columns.sample(i);
-            let cat = Category::from_index(usize::from(sample.category))
-                .ok_or_else(|| DatasetError::Sample { path: shard.clone(), sample: i, message: format!("category {} out of range", sample.category) })?;
-            let entry = manifest.build.templates.get(&cat).ok_or_else(|| DatasetError::invalid(&dir.join("manifest.json"), format!("no template for {cat}")))?;
+            let cat = Category::from_index(usize::from(sample.category)).ok_or_else(|| {
+                DatasetError::Sample {
+                    path: shard.clone(),
+                    sample: i,
+                    message: format!("category {} out of range", sample.category),
+                }
+            })?;
+            let entry = manifest.build.templates.get(&cat).ok_or_else(|| {
+                DatasetError::invalid(&dir.join("manifest.json"), format!("no template for {cat}"))
+            })?;
             let template = read_template(&dir.join(&entry.file), manifest.build.template_points)?;
-            let model = lines.get(i).cloned().ok_or_else(|| DatasetError::invalid(&dir.join(&e.sidecar), format!("no line for sample {i}")))?;
-            return Ok(PreviewSample { sample, model, template, shard, index_in_shard: i });
+            let model = lines.get(i).cloned().ok_or_else(|| {
+                DatasetError::invalid(&dir.join(&e.sidecar), format!("no line for sample {i}"))
+            })?;
+            return Ok(PreviewSample {
+                sample,
+                model,
+                template,
+                shard,
+                index_in_shard: i,
+            });
         }
         base += e.samples as u64;
     }
-    Err(DatasetError::Options(format!("--index {index}: the dataset has {base} samples")))
+    Err(DatasetError::Options(format!(
+        "--index {index}: the dataset has {base} samples"
+    )))
 }
 
 /// The point sets drawn, in frame P.
@@ -75,7 +92,11 @@ impl Layers {
         Layers {
             observed: s.points[..n].iter().map(v).collect(),
             symmetric: s.sym_points[..n].iter().map(v).collect(),
-            template: p.template.iter().map(|k| oc + r * v(k) * (0.5 * os.norm())).collect(),
+            template: p
+                .template
+                .iter()
+                .map(|k| oc + r * v(k) * (0.5 * os.norm()))
+                .collect(),
             box_corners: box_corners(&os).map(|c| oc + r * c),
         }
     }
@@ -112,10 +133,21 @@ impl Canvas {
 
 /// Draws the two panels (`size` pixels square each) side by side.
 pub fn draw(layers: &Layers, size: usize) -> (u32, u32, Vec<u8>) {
-    let mut canvas = Canvas { w: 2 * size, h: size, rgb: vec![255; 2 * size * size * 3] };
+    let mut canvas = Canvas {
+        w: 2 * size,
+        h: size,
+        rgb: vec![255; 2 * size * size * 3],
+    };
     let views: [fn(&Vector3<f64>) -> (f64, f64); 2] = [|p| (p.x, p.y), |p| (p.x, -p.z)];
     for (panel, view) in views.iter().enumerate() {
-        let all: Vec<(f64, f64)> = layers.observed.iter().chain(&layers.symmetric).chain(&layers.template).chain(&layers.box_corners).map(view).collect();
+        let all: Vec<(f64, f64)> = layers
+            .observed
+            .iter()
+            .chain(&layers.symmetric)
+            .chain(&layers.template)
+            .chain(&layers.box_corners)
+            .map(view)
+            .collect();
         let (mut lo, mut hi) = ((f64::MAX, f64::MAX), (f64::MIN, f64::MIN));
         for &(x, y) in &all {
             lo = (lo.0.min(x), lo.1.min(y));
@@ -127,19 +159,30 @@ pub fn draw(layers: &Layers, size: usize) -> (u32, u32, Vec<u8>) {
         let offset = (panel * size) as f64;
         let px = |p: &Vector3<f64>| {
             let (x, y) = view(p);
-            (offset + size as f64 / 2.0 + (x - mid.0) * scale, size as f64 / 2.0 - (y - mid.1) * scale)
+            (
+                offset + size as f64 / 2.0 + (x - mid.0) * scale,
+                size as f64 / 2.0 - (y - mid.1) * scale,
+            )
         };
         for (a, b) in BOX_EDGES {
             canvas.line(px(&layers.box_corners[a]), px(&layers.box_corners[b]), BOX);
         }
-        for (points, color, r) in [(&layers.observed, OBSERVED, 1), (&layers.symmetric, SYMMETRIC, 1), (&layers.template, TEMPLATE, 2)] {
+        for (points, color, r) in [
+            (&layers.observed, OBSERVED, 1),
+            (&layers.symmetric, SYMMETRIC, 1),
+            (&layers.template, TEMPLATE, 2),
+        ] {
             for p in points {
                 let (x, y) = px(p);
                 canvas.dot(x, y, r, color);
             }
         }
         if panel == 1 {
-            canvas.line((size as f64, 0.0), (size as f64, size as f64), [160, 160, 160]);
+            canvas.line(
+                (size as f64, 0.0),
+                (size as f64, size as f64),
+                [160, 160, 160],
+            );
         }
     }
     (canvas.w as u32, canvas.h as u32, canvas.rgb)
@@ -153,7 +196,12 @@ pub fn write_preview_png(layers: &Layers, path: &Path) -> Result<(), DatasetErro
 
 /// Writes an ASCII PLY: coloured vertices of all layers and the 12 box edges.
 pub fn write_ply(layers: &Layers, path: &Path) -> Result<(), DatasetError> {
-    let groups = [(&layers.observed[..], OBSERVED), (&layers.symmetric[..], SYMMETRIC), (&layers.template[..], TEMPLATE), (&layers.box_corners[..], BOX)];
+    let groups = [
+        (&layers.observed[..], OBSERVED),
+        (&layers.symmetric[..], SYMMETRIC),
+        (&layers.template[..], TEMPLATE),
+        (&layers.box_corners[..], BOX),
+    ];
     let n: usize = groups.iter().map(|g| g.0.len()).sum();
     let first_corner = n - 8;
     write_atomic(path, |w| {
@@ -196,6 +244,9 @@ mod tests {
         let text = std::fs::read_to_string(&ply).unwrap();
         assert!(text.contains("element vertex 11\n") && text.contains("element edge 12\n"));
         assert_eq!(text.lines().count(), 14 + 11 + 12);
-        assert!(text.trim_end().ends_with("6 10"), "last edge joins corners 3 and 7");
+        assert!(
+            text.trim_end().ends_with("6 10"),
+            "last edge joins corners 3 and 7"
+        );
     }
 }

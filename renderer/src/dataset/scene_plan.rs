@@ -31,14 +31,22 @@ pub struct ModelKey {
 }
 
 /// The models an image shows, in slot order.
-pub fn choose_models(seed: u64, image: u64, count: (u32, u32), pools: &[(Category, f64, usize)]) -> Vec<ModelKey> {
+pub fn choose_models(
+    seed: u64,
+    image: u64,
+    count: (u32, u32),
+    pools: &[(Category, f64, usize)],
+) -> Vec<ModelKey> {
     let mut rng = Stream::new(seed, image, Purpose::Choose, 0);
     let n = count.0 + rng.below(u64::from(count.1 - count.0) + 1) as u32;
     let weights: Vec<f64> = pools.iter().map(|p| p.1).collect();
     (0..n)
         .map(|_| {
             let (category, _, size) = pools[rng.weighted(&weights)];
-            ModelKey { category, index: rng.below(size as u64) as usize }
+            ModelKey {
+                category,
+                index: rng.below(size as u64) as usize,
+            }
         })
         .collect()
 }
@@ -90,7 +98,13 @@ pub struct ImagePlan {
 
 /// Places the chosen models; `extents(slot)` gives the normalized mesh's
 /// extents (object axes, diagonal 1).
-pub fn place(seed: u64, image: u64, chosen: &[ModelKey], extents: impl Fn(usize) -> [f64; 3], config: &DatasetConfig) -> ImagePlan {
+pub fn place(
+    seed: u64,
+    image: u64,
+    chosen: &[ModelKey],
+    extents: impl Fn(usize) -> [f64; 3],
+    config: &DatasetConfig,
+) -> ImagePlan {
     let s: &SceneConfig = &config.scene;
     let mut rng = Stream::new(seed, image, Purpose::Place, 0);
     let distance = rng.uniform(s.distance_m);
@@ -99,9 +113,16 @@ pub fn place(seed: u64, image: u64, chosen: &[ModelKey], extents: impl Fn(usize)
     let roll = rng.uniform(s.roll_deg).to_radians();
     let j = s.look_at_jitter_m;
     let look_at = Vector3::new(rng.uniform([-j, j]), 0.0, rng.uniform([-j, j]));
-    let dir = Vector3::new(elevation.cos() * azimuth.sin(), elevation.sin(), elevation.cos() * azimuth.cos());
+    let dir = Vector3::new(
+        elevation.cos() * azimuth.sin(),
+        elevation.sin(),
+        elevation.cos() * azimuth.cos(),
+    );
     let position = look_at + dir * distance;
-    let camera = CameraPose { r_cw: rot_z(roll) * look_rotation(look_at - position), position };
+    let camera = CameraPose {
+        r_cw: rot_z(roll) * look_rotation(look_at - position),
+        position,
+    };
 
     let radius = s.placement_radius_per_m * distance;
     // Scale and azimuth of every slot (in slot order), then positions from
@@ -111,7 +132,11 @@ pub fn place(seed: u64, image: u64, chosen: &[ModelKey], extents: impl Fn(usize)
         .enumerate()
         .map(|(slot, key)| {
             let scale = rng.uniform(config.categories[&key.category].nocs_scale_m);
-            (scale, rng.uniform(s.object_azimuth_deg).to_radians(), extents(slot))
+            (
+                scale,
+                rng.uniform(s.object_azimuth_deg).to_radians(),
+                extents(slot),
+            )
         })
         .collect();
     let foot = |slot: usize| {
@@ -119,7 +144,11 @@ pub fn place(seed: u64, image: u64, chosen: &[ModelKey], extents: impl Fn(usize)
         0.5 * scale * (e[0] * e[0] + e[2] * e[2]).sqrt()
     };
     // The disc is at least large enough to hold the footprints loosely.
-    let packed = 1.2 * (0..chosen.len()).map(|i| (foot(i) + 0.5 * s.min_gap_m).powi(2)).sum::<f64>().sqrt();
+    let packed = 1.2
+        * (0..chosen.len())
+            .map(|i| (foot(i) + 0.5 * s.min_gap_m).powi(2))
+            .sum::<f64>()
+            .sqrt();
     let radius = radius.max(packed);
     let mut order: Vec<usize> = (0..chosen.len()).collect();
     order.sort_by(|&a, &b| foot(b).total_cmp(&foot(a)).then(a.cmp(&b)));
@@ -137,7 +166,9 @@ pub fn place(seed: u64, image: u64, chosen: &[ModelKey], extents: impl Fn(usize)
             let r = grown * rng.unit().sqrt();
             let phi = std::f64::consts::TAU * rng.unit();
             let (x, z) = (r * phi.cos(), r * phi.sin());
-            let clear = footprints.iter().all(|&(fx, fz, fr)| ((x - fx).powi(2) + (z - fz).powi(2)).sqrt() >= fr + foot + s.min_gap_m);
+            let clear = footprints.iter().all(|&(fx, fz, fr)| {
+                ((x - fx).powi(2) + (z - fz).powi(2)).sqrt() >= fr + foot + s.min_gap_m
+            });
             let centre = Vector3::new(x, height, z);
             // Keep the camera well outside the object's bounding sphere.
             let camera_clear = (position - centre).norm() > 0.5 * scale + 0.05;
@@ -153,10 +184,19 @@ pub fn place(seed: u64, image: u64, chosen: &[ModelKey], extents: impl Fn(usize)
         footprints.push((centre.x, centre.z, foot));
         let rot_cv = camera.r_cw * rot_y(turn);
         let t_cv = camera.r_cw * (centre - position);
-        placed.push(PlacedObject { slot, nocs_scale: scale, rot_cv, t_cv });
+        placed.push(PlacedObject {
+            slot,
+            nocs_scale: scale,
+            rot_cv,
+            t_cv,
+        });
     }
     placed.sort_by_key(|o| o.slot);
-    ImagePlan { camera, objects: placed, unplaced }
+    ImagePlan {
+        camera,
+        objects: placed,
+        unplaced,
+    }
 }
 
 /// World-to-camera rotation of a camera looking along `forward` with the
@@ -173,7 +213,11 @@ mod tests {
     use super::*;
 
     fn pools() -> Vec<(Category, f64, usize)> {
-        vec![(Category::Mug, 1.0, 3), (Category::Laptop, 1.0, 2), (Category::Can, 0.0, 5)]
+        vec![
+            (Category::Mug, 1.0, 3),
+            (Category::Laptop, 1.0, 2),
+            (Category::Can, 0.0, 5),
+        ]
     }
 
     #[test]
@@ -210,7 +254,11 @@ mod tests {
             assert!(cam.position.y > 0.0);
             let d = cam.position.norm();
             assert!(d > 0.3 && d < 1.6, "{d}");
-            let world: Vec<Vector3<f64>> = plan.objects.iter().map(|o| cam.r_cw.transpose() * o.t_cv + cam.position).collect();
+            let world: Vec<Vector3<f64>> = plan
+                .objects
+                .iter()
+                .map(|o| cam.r_cw.transpose() * o.t_cv + cam.position)
+                .collect();
             for (o, w) in plan.objects.iter().zip(&world) {
                 // Standing upright: the object's y axis is the world's +y,
                 // and its base touches the table.
@@ -229,14 +277,22 @@ mod tests {
             for i in 0..world.len() {
                 for j in 0..i {
                     let (a, b) = (&plan.objects[i], &plan.objects[j]);
-                    let need = 0.5 * (a.nocs_scale + b.nocs_scale) * (ext[0] * ext[0] + ext[2] * ext[2]).sqrt() + config.scene.min_gap_m;
-                    let gap = ((world[i].x - world[j].x).powi(2) + (world[i].z - world[j].z).powi(2)).sqrt();
+                    let need = 0.5
+                        * (a.nocs_scale + b.nocs_scale)
+                        * (ext[0] * ext[0] + ext[2] * ext[2]).sqrt()
+                        + config.scene.min_gap_m;
+                    let gap = ((world[i].x - world[j].x).powi(2)
+                        + (world[i].z - world[j].z).powi(2))
+                    .sqrt();
                     assert!(gap >= need - 1e-12, "objects {i} and {j} overlap");
                 }
             }
         }
         // Crowded close-up tables push some objects out of view, rarely off the table.
-        assert!(in_view as f64 > 0.8 * total as f64, "{in_view} of {total} object centres in view");
+        assert!(
+            in_view as f64 > 0.8 * total as f64,
+            "{in_view} of {total} object centres in view"
+        );
         assert!(unplaced * 50 < total, "{unplaced} objects found no room");
     }
 }

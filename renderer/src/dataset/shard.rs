@@ -91,7 +91,10 @@ pub struct Columns {
 impl Columns {
     /// Empty columns for samples of `points_per_sample` points.
     pub fn new(points_per_sample: usize) -> Columns {
-        Columns { points_per_sample, ..Default::default() }
+        Columns {
+            points_per_sample,
+            ..Default::default()
+        }
     }
 
     /// Empty columns with room for `samples` samples.
@@ -153,7 +156,9 @@ impl Columns {
         let v3 = |v: &[f32], j: usize| -> [f32; 3] { [v[3 * j], v[3 * j + 1], v[3 * j + 2]] };
         Sample {
             points: (0..p).map(|j| v3(&self.points[3 * p * i..], j)).collect(),
-            sym_points: (0..p).map(|j| v3(&self.sym_points[3 * p * i..], j)).collect(),
+            sym_points: (0..p)
+                .map(|j| v3(&self.sym_points[3 * p * i..], j))
+                .collect(),
             rotation: std::array::from_fn(|r| v3(&self.rotation[9 * i..], r)),
             center: v3(&self.center, i),
             size: v3(&self.size, i),
@@ -162,7 +167,9 @@ impl Columns {
             category: self.category[i],
             nocs_scale: self.nocs_scale[i],
             extents: v3(&self.extents, i),
-            pose_cv: std::array::from_fn(|r| std::array::from_fn(|c| self.pose_cv[16 * i + 4 * r + c])),
+            pose_cv: std::array::from_fn(|r| {
+                std::array::from_fn(|c| self.pose_cv[16 * i + 4 * r + c])
+            }),
             handle_visible: self.handle_visible[i],
             num_valid: self.num_valid[i],
             image_index: self.image_index[i],
@@ -198,7 +205,11 @@ impl Data<'_> {
 
     /// Writes the values little-endian, in blocks.
     fn write(&self, w: &mut impl Write) -> std::io::Result<()> {
-        fn blocks<T: Copy, const N: usize>(v: &[T], le: impl Fn(T) -> [u8; N], w: &mut impl Write) -> std::io::Result<()> {
+        fn blocks<T: Copy, const N: usize>(
+            v: &[T],
+            le: impl Fn(T) -> [u8; N],
+            w: &mut impl Write,
+        ) -> std::io::Result<()> {
             let mut buf = Vec::with_capacity(64 * 1024);
             for chunk in v.chunks(16 * 1024) {
                 buf.clear();
@@ -219,7 +230,12 @@ impl Data<'_> {
 fn tensors(c: &Columns) -> Vec<TensorOut<'_>> {
     let s = c.len();
     let p = c.points_per_sample;
-    let t = |name, dtype, shape: &[usize], data| TensorOut { name, dtype, shape: shape.to_vec(), data };
+    let t = |name, dtype, shape: &[usize], data| TensorOut {
+        name,
+        dtype,
+        shape: shape.to_vec(),
+        data,
+    };
     // Four-byte types first so every tensor stays 4-byte aligned.
     vec![
         t("points", "F32", &[s, p, 3], Data::F32(&c.points)),
@@ -244,7 +260,10 @@ fn tensors(c: &Columns) -> Vec<TensorOut<'_>> {
 fn header(tensors: &[TensorOut], meta: &ShardMeta) -> Vec<u8> {
     let mut map = serde_json::Map::new();
     let meta_json = serde_json::to_string(meta).expect("metadata serializes");
-    map.insert("__metadata__".into(), serde_json::json!({ "sarnet": meta_json }));
+    map.insert(
+        "__metadata__".into(),
+        serde_json::json!({ "sarnet": meta_json }),
+    );
     let mut offset = 0;
     for t in tensors {
         let end = offset + t.data.byte_len();
@@ -287,12 +306,19 @@ impl<W: Write> Write for Hashing<'_, W> {
 }
 
 /// Writes a shard file atomically; returns the SHA-256 (hex) of its bytes.
-pub fn write_shard(path: &Path, columns: &Columns, meta: &ShardMeta) -> Result<String, DatasetError> {
+pub fn write_shard(
+    path: &Path,
+    columns: &Columns,
+    meta: &ShardMeta,
+) -> Result<String, DatasetError> {
     let tensors = tensors(columns);
     let header = header(&tensors, meta);
     let mut digest = String::new();
     write_atomic(path, |w| {
-        let mut h = Hashing { inner: w, hash: Sha256::new() };
+        let mut h = Hashing {
+            inner: w,
+            hash: Sha256::new(),
+        };
         h.write_all(&(header.len() as u64).to_le_bytes())?;
         h.write_all(&header)?;
         for t in &tensors {
@@ -307,7 +333,10 @@ pub fn write_shard(path: &Path, columns: &Columns, meta: &ShardMeta) -> Result<S
 
 /// The sidecar text of a shard (one JSON object a line).
 pub fn sidecar_text(lines: &[SidecarLine]) -> String {
-    lines.iter().map(|l| serde_json::to_string(l).expect("sidecar line serializes") + "\n").collect()
+    lines
+        .iter()
+        .map(|l| serde_json::to_string(l).expect("sidecar line serializes") + "\n")
+        .collect()
 }
 
 /// SHA-256 (hex) of bytes.
@@ -324,11 +353,16 @@ pub struct ShardFile {
 impl ShardFile {
     /// Maps a shard file.
     pub fn open(path: &Path) -> Result<ShardFile, DatasetError> {
-        let file = std::fs::File::open(path).map_err(|e| DatasetError::io(path, format!("cannot open shard: {e}")))?;
+        let file = std::fs::File::open(path)
+            .map_err(|e| DatasetError::io(path, format!("cannot open shard: {e}")))?;
         // SAFETY: the map is read-only; shard files are written once under a
         // temporary name and renamed, never modified in place.
-        let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| DatasetError::io(path, format!("cannot map shard: {e}")))?;
-        Ok(ShardFile { path: path.to_path_buf(), map })
+        let map = unsafe { memmap2::Mmap::map(&file) }
+            .map_err(|e| DatasetError::io(path, format!("cannot map shard: {e}")))?;
+        Ok(ShardFile {
+            path: path.to_path_buf(),
+            map,
+        })
     }
 
     /// The raw bytes.
@@ -338,40 +372,63 @@ impl ShardFile {
 
     /// The parsed safetensors view.
     pub fn tensors(&self) -> Result<safetensors::SafeTensors<'_>, DatasetError> {
-        safetensors::SafeTensors::deserialize(&self.map).map_err(|e| DatasetError::invalid(&self.path, format!("not a safetensors file: {e}")))
+        safetensors::SafeTensors::deserialize(&self.map)
+            .map_err(|e| DatasetError::invalid(&self.path, format!("not a safetensors file: {e}")))
     }
 
     /// The shard's own metadata.
     pub fn meta(&self) -> Result<ShardMeta, DatasetError> {
-        let (_, md) = safetensors::SafeTensors::read_metadata(&self.map)
-            .map_err(|e| DatasetError::invalid(&self.path, format!("not a safetensors file: {e}")))?;
+        let (_, md) = safetensors::SafeTensors::read_metadata(&self.map).map_err(|e| {
+            DatasetError::invalid(&self.path, format!("not a safetensors file: {e}"))
+        })?;
         let text = md
             .metadata()
             .as_ref()
             .and_then(|m| m.get("sarnet"))
-            .ok_or_else(|| DatasetError::invalid(&self.path, "no sarnet metadata: not a sarnet shard"))?;
-        serde_json::from_str(text).map_err(|e| DatasetError::invalid(&self.path, format!("bad sarnet metadata: {e}")))
+            .ok_or_else(|| {
+                DatasetError::invalid(&self.path, "no sarnet metadata: not a sarnet shard")
+            })?;
+        serde_json::from_str(text)
+            .map_err(|e| DatasetError::invalid(&self.path, format!("bad sarnet metadata: {e}")))
     }
 
     /// Decodes every tensor, checking names, dtypes and shapes.
     pub fn columns(&self) -> Result<Columns, DatasetError> {
         let st = self.tensors()?;
-        let radius = st.tensor("radius").map_err(|e| DatasetError::invalid(&self.path, format!("tensor radius: {e}")))?;
+        let radius = st
+            .tensor("radius")
+            .map_err(|e| DatasetError::invalid(&self.path, format!("tensor radius: {e}")))?;
         let s = radius.shape().first().copied().unwrap_or(0);
-        let points = st.tensor("points").map_err(|e| DatasetError::invalid(&self.path, format!("tensor points: {e}")))?;
+        let points = st
+            .tensor("points")
+            .map_err(|e| DatasetError::invalid(&self.path, format!("tensor points: {e}")))?;
         let p = points.shape().get(1).copied().unwrap_or(0);
         let mut c = Columns::new(p);
         let empty = Columns::new(p);
         for t in tensors(&empty) {
-            let v = st.tensor(t.name).map_err(|e| DatasetError::invalid(&self.path, format!("tensor {}: {e}", t.name)))?;
+            let v = st.tensor(t.name).map_err(|e| {
+                DatasetError::invalid(&self.path, format!("tensor {}: {e}", t.name))
+            })?;
             let mut shape = t.shape.clone();
             shape[0] = s;
             let dtype = format!("{:?}", v.dtype());
             if dtype != t.dtype || v.shape() != shape.as_slice() {
-                return Err(DatasetError::invalid(&self.path, format!("tensor {} is {dtype} {:?}, expected {} {shape:?}", t.name, v.shape(), t.dtype)));
+                return Err(DatasetError::invalid(
+                    &self.path,
+                    format!(
+                        "tensor {} is {dtype} {:?}, expected {} {shape:?}",
+                        t.name,
+                        v.shape(),
+                        t.dtype
+                    ),
+                ));
             }
             let b = v.data();
-            let f32s = || b.chunks_exact(4).map(|x| f32::from_le_bytes([x[0], x[1], x[2], x[3]])).collect::<Vec<f32>>();
+            let f32s = || {
+                b.chunks_exact(4)
+                    .map(|x| f32::from_le_bytes([x[0], x[1], x[2], x[3]]))
+                    .collect::<Vec<f32>>()
+            };
             match t.name {
                 "points" => c.points = f32s(),
                 "sym_points" => c.sym_points = f32s(),
@@ -383,8 +440,18 @@ impl ShardFile {
                 "nocs_scale" => c.nocs_scale = f32s(),
                 "extents" => c.extents = f32s(),
                 "pose_cv" => c.pose_cv = f32s(),
-                "num_valid" => c.num_valid = b.chunks_exact(4).map(|x| i32::from_le_bytes([x[0], x[1], x[2], x[3]])).collect(),
-                "image_index" => c.image_index = b.chunks_exact(4).map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]])).collect(),
+                "num_valid" => {
+                    c.num_valid = b
+                        .chunks_exact(4)
+                        .map(|x| i32::from_le_bytes([x[0], x[1], x[2], x[3]]))
+                        .collect()
+                }
+                "image_index" => {
+                    c.image_index = b
+                        .chunks_exact(4)
+                        .map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]]))
+                        .collect()
+                }
                 "category" => c.category = b.to_vec(),
                 "handle_visible" => c.handle_visible = b.to_vec(),
                 "instance_id" => c.instance_id = b.to_vec(),
@@ -397,10 +464,14 @@ impl ShardFile {
 
 /// Reads a sidecar file.
 pub fn read_sidecar(path: &Path) -> Result<Vec<SidecarLine>, DatasetError> {
-    let text = std::fs::read_to_string(path).map_err(|e| DatasetError::io(path, format!("cannot read sidecar: {e}")))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| DatasetError::io(path, format!("cannot read sidecar: {e}")))?;
     text.lines()
         .enumerate()
-        .map(|(i, l)| serde_json::from_str(l).map_err(|e| DatasetError::invalid(path, format!("line {}: {e}", i + 1))))
+        .map(|(i, l)| {
+            serde_json::from_str(l)
+                .map_err(|e| DatasetError::invalid(path, format!("line {}: {e}", i + 1)))
+        })
         .collect()
 }
 
@@ -422,7 +493,12 @@ mod tests {
             category: (i % 6) as u8,
             nocs_scale: 0.15,
             extents: [0.5, 0.6, 0.62],
-            pose_cv: [[1.0, 0.0, 0.0, 0.1], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0], [0.0, 0.0, 0.0, 1.0]],
+            pose_cv: [
+                [1.0, 0.0, 0.0, 0.1],
+                [0.0, 1.0, 0.0, 0.0],
+                [0.0, 0.0, 1.0, 1.0],
+                [0.0, 0.0, 0.0, 1.0],
+            ],
             handle_visible: 1,
             num_valid: p as i32 - 1,
             image_index: 10 + i,
@@ -437,7 +513,15 @@ mod tests {
         for i in 0..3 {
             c.push(&sample(i, 4));
         }
-        let meta = ShardMeta { format_version: 1, file_index: 2, first_image: 10, images: 5, samples: 3, skipped: empty_skip_counts(), sidecar_sha256: "ab".into() };
+        let meta = ShardMeta {
+            format_version: 1,
+            file_index: 2,
+            first_image: 10,
+            images: 5,
+            samples: 3,
+            skipped: empty_skip_counts(),
+            sidecar_sha256: "ab".into(),
+        };
         let path = dir.path().join(shard_file_name(2));
         let sha = write_shard(&path, &c, &meta).unwrap();
         assert_eq!(sha, sha256_file(&path).unwrap());
@@ -450,7 +534,10 @@ mod tests {
         let st = f.tensors().unwrap();
         assert_eq!(st.len(), 15);
         assert_eq!(st.tensor("pose_cv").unwrap().shape(), &[3, 4, 4]);
-        assert_eq!(format!("{:?}", st.tensor("image_index").unwrap().dtype()), "U32");
+        assert_eq!(
+            format!("{:?}", st.tensor("image_index").unwrap().dtype()),
+            "U32"
+        );
         // Same samples, same bytes.
         let again = dir.path().join("again.safetensors");
         assert_eq!(write_shard(&again, &c, &meta).unwrap(), sha);
@@ -460,17 +547,31 @@ mod tests {
         assert_eq!(ShardFile::open(&empty).unwrap().columns().unwrap().len(), 0);
         // Garbage is named.
         std::fs::write(dir.path().join("bad.safetensors"), b"12345678junk").unwrap();
-        let e = ShardFile::open(&dir.path().join("bad.safetensors")).unwrap().columns().unwrap_err().to_string();
-        assert!(e.contains("bad.safetensors") && e.contains("not a safetensors file"), "{e}");
+        let e = ShardFile::open(&dir.path().join("bad.safetensors"))
+            .unwrap()
+            .columns()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bad.safetensors") && e.contains("not a safetensors file"),
+            "{e}"
+        );
     }
 
     #[test]
     fn sidecars_round_trip() {
         let dir = tempfile::tempdir().unwrap();
-        let lines = vec![SidecarLine { image_index: 3, instance_id: 2, category: Category::Mug, model_id: "proc_mug_00000004".into(), mesh: "procedural:mug:4".into() }];
+        let lines = vec![SidecarLine {
+            image_index: 3,
+            instance_id: 2,
+            category: Category::Mug,
+            model_id: "proc_mug_00000004".into(),
+            mesh: "procedural:mug:4".into(),
+        }];
         let p = dir.path().join("s.jsonl");
         std::fs::write(&p, sidecar_text(&lines)).unwrap();
         assert_eq!(read_sidecar(&p).unwrap(), lines);
-        assert!(sidecar_text(&lines).starts_with("{\"image_index\":3,\"instance_id\":2,\"category\":\"mug\""));
+        assert!(sidecar_text(&lines)
+            .starts_with("{\"image_index\":3,\"instance_id\":2,\"category\":\"mug\""));
     }
 }

@@ -16,10 +16,10 @@
 //! source share their templates.
 
 use super::DatasetError;
+use crate::mesh::layout::LayoutError;
 use crate::mesh::layout::{discover, Layout, ModelEntry};
 use crate::mesh::lists::{list_path, read_list, Split};
 use crate::mesh::load::{load_normalized, LoadOptions};
-use crate::mesh::layout::LayoutError;
 use crate::mesh::{TriMesh, UpAxis};
 use crate::{procedural, Category};
 use std::collections::BTreeMap;
@@ -39,7 +39,9 @@ pub enum SourceSpec {
 impl FromStr for SourceSpec {
     type Err = String;
     fn from_str(s: &str) -> Result<SourceSpec, String> {
-        let bad = || format!("bad source '{s}': expected procedural, shapenet:ROOT, nocs:ROOT or dir:ROOT:CATEGORY");
+        let bad = || {
+            format!("bad source '{s}': expected procedural, shapenet:ROOT, nocs:ROOT or dir:ROOT:CATEGORY")
+        };
         if s == "procedural" {
             return Ok(SourceSpec::Procedural);
         }
@@ -55,7 +57,10 @@ impl FromStr for SourceSpec {
                 if root.is_empty() {
                     return Err(bad());
                 }
-                Ok(SourceSpec::Dir { root: root.into(), category: cat.parse()? })
+                Ok(SourceSpec::Dir {
+                    root: root.into(),
+                    category: cat.parse()?,
+                })
             }
             _ => Err(bad()),
         }
@@ -103,7 +108,10 @@ impl ModelRef {
         match &self.locator {
             Locator::Procedural { seed } => Ok(procedural::generate(self.category, *seed).mesh),
             Locator::File(path) => {
-                let opts = LoadOptions { up_axis, ..Default::default() };
+                let opts = LoadOptions {
+                    up_axis,
+                    ..Default::default()
+                };
                 Ok(load_normalized(path, &opts)?.mesh)
             }
         }
@@ -135,11 +143,19 @@ impl Catalogue {
         if *source == SourceSpec::Procedural {
             let offset = u64::from(split == Split::Val);
             for &c in wanted {
-                let models = (0..procedural_pool).map(|i| procedural_model(c, 2 * i + offset)).collect();
+                let models = (0..procedural_pool)
+                    .map(|i| procedural_model(c, 2 * i + offset))
+                    .collect();
                 by_category.insert(c, models);
-                selection.insert(c, format!("procedural pool seeds 2i+{offset}, i < {procedural_pool}"));
+                selection.insert(
+                    c,
+                    format!("procedural pool seeds 2i+{offset}, i < {procedural_pool}"),
+                );
             }
-            return Ok(Catalogue { by_category, selection });
+            return Ok(Catalogue {
+                by_category,
+                selection,
+            });
         }
         let (root, entries) = discover_source(source, split)?;
         for &c in wanted {
@@ -153,15 +169,19 @@ impl Catalogue {
                     let mut models = Vec::with_capacity(ids.len());
                     for id in ids {
                         let e = found.iter().find(|e| e.model_id == id).ok_or_else(|| {
-                            DatasetError::invalid(&list, format!("model '{id}' is not under {} ({source})", root.display()))
+                            DatasetError::invalid(
+                                &list,
+                                format!("model '{id}' is not under {} ({source})", root.display()),
+                            )
                         })?;
                         models.push(file_model(&root, e));
                     }
                     (models, format!("list {}", list.display()))
                 }
-                Err(LayoutError::ListNotFound { .. }) => {
-                    (found.iter().map(|e| file_model(&root, e)).collect(), "all models".to_string())
-                }
+                Err(LayoutError::ListNotFound { .. }) => (
+                    found.iter().map(|e| file_model(&root, e)).collect(),
+                    "all models".to_string(),
+                ),
                 Err(e) => return Err(e.into()),
             };
             if !models.is_empty() {
@@ -179,7 +199,10 @@ impl Catalogue {
                 names.join(", ")
             )));
         }
-        Ok(Catalogue { by_category, selection })
+        Ok(Catalogue {
+            by_category,
+            selection,
+        })
     }
 
     /// Categories that have models, in index order.
@@ -189,13 +212,20 @@ impl Catalogue {
 }
 
 /// The model a category's template is made from: the first train model.
-pub fn template_model(source: &SourceSpec, category: Category, procedural_pool: u64, lists: &Path) -> Result<ModelRef, DatasetError> {
+pub fn template_model(
+    source: &SourceSpec,
+    category: Category,
+    procedural_pool: u64,
+    lists: &Path,
+) -> Result<ModelRef, DatasetError> {
     let train = Catalogue::new(source, Split::Train, &[category], procedural_pool, lists)?;
     train
         .by_category
         .get(&category)
         .and_then(|m| m.first().cloned())
-        .ok_or_else(|| DatasetError::Options(format!("{source}: no {category} model for a template")))
+        .ok_or_else(|| {
+            DatasetError::Options(format!("{source}: no {category} model for a template"))
+        })
 }
 
 fn procedural_model(category: Category, seed: u64) -> ModelRef {
@@ -209,21 +239,53 @@ fn procedural_model(category: Category, seed: u64) -> ModelRef {
 
 fn file_model(root: &Path, e: &ModelEntry) -> ModelRef {
     let rel = e.path.strip_prefix(root).unwrap_or(&e.path);
-    let mesh = rel.components().map(|c| c.as_os_str().to_string_lossy()).collect::<Vec<_>>().join("/");
-    ModelRef { category: e.category, model_id: e.model_id.clone(), mesh, locator: Locator::File(e.path.clone()) }
+    let mesh = rel
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy())
+        .collect::<Vec<_>>()
+        .join("/");
+    ModelRef {
+        category: e.category,
+        model_id: e.model_id.clone(),
+        mesh,
+        locator: Locator::File(e.path.clone()),
+    }
 }
 
 /// Discovers the models of a file-based source.
-fn discover_source(source: &SourceSpec, split: Split) -> Result<(PathBuf, Vec<ModelEntry>), DatasetError> {
+fn discover_source(
+    source: &SourceSpec,
+    split: Split,
+) -> Result<(PathBuf, Vec<ModelEntry>), DatasetError> {
     match source {
-        SourceSpec::Procedural => Err(DatasetError::Options("procedural sources have no mesh files".into())),
+        SourceSpec::Procedural => Err(DatasetError::Options(
+            "procedural sources have no mesh files".into(),
+        )),
         SourceSpec::ShapeNet(root) => match discover(root, &Layout::ShapeNetV2) {
             Ok(e) => Ok((root.clone(), e)),
-            Err(LayoutError::NoModels { .. }) => Ok((root.clone(), discover(root, &Layout::ShapeNetV1)?)),
+            Err(LayoutError::NoModels { .. }) => {
+                Ok((root.clone(), discover(root, &Layout::ShapeNetV1)?))
+            }
             Err(e) => Err(e.into()),
         },
-        SourceSpec::Nocs(root) => Ok((root.clone(), discover(root, &Layout::Nocs { split: split.name().to_string() })?)),
-        SourceSpec::Dir { root, category } => Ok((root.clone(), discover(root, &Layout::Dir { category: *category })?)),
+        SourceSpec::Nocs(root) => Ok((
+            root.clone(),
+            discover(
+                root,
+                &Layout::Nocs {
+                    split: split.name().to_string(),
+                },
+            )?,
+        )),
+        SourceSpec::Dir { root, category } => Ok((
+            root.clone(),
+            discover(
+                root,
+                &Layout::Dir {
+                    category: *category,
+                },
+            )?,
+        )),
     }
 }
 
@@ -233,14 +295,29 @@ mod tests {
 
     #[test]
     fn source_specs_parse_and_print_as_given() {
-        for s in ["procedural", "shapenet:/data/ShapeNetCore.v2", "nocs:data/nocs", "dir:/a:b/meshes:mug"] {
+        for s in [
+            "procedural",
+            "shapenet:/data/ShapeNetCore.v2",
+            "nocs:data/nocs",
+            "dir:/a:b/meshes:mug",
+        ] {
             assert_eq!(s.parse::<SourceSpec>().unwrap().to_string(), s);
         }
         assert_eq!(
             "dir:/a:b/meshes:mug".parse::<SourceSpec>().unwrap(),
-            SourceSpec::Dir { root: "/a:b/meshes".into(), category: Category::Mug }
+            SourceSpec::Dir {
+                root: "/a:b/meshes".into(),
+                category: Category::Mug
+            }
         );
-        for bad in ["", "shapenet", "shapenet:", "blender:x", "dir:/x", "dir:/x:chair"] {
+        for bad in [
+            "",
+            "shapenet",
+            "shapenet:",
+            "blender:x",
+            "dir:/x",
+            "dir:/x:chair",
+        ] {
             assert!(bad.parse::<SourceSpec>().is_err(), "{bad}");
         }
     }
@@ -252,12 +329,21 @@ mod tests {
         let train = Catalogue::new(&SourceSpec::Procedural, Split::Train, &cats, 5, none).unwrap();
         let val = Catalogue::new(&SourceSpec::Procedural, Split::Val, &cats, 5, none).unwrap();
         for c in cats {
-            let t: Vec<&str> = train.by_category[&c].iter().map(|m| m.model_id.as_str()).collect();
-            let v: Vec<&str> = val.by_category[&c].iter().map(|m| m.model_id.as_str()).collect();
+            let t: Vec<&str> = train.by_category[&c]
+                .iter()
+                .map(|m| m.model_id.as_str())
+                .collect();
+            let v: Vec<&str> = val.by_category[&c]
+                .iter()
+                .map(|m| m.model_id.as_str())
+                .collect();
             assert_eq!((t.len(), v.len()), (5, 5));
             assert!(t.iter().all(|id| !v.contains(id)), "{t:?} vs {v:?}");
         }
-        assert_eq!(train.by_category[&Category::Mug][2].mesh, "procedural:mug:4");
+        assert_eq!(
+            train.by_category[&Category::Mug][2].mesh,
+            "procedural:mug:4"
+        );
         assert_eq!(val.by_category[&Category::Mug][2].mesh, "procedural:mug:5");
         let t = template_model(&SourceSpec::Procedural, Category::Mug, 5, none).unwrap();
         assert_eq!(t.locator, Locator::Procedural { seed: 0 });
@@ -269,22 +355,43 @@ mod tests {
         for id in ["a", "b", "c"] {
             let d = root.path().join("03797390").join(id).join("models");
             std::fs::create_dir_all(&d).unwrap();
-            std::fs::write(d.join("model_normalized.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+            std::fs::write(
+                d.join("model_normalized.obj"),
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            )
+            .unwrap();
         }
         let src = SourceSpec::ShapeNet(root.path().to_path_buf());
         let lists = tempfile::tempdir().unwrap();
-        let all = Catalogue::new(&src, Split::Val, &[Category::Mug, Category::Can], 1, lists.path()).unwrap();
+        let all = Catalogue::new(
+            &src,
+            Split::Val,
+            &[Category::Mug, Category::Can],
+            1,
+            lists.path(),
+        )
+        .unwrap();
         assert_eq!(all.categories(), vec![Category::Mug]);
         assert_eq!(all.by_category[&Category::Mug].len(), 3);
-        assert_eq!(all.by_category[&Category::Mug][0].mesh, "03797390/a/models/model_normalized.obj");
+        assert_eq!(
+            all.by_category[&Category::Mug][0].mesh,
+            "03797390/a/models/model_normalized.obj"
+        );
         std::fs::write(lists.path().join("mug_val.txt"), "c\nb\n").unwrap();
         let listed = Catalogue::new(&src, Split::Val, &[Category::Mug], 1, lists.path()).unwrap();
-        let ids: Vec<&str> = listed.by_category[&Category::Mug].iter().map(|m| m.model_id.as_str()).collect();
+        let ids: Vec<&str> = listed.by_category[&Category::Mug]
+            .iter()
+            .map(|m| m.model_id.as_str())
+            .collect();
         assert_eq!(ids, ["b", "c"]);
         std::fs::write(lists.path().join("mug_val.txt"), "zz\n").unwrap();
-        let e = Catalogue::new(&src, Split::Val, &[Category::Mug], 1, lists.path()).unwrap_err().to_string();
+        let e = Catalogue::new(&src, Split::Val, &[Category::Mug], 1, lists.path())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("mug_val.txt") && e.contains("'zz'"), "{e}");
-        let e = Catalogue::new(&src, Split::Val, &[Category::Can], 1, lists.path()).unwrap_err().to_string();
+        let e = Catalogue::new(&src, Split::Val, &[Category::Can], 1, lists.path())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no models"), "{e}");
     }
 }

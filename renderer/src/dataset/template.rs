@@ -28,7 +28,11 @@ pub fn sample_surface(mesh: &TriMesh, n: usize, seed: u64, category: Category) -
         let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
         let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let cr = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        let cr = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
         total += 0.5 * (cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]).sqrt();
         cumulative.push(total);
     }
@@ -36,7 +40,9 @@ pub fn sample_surface(mesh: &TriMesh, n: usize, seed: u64, category: Category) -
     (0..n)
         .map(|_| {
             let x = rng.unit() * total;
-            let k = cumulative.partition_point(|&c| c <= x).min(cumulative.len() - 1);
+            let k = cumulative
+                .partition_point(|&c| c <= x)
+                .min(cumulative.len() - 1);
             let t = mesh.indices[k];
             let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
             // Uniform on the triangle: fold the unit square onto it.
@@ -57,7 +63,9 @@ pub fn farthest_point_sampling(points: &[[f64; 3]], k: usize) -> Vec<usize> {
     if k == 0 {
         return Vec::new();
     }
-    let d2 = |a: &[f64; 3], b: &[f64; 3]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2);
+    let d2 = |a: &[f64; 3], b: &[f64; 3]| {
+        (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
+    };
     let mut chosen = vec![0usize];
     let mut nearest: Vec<f64> = points.iter().map(|p| d2(p, &points[0])).collect();
     while chosen.len() < k {
@@ -80,27 +88,49 @@ pub fn farthest_point_sampling(points: &[[f64; 3]], k: usize) -> Vec<usize> {
 pub fn normalize_cloud(points: &[[f64; 3]]) -> Vec<[f64; 3]> {
     let n = points.len().max(1) as f64;
     let c: [f64; 3] = std::array::from_fn(|a| points.iter().map(|p| p[a]).sum::<f64>() / n);
-    let r = points.iter().map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt()).fold(0.0, f64::max);
+    let r = points
+        .iter()
+        .map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt())
+        .fold(0.0, f64::max);
     let r = if r > 0.0 { r } else { 1.0 };
-    points.iter().map(|p| std::array::from_fn(|a| (p[a] - c[a]) / r)).collect()
+    points
+        .iter()
+        .map(|p| std::array::from_fn(|a| (p[a] - c[a]) / r))
+        .collect()
 }
 
 /// The template of a mesh: `samples` surface points, FPS to `n`, normalized.
-pub fn template_from_mesh(mesh: &TriMesh, category: Category, n: usize, samples: usize, seed: u64) -> Vec<[f32; 3]> {
+pub fn template_from_mesh(
+    mesh: &TriMesh,
+    category: Category,
+    n: usize,
+    samples: usize,
+    seed: u64,
+) -> Vec<[f32; 3]> {
     let cloud = sample_surface(mesh, samples, seed, category);
-    let picked: Vec<[f64; 3]> = farthest_point_sampling(&cloud, n).into_iter().map(|i| cloud[i]).collect();
-    normalize_cloud(&picked).into_iter().map(|p| p.map(|v| v as f32)).collect()
+    let picked: Vec<[f64; 3]> = farthest_point_sampling(&cloud, n)
+        .into_iter()
+        .map(|i| cloud[i])
+        .collect();
+    normalize_cloud(&picked)
+        .into_iter()
+        .map(|p| p.map(|v| v as f32))
+        .collect()
 }
 
 /// Text of a template file: one `v x y z` line a point.
 pub fn template_obj_text(points: &[[f32; 3]]) -> String {
-    points.iter().map(|p| format!("v {} {} {}\n", p[0], p[1], p[2])).collect()
+    points
+        .iter()
+        .map(|p| format!("v {} {} {}\n", p[0], p[1], p[2]))
+        .collect()
 }
 
 /// Reads a template file (`v x y z` lines; other lines ignored) and checks
 /// it has `n` points, centroid 0 and max radius 1 (within 1e-3).
 pub fn read_template(path: &Path, n: usize) -> Result<Vec<[f32; 3]>, DatasetError> {
-    let text = std::fs::read_to_string(path).map_err(|e| DatasetError::io(path, format!("cannot read template: {e}")))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| DatasetError::io(path, format!("cannot read template: {e}")))?;
     let mut points = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let mut f = line.split_whitespace();
@@ -109,17 +139,35 @@ pub fn read_template(path: &Path, n: usize) -> Result<Vec<[f32; 3]>, DatasetErro
         }
         let xyz: Vec<f32> = f.take(3).filter_map(|s| s.parse().ok()).collect();
         if xyz.len() != 3 || !xyz.iter().all(|v| v.is_finite()) {
-            return Err(DatasetError::invalid(path, format!("line {}: expected 'v x y z'", i + 1)));
+            return Err(DatasetError::invalid(
+                path,
+                format!("line {}: expected 'v x y z'", i + 1),
+            ));
         }
         points.push([xyz[0], xyz[1], xyz[2]]);
     }
     if points.len() != n {
-        return Err(DatasetError::invalid(path, format!("{} points, expected {n}", points.len())));
+        return Err(DatasetError::invalid(
+            path,
+            format!("{} points, expected {n}", points.len()),
+        ));
     }
-    let c: [f64; 3] = std::array::from_fn(|a| points.iter().map(|p| f64::from(p[a])).sum::<f64>() / n as f64);
-    let r = points.iter().map(|p| (0..3).map(|a| (f64::from(p[a]) - c[a]).powi(2)).sum::<f64>().sqrt()).fold(0.0, f64::max);
+    let c: [f64; 3] =
+        std::array::from_fn(|a| points.iter().map(|p| f64::from(p[a])).sum::<f64>() / n as f64);
+    let r = points
+        .iter()
+        .map(|p| {
+            (0..3)
+                .map(|a| (f64::from(p[a]) - c[a]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max);
     if c.iter().any(|v| v.abs() > 1e-3) || (r - 1.0).abs() > 1e-3 {
-        return Err(DatasetError::invalid(path, format!("not normalized: centroid {c:?}, max radius {r}")));
+        return Err(DatasetError::invalid(
+            path,
+            format!("not normalized: centroid {c:?}, max radius {r}"),
+        ));
     }
     Ok(points)
 }
@@ -135,7 +183,13 @@ mod tests {
 
     #[test]
     fn fps_starts_at_zero_and_takes_the_farthest_point_each_time() {
-        let pts = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [5.0, 0.0, 0.0], [2.0, 0.0, 0.0], [-3.0, 0.0, 0.0]];
+        let pts = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [5.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [-3.0, 0.0, 0.0],
+        ];
         assert_eq!(farthest_point_sampling(&pts, 4), vec![0, 2, 4, 3]);
         assert_eq!(farthest_point_sampling(&pts, 9).len(), 5);
     }
@@ -148,10 +202,24 @@ mod tests {
         assert_eq!(a.len(), 36);
         let pts: Vec<[f64; 3]> = a.iter().map(|p| p.map(f64::from)).collect();
         let c: [f64; 3] = std::array::from_fn(|k| pts.iter().map(|p| p[k]).sum::<f64>() / 36.0);
-        let r = pts.iter().map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()).fold(0.0, f64::max);
-        assert!(c.iter().all(|v| v.abs() < 1e-6) && (r - 1.0).abs() < 1e-6, "{c:?} {r}");
+        let r = pts
+            .iter()
+            .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
+            .fold(0.0, f64::max);
+        assert!(
+            c.iter().all(|v| v.abs() < 1e-6) && (r - 1.0).abs() < 1e-6,
+            "{c:?} {r}"
+        );
         // Spread: FPS points are far apart (a 36-point cover of a can).
-        let min_gap = (0..36).flat_map(|i| (0..i).map(move |j| (i, j))).map(|(i, j)| (0..3).map(|k| (pts[i][k] - pts[j][k]).powi(2)).sum::<f64>().sqrt()).fold(f64::MAX, f64::min);
+        let min_gap = (0..36)
+            .flat_map(|i| (0..i).map(move |j| (i, j)))
+            .map(|(i, j)| {
+                (0..3)
+                    .map(|k| (pts[i][k] - pts[j][k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(f64::MAX, f64::min);
         assert!(min_gap > 0.15, "{min_gap}");
         // Surface samples lie on the can: its side is a cylinder of radius ext_x/2.
         let s = sample_surface(&mesh, 500, 1, Category::Can);
@@ -160,7 +228,10 @@ mod tests {
             let rho = (p[0] * p[0] + p[2] * p[2]).sqrt();
             let on_side = (rho - f64::from(e[0]) / 2.0).abs() < 0.01;
             let on_cap = (p[1].abs() - f64::from(e[1]) / 2.0).abs() < 0.05;
-            assert!(on_side || on_cap || rho < f64::from(e[0]) / 2.0 + 1e-6, "{p:?}");
+            assert!(
+                on_side || on_cap || rho < f64::from(e[0]) / 2.0 + 1e-6,
+                "{p:?}"
+            );
         }
     }
 
@@ -168,18 +239,31 @@ mod tests {
     fn reference_templates_read_and_bad_files_are_named() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/template_FPS");
         let mug = template_path(&dir, Category::Mug, 36);
-        assert!(mug.is_file(), "reference template missing: {}", mug.display());
+        assert!(
+            mug.is_file(),
+            "reference template missing: {}",
+            mug.display()
+        );
         let k = read_template(&mug, 36).unwrap();
         // The mug template's handle reaches x = +0.94 (SARNET_SPEC.md §1.2).
         let xmax = k.iter().map(|p| p[0]).fold(f32::MIN, f32::max);
         assert!((xmax - 0.9444).abs() < 1e-3, "{xmax}");
         let e = read_template(&mug, 16).unwrap_err().to_string();
-        assert!(e.contains("mug_fps_36_normalized.obj") && e.contains("36 points, expected 16"), "{e}");
+        assert!(
+            e.contains("mug_fps_36_normalized.obj") && e.contains("36 points, expected 16"),
+            "{e}"
+        );
         let tmp = tempfile::tempdir().unwrap();
         let bad = tmp.path().join("x.obj");
         std::fs::write(&bad, "v 1 2\n").unwrap();
-        assert!(read_template(&bad, 1).unwrap_err().to_string().contains("line 1"));
+        assert!(read_template(&bad, 1)
+            .unwrap_err()
+            .to_string()
+            .contains("line 1"));
         std::fs::write(&bad, template_obj_text(&[[2.0, 0.0, 0.0], [4.0, 0.0, 0.0]])).unwrap();
-        assert!(read_template(&bad, 2).unwrap_err().to_string().contains("not normalized"));
+        assert!(read_template(&bad, 2)
+            .unwrap_err()
+            .to_string()
+            .contains("not normalized"));
     }
 }

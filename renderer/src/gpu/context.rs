@@ -60,7 +60,10 @@ impl GpuContext {
             memory_hints: wgpu::MemoryHints::Performance,
             trace: wgpu::Trace::Off,
         }))
-        .map_err(|e| RenderError::Device { adapter: adapter_info.name.clone(), message: e.to_string() })?;
+        .map_err(|e| RenderError::Device {
+            adapter: adapter_info.name.clone(),
+            message: e.to_string(),
+        })?;
         let errors = Arc::new(Mutex::new(Vec::new()));
         let sink = errors.clone();
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
@@ -68,12 +71,21 @@ impl GpuContext {
                 v.push(e.to_string());
             }
         }));
-        Ok(GpuContext { device, queue, adapter_info, limits, errors })
+        Ok(GpuContext {
+            device,
+            queue,
+            adapter_info,
+            limits,
+            errors,
+        })
     }
 
     /// A short human-readable adapter description.
     pub fn describe(&self) -> String {
-        format!("{} ({:?}, {:?})", self.adapter_info.name, self.adapter_info.backend, self.adapter_info.device_type)
+        format!(
+            "{} ({:?}, {:?})",
+            self.adapter_info.name, self.adapter_info.backend, self.adapter_info.device_type
+        )
     }
 
     /// Whether the adapter is a CPU (software) implementation.
@@ -83,7 +95,10 @@ impl GpuContext {
 
     /// Returns the first GPU error raised since the last check.
     pub fn take_error(&self) -> Result<(), RenderError> {
-        let mut v = self.errors.lock().map_err(|_| RenderError::Gpu("error sink poisoned".into()))?;
+        let mut v = self
+            .errors
+            .lock()
+            .map_err(|_| RenderError::Gpu("error sink poisoned".into()))?;
         let first = v.drain(..).next();
         match first {
             Some(e) => Err(RenderError::Gpu(e)),

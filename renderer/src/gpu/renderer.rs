@@ -2,7 +2,9 @@
 //! in tiled batches with two batches in flight.
 
 use super::pipeline::{DrawUniform, Pipelines, MASK_FORMAT, NEAR, NOCS_FORMAT, ZBUF_FORMAT};
-use super::{Frame, FrameRequest, GpuContext, GpuMesh, Outputs, RenderError, TileLayout, MASK_BACKGROUND};
+use super::{
+    Frame, FrameRequest, GpuContext, GpuMesh, Outputs, RenderError, TileLayout, MASK_BACKGROUND,
+};
 use crate::mesh::TriMesh;
 use std::time::{Duration, Instant};
 
@@ -39,7 +41,11 @@ impl Targets {
         let make = |label, format, usage| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
-                size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -54,7 +60,13 @@ impl Targets {
         let nocs = make("nocs", NOCS_FORMAT, rt);
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
         let views = [view(&zbuf), view(&mask), view(&nocs)];
-        Targets { layout, zbuf, mask, nocs, views }
+        Targets {
+            layout,
+            zbuf,
+            mask,
+            nocs,
+            views,
+        }
     }
 }
 
@@ -90,7 +102,8 @@ fn depth_from_zbuf(d: f32) -> f32 {
 
 /// Bytes per row of a read-back buffer, padded to wgpu's copy alignment.
 fn padded_row(width: u32, bytes_per_pixel: u32) -> u32 {
-    (width * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
+    (width * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+        * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
 }
 
 /// One batch's worth of uniforms and read-back buffers; two of these are
@@ -103,7 +116,12 @@ struct Slot {
 }
 
 impl Slot {
-    fn new(device: &wgpu::Device, pipelines: &Pipelines, layout: TileLayout, uniform_slots: u64) -> Slot {
+    fn new(
+        device: &wgpu::Device,
+        pipelines: &Pipelines,
+        layout: TileLayout,
+        uniform_slots: u64,
+    ) -> Slot {
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("draw uniforms"),
             size: uniform_slots * UNIFORM_SLOT,
@@ -135,7 +153,11 @@ impl Slot {
             uniforms,
             uniform_slots,
             bind_group,
-            readback: [rb("depth readback", 4), rb("mask readback", 1), rb("nocs readback", 4)],
+            readback: [
+                rb("depth readback", 4),
+                rb("mask readback", 1),
+                rb("nocs readback", 4),
+            ],
         }
     }
 }
@@ -170,7 +192,12 @@ impl DepthRenderer {
     pub fn with_context(ctx: GpuContext) -> Result<DepthRenderer, RenderError> {
         let pipelines = Pipelines::new(&ctx.device);
         ctx.take_error()?;
-        Ok(DepthRenderer { ctx, pipelines, targets: None, slots: Vec::new() })
+        Ok(DepthRenderer {
+            ctx,
+            pipelines,
+            targets: None,
+            slots: Vec::new(),
+        })
     }
 
     /// The GPU context.
@@ -189,7 +216,11 @@ impl DepthRenderer {
     }
 
     /// Renders one frame.
-    pub fn render(&mut self, request: &FrameRequest, outputs: Outputs) -> Result<Frame, RenderError> {
+    pub fn render(
+        &mut self,
+        request: &FrameRequest,
+        outputs: Outputs,
+    ) -> Result<Frame, RenderError> {
         let mut out = None;
         self.render_batch(std::slice::from_ref(request), outputs, |_, f| {
             out = Some(f);
@@ -234,11 +265,20 @@ impl DepthRenderer {
         E: From<RenderError>,
     {
         let start = Instant::now();
-        let mut stats = RenderStats { frames: requests.len(), ..Default::default() };
-        let Some(first) = requests.first() else { return Ok(stats) };
+        let mut stats = RenderStats {
+            frames: requests.len(),
+            ..Default::default()
+        };
+        let Some(first) = requests.first() else {
+            return Ok(stats);
+        };
         let (w, h) = (first.intrinsics.width, first.intrinsics.height);
         self.prepare(requests, w, h)?;
-        let layout = self.targets.as_ref().map(|t| t.layout).ok_or_else(|| RenderError::Gpu("no targets".into()))?;
+        let layout = self
+            .targets
+            .as_ref()
+            .map(|t| t.layout)
+            .ok_or_else(|| RenderError::Gpu("no targets".into()))?;
         let cap = layout.capacity();
         let mut pending: Option<InFlight> = None;
         let mut result = Ok(());
@@ -291,11 +331,20 @@ impl DepthRenderer {
 
     /// Renders the frames without reading them back and waits for the GPU:
     /// the pure draw cost, for benchmarks.
-    pub fn draw_only(&mut self, requests: &[FrameRequest], outputs: Outputs) -> Result<Duration, RenderError> {
+    pub fn draw_only(
+        &mut self,
+        requests: &[FrameRequest],
+        outputs: Outputs,
+    ) -> Result<Duration, RenderError> {
         let start = Instant::now();
-        let Some(first) = requests.first() else { return Ok(Duration::ZERO) };
+        let Some(first) = requests.first() else {
+            return Ok(Duration::ZERO);
+        };
         self.prepare(requests, first.intrinsics.width, first.intrinsics.height)?;
-        let per_pass = self.targets.as_ref().map_or(1, |t| t.layout.capacity() as usize);
+        let per_pass = self
+            .targets
+            .as_ref()
+            .map_or(1, |t| t.layout.capacity() as usize);
         let mut last = None;
         for (b, chunk) in requests.chunks(per_pass).enumerate() {
             // Alternate slots so uniforms are never rewritten while in use.
@@ -312,7 +361,9 @@ impl DepthRenderer {
     fn prepare(&mut self, requests: &[FrameRequest], w: u32, h: u32) -> Result<(), RenderError> {
         let mut max_items = 0usize;
         for (i, r) in requests.iter().enumerate() {
-            r.intrinsics.validate().map_err(|e| RenderError::Request(format!("frame {i}: {e}")))?;
+            r.intrinsics
+                .validate()
+                .map_err(|e| RenderError::Request(format!("frame {i}: {e}")))?;
             if (r.intrinsics.width, r.intrinsics.height) != (w, h) {
                 return Err(RenderError::Request(format!(
                     "frame {i} is {}x{} but the batch is {w}x{h}",
@@ -330,7 +381,9 @@ impl DepthRenderer {
         let need = (u64::from(layout.capacity()) * max_items as u64).max(16);
         if self.slots.first().is_none_or(|s| s.uniform_slots < need) {
             let slots = need.next_power_of_two();
-            self.slots = (0..2).map(|_| Slot::new(&self.ctx.device, &self.pipelines, layout, slots)).collect();
+            self.slots = (0..2)
+                .map(|_| Slot::new(&self.ctx.device, &self.pipelines, layout, slots))
+                .collect();
         }
         Ok(())
     }
@@ -345,14 +398,18 @@ impl DepthRenderer {
         outputs: Outputs,
         readback: bool,
     ) -> Result<InFlight, RenderError> {
-        let targets = self.targets.as_ref().ok_or_else(|| RenderError::Gpu("no targets".into()))?;
+        let targets = self
+            .targets
+            .as_ref()
+            .ok_or_else(|| RenderError::Gpu("no targets".into()))?;
         let layout = targets.layout;
         let slot = &self.slots[slot_index];
         let mut uniforms = Vec::new();
         for r in chunk {
             let proj = r.intrinsics.clip_constants();
             for item in &r.items {
-                let u = DrawUniform::new(&item.model, proj, item.nocs && outputs.nocs, item.mask_id);
+                let u =
+                    DrawUniform::new(&item.model, proj, item.nocs && outputs.nocs, item.mask_id);
                 let mut bytes = [0u8; UNIFORM_SLOT as usize];
                 bytes[..std::mem::size_of::<DrawUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
                 uniforms.extend_from_slice(&bytes);
@@ -363,8 +420,23 @@ impl DepthRenderer {
         }
         let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
         {
-            let clear = |v: f64| wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r: v, g: 0.0, b: 0.0, a: 0.0 }), store: wgpu::StoreOp::Store };
-            let attach = |view, v| Some(wgpu::RenderPassColorAttachment { view, depth_slice: None, resolve_target: None, ops: clear(v) });
+            let clear = |v: f64| wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color {
+                    r: v,
+                    g: 0.0,
+                    b: 0.0,
+                    a: 0.0,
+                }),
+                store: wgpu::StoreOp::Store,
+            };
+            let attach = |view, v| {
+                Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: clear(v),
+                })
+            };
             let mut colors = vec![attach(&targets.views[1], f64::from(MASK_BACKGROUND))];
             if outputs.nocs {
                 colors.push(attach(&targets.views[2], 0.0));
@@ -374,7 +446,10 @@ impl DepthRenderer {
                 color_attachments: &colors,
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &targets.views[0],
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(0.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: None,
@@ -385,7 +460,14 @@ impl DepthRenderer {
             let mut draw = 0u64;
             for (i, r) in chunk.iter().enumerate() {
                 let (x, y) = layout.origin(tile0 + i as u32);
-                pass.set_viewport(x as f32, y as f32, layout.width as f32, layout.height as f32, 0.0, 1.0);
+                pass.set_viewport(
+                    x as f32,
+                    y as f32,
+                    layout.width as f32,
+                    layout.height as f32,
+                    0.0,
+                    1.0,
+                );
                 pass.set_scissor_rect(x, y, layout.width, layout.height);
                 for item in &r.items {
                     if bound != Some(item.mesh.closed) {
@@ -403,16 +485,33 @@ impl DepthRenderer {
         let count = chunk.len() as u32;
         if readback {
             let (aw, _) = layout.atlas_size();
-            let textures = [(&targets.zbuf, wgpu::TextureAspect::DepthOnly), (&targets.mask, wgpu::TextureAspect::All), (&targets.nocs, wgpu::TextureAspect::All)];
+            let textures = [
+                (&targets.zbuf, wgpu::TextureAspect::DepthOnly),
+                (&targets.mask, wgpu::TextureAspect::All),
+                (&targets.nocs, wgpu::TextureAspect::All),
+            ];
             let n = if outputs.nocs { 3 } else { 2 };
             for (k, (tex, aspect)) in textures.into_iter().enumerate().take(n) {
                 encoder.copy_texture_to_buffer(
-                    wgpu::TexelCopyTextureInfo { texture: tex, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect },
+                    wgpu::TexelCopyTextureInfo {
+                        texture: tex,
+                        mip_level: 0,
+                        origin: wgpu::Origin3d::ZERO,
+                        aspect,
+                    },
                     wgpu::TexelCopyBufferInfo {
                         buffer: &slot.readback[k],
-                        layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded_row(aw, bytes_per_pixel(k))), rows_per_image: None },
+                        layout: wgpu::TexelCopyBufferLayout {
+                            offset: 0,
+                            bytes_per_row: Some(padded_row(aw, bytes_per_pixel(k))),
+                            rows_per_image: None,
+                        },
                     },
-                    wgpu::Extent3d { width: aw, height: rows_read(k, &layout, tile0 + count), depth_or_array_layers: 1 },
+                    wgpu::Extent3d {
+                        width: aw,
+                        height: rows_read(k, &layout, tile0 + count),
+                        depth_or_array_layers: 1,
+                    },
                 );
             }
         }
@@ -422,17 +521,28 @@ impl DepthRenderer {
             let (aw, _) = layout.atlas_size();
             let n = if outputs.nocs { 3 } else { 2 };
             for (k, buf) in slot.readback.iter().take(n).enumerate() {
-                let len = u64::from(padded_row(aw, bytes_per_pixel(k))) * u64::from(rows_read(k, &layout, tile0 + count));
+                let len = u64::from(padded_row(aw, bytes_per_pixel(k)))
+                    * u64::from(rows_read(k, &layout, tile0 + count));
                 buf.slice(..len).map_async(wgpu::MapMode::Read, |_| {});
             }
         }
-        Ok(InFlight { slot: slot_index, first, tile0, count, outputs, submission })
+        Ok(InFlight {
+            slot: slot_index,
+            first,
+            tile0,
+            count,
+            outputs,
+            submission,
+        })
     }
 
     fn wait(&self, submission: Option<wgpu::SubmissionIndex>) -> Result<(), RenderError> {
         self.ctx
             .device
-            .poll(wgpu::PollType::Wait { submission_index: submission, timeout: None })
+            .poll(wgpu::PollType::Wait {
+                submission_index: submission,
+                timeout: None,
+            })
             .map_err(|e| RenderError::Gpu(e.to_string()))?;
         self.ctx.take_error()
     }
@@ -448,7 +558,11 @@ impl DepthRenderer {
         self.wait(Some(f.submission))?;
         let t1 = Instant::now();
         stats.gpu_wait += t1 - t0;
-        let layout = self.targets.as_ref().ok_or_else(|| RenderError::Gpu("no targets".into()))?.layout;
+        let layout = self
+            .targets
+            .as_ref()
+            .ok_or_else(|| RenderError::Gpu("no targets".into()))?
+            .layout;
         let slot = &self.slots[f.slot];
         let (aw, _) = layout.atlas_size();
         let n = if f.outputs.nocs { 3 } else { 2 };
@@ -456,7 +570,8 @@ impl DepthRenderer {
         {
             let mut views = Vec::with_capacity(n);
             for (k, buf) in slot.readback.iter().take(n).enumerate() {
-                let len = u64::from(padded_row(aw, bytes_per_pixel(k))) * u64::from(rows_read(k, &layout, f.tile0 + f.count));
+                let len = u64::from(padded_row(aw, bytes_per_pixel(k)))
+                    * u64::from(rows_read(k, &layout, f.tile0 + f.count));
                 let view = buf
                     .slice(..len)
                     .get_mapped_range()
@@ -465,8 +580,9 @@ impl DepthRenderer {
             }
             let (w, h) = (layout.width as usize, layout.height as usize);
             // Mapped ranges start at offset 0 of their buffer, which is aligned.
-            let zbuf: &[f32] = bytemuck::try_cast_slice(&views[0][..])
-                .map_err(|e| RenderError::Gpu(format!("depth read-back is not f32-aligned: {e}")))?;
+            let zbuf: &[f32] = bytemuck::try_cast_slice(&views[0][..]).map_err(|e| {
+                RenderError::Gpu(format!("depth read-back is not f32-aligned: {e}"))
+            })?;
             for i in 0..f.count {
                 let (ox, oy) = layout.origin(f.tile0 + i);
                 let (ox, oy) = (ox as usize, oy as usize);
@@ -477,18 +593,29 @@ impl DepthRenderer {
                 let mrow = padded_row(aw, 1) as usize;
                 for y in 0..h {
                     let row = (oy + y) * drow / 4 + ox;
-                    for (z, &d) in depth[y * w..(y + 1) * w].iter_mut().zip(&zbuf[row..row + w]) {
+                    for (z, &d) in depth[y * w..(y + 1) * w]
+                        .iter_mut()
+                        .zip(&zbuf[row..row + w])
+                    {
                         *z = depth_from_zbuf(d);
                     }
-                    mask[y * w..(y + 1) * w].copy_from_slice(&views[1][(oy + y) * mrow + ox..(oy + y) * mrow + ox + w]);
+                    mask[y * w..(y + 1) * w]
+                        .copy_from_slice(&views[1][(oy + y) * mrow + ox..(oy + y) * mrow + ox + w]);
                     if let Some(nocs) = nocs.as_mut() {
-                        let src = &views[2][(oy + y) * drow + ox * 4..(oy + y) * drow + (ox + w) * 4];
+                        let src =
+                            &views[2][(oy + y) * drow + ox * 4..(oy + y) * drow + (ox + w) * 4];
                         for (x, px) in src.chunks_exact(4).enumerate() {
                             nocs[(y * w + x) * 3..(y * w + x) * 3 + 3].copy_from_slice(&px[..3]);
                         }
                     }
                 }
-                frames.push(Frame { width: layout.width, height: layout.height, depth, mask, nocs });
+                frames.push(Frame {
+                    width: layout.width,
+                    height: layout.height,
+                    depth,
+                    mask,
+                    nocs,
+                });
             }
         }
         for buf in slot.readback.iter().take(n) {

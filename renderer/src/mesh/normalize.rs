@@ -67,7 +67,11 @@ pub fn normalize_nocs(mesh: &mut TriMesh, up: UpAxis) -> Option<NormalizeInfo> {
         ]
     });
     let extents = mesh.aabb()?.extents();
-    Some(NormalizeInfo { source_aabb: bbox, scale: scale as f32, extents })
+    Some(NormalizeInfo {
+        source_aabb: bbox,
+        scale: scale as f32,
+        extents,
+    })
 }
 
 #[cfg(test)]

@@ -14,7 +14,11 @@ pub struct Aabb {
 impl Aabb {
     /// Per-axis extents (max − min).
     pub fn extents(&self) -> [f32; 3] {
-        [self.max[0] - self.min[0], self.max[1] - self.min[1], self.max[2] - self.min[2]]
+        [
+            self.max[0] - self.min[0],
+            self.max[1] - self.min[1],
+            self.max[2] - self.min[2],
+        ]
     }
     /// Centre of the box.
     pub fn center(&self) -> [f32; 3] {
@@ -52,8 +56,12 @@ impl TriMesh {
     pub fn append(&mut self, other: &TriMesh) {
         let base = self.positions.len() as u32;
         self.positions.extend_from_slice(&other.positions);
-        self.indices
-            .extend(other.indices.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+        self.indices.extend(
+            other
+                .indices
+                .iter()
+                .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
+        );
     }
 
     /// Bounding box of the vertices referenced by faces (all vertices if
@@ -98,7 +106,12 @@ impl TriMesh {
         for (face, t) in self.indices.iter().enumerate() {
             for &index in t {
                 if index as usize >= count {
-                    return Err(MeshError::IndexOutOfRange { path: path.to_path_buf(), face, index, count });
+                    return Err(MeshError::IndexOutOfRange {
+                        path: path.to_path_buf(),
+                        face,
+                        index,
+                        count,
+                    });
                 }
             }
         }
@@ -114,7 +127,11 @@ impl TriMesh {
             for &i in t {
                 let v = self.positions[i as usize];
                 if !v.iter().all(|x| x.is_finite()) {
-                    return Err(MeshError::NonFiniteVertex { path: path.to_path_buf(), index: i as usize, value: v });
+                    return Err(MeshError::NonFiniteVertex {
+                        path: path.to_path_buf(),
+                        index: i as usize,
+                        value: v,
+                    });
                 }
             }
         }
@@ -123,8 +140,15 @@ impl TriMesh {
         self.indices.retain(|t| triangle_area2(positions, t) > 0.0);
         let dropped = before - self.indices.len();
         if self.indices.is_empty() {
-            let detail = if dropped > 0 { format!(" ({dropped} faces, all of zero area)") } else { String::new() };
-            return Err(MeshError::NoTriangles { path: path.to_path_buf(), detail });
+            let detail = if dropped > 0 {
+                format!(" ({dropped} faces, all of zero area)")
+            } else {
+                String::new()
+            };
+            return Err(MeshError::NoTriangles {
+                path: path.to_path_buf(),
+                detail,
+            });
         }
         Ok(dropped)
     }
@@ -137,7 +161,11 @@ fn triangle_area2(p: &[[f32; 3]], t: &[u32; 3]) -> f64 {
     let c = p[t[2] as usize].map(f64::from);
     let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
     let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-    let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    let n = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
     (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
 }
 
@@ -147,13 +175,26 @@ mod tests {
 
     #[test]
     fn validate_drops_degenerate_and_rejects_bad_indices() {
-        let mut m = TriMesh::new(vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2], [0, 0, 1]]);
+        let mut m = TriMesh::new(
+            vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            vec![[0, 1, 2], [0, 0, 1]],
+        );
         assert_eq!(m.validate(Path::new("a.obj"), 10).unwrap(), 1);
         assert_eq!(m.num_triangles(), 1);
         let mut bad = TriMesh::new(vec![[0.0; 3]], vec![[0, 1, 2]]);
-        let e = bad.validate(Path::new("b.obj"), 10).unwrap_err().to_string();
+        let e = bad
+            .validate(Path::new("b.obj"), 10)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("b.obj") && e.contains("vertex 1"), "{e}");
-        let mut nan = TriMesh::new(vec![[0.0; 3], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]]);
-        assert!(nan.validate(Path::new("c.obj"), 10).unwrap_err().to_string().contains("not finite"));
+        let mut nan = TriMesh::new(
+            vec![[0.0; 3], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            vec![[0, 1, 2]],
+        );
+        assert!(nan
+            .validate(Path::new("c.obj"), 10)
+            .unwrap_err()
+            .to_string()
+            .contains("not finite"));
     }
 }

@@ -42,7 +42,13 @@ pub(super) fn build(d: &mut Draw, detail: &Detail) -> Mesh64 {
     p.line_to([rl, a0], 2)
         .line_to([rl, a1], detail.n(0.5))
         .line_to([rf, a1], 1)
-        .corner_to([rf, a2], [0.85 * rf, a2], 0.1 * rf, detail.n(0.5), detail.n(0.25))
+        .corner_to(
+            [rf, a2],
+            [0.85 * rf, a2],
+            0.1 * rf,
+            detail.n(0.5),
+            detail.n(0.25),
+        )
         .line_to([0.85 * rf, a2], 1)
         .line_to([0.8 * rf, a2 - recess], 1)
         .line_to([0.0, a2 - recess], detail.n(0.25));
@@ -51,7 +57,11 @@ pub(super) fn build(d: &mut Draw, detail: &Detail) -> Mesh64 {
     // Top hump, centred in z.
     let hump_half = [0.5 * hump_d, 0.5 * (hump_h + 0.25 * hb), 0.5 * hump_w];
     let hump_r = 0.35 * hump_half.iter().copied().fold(f64::INFINITY, f64::min);
-    camera.append(rounded_box(hump_half, hump_r, arc, cell).translated([0.0, 0.5 * hb + hump_h - hump_half[1], 0.0]));
+    camera.append(rounded_box(hump_half, hump_r, arc, cell).translated([
+        0.0,
+        0.5 * hb + hump_h - hump_half[1],
+        0.0,
+    ]));
 
     // Grips: from inside the body out of the front face, at both z ends.
     let grip_half = [0.5 * (grip_d + 0.25 * db), 0.5 * grip_h, 0.5 * grip_w];

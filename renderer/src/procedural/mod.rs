@@ -74,7 +74,11 @@ impl Default for Detail {
     /// 128 segments, 16 pieces per profile section, 32 around the handle:
     /// about 20,000 triangles for a mug.
     fn default() -> Self {
-        Detail { segments: 128, profile: 16, tube: 32 }
+        Detail {
+            segments: 128,
+            profile: 16,
+            tube: 32,
+        }
     }
 }
 
@@ -119,5 +123,11 @@ pub fn generate_with(category: Category, seed: u64, detail: Detail) -> Procedura
     };
     let mut mesh = part.to_trimesh();
     normalize_nocs(&mut mesh, UpAxis::Y).expect("procedural meshes are never empty");
-    ProceduralMesh { category, seed, name: mesh_name(category, seed), mesh, params: draw.into_params() }
+    ProceduralMesh {
+        category,
+        seed,
+        name: mesh_name(category, seed),
+        mesh,
+        params: draw.into_params(),
+    }
 }

@@ -12,7 +12,9 @@ use super::rings::{circle, ring_stack};
 fn axis_samples(half: f64, radius: f64, arc: usize, max_cell: f64) -> Vec<f64> {
     let flat = half - radius;
     let cells = ((flat / max_cell).ceil() as usize).max(1);
-    let mut pos: Vec<f64> = (0..=cells).map(|i| flat * i as f64 / cells as f64).collect();
+    let mut pos: Vec<f64> = (0..=cells)
+        .map(|i| flat * i as f64 / cells as f64)
+        .collect();
     for i in 1..=arc {
         if i == arc {
             pos.push(half);
@@ -36,7 +38,10 @@ fn axis_samples(half: f64, radius: f64, arc: usize, max_cell: f64) -> Vec<f64> {
 /// mirror-symmetrically about z = 0, so the mesh maps onto itself (faces
 /// included) under z → −z.
 pub(crate) fn rounded_box(half: [f64; 3], radius: f64, arc: usize, max_cell: f64) -> Mesh64 {
-    assert!(half.iter().all(|&h| radius > 0.0 && radius < h), "rounding radius must be below every half extent");
+    assert!(
+        half.iter().all(|&h| radius > 0.0 && radius < h),
+        "rounding radius must be below every half extent"
+    );
     let arc = arc.max(1);
     let s: [Vec<f64>; 3] = std::array::from_fn(|a| axis_samples(half[a], radius, arc, max_cell));
     let n = [s[0].len() - 1, s[1].len() - 1, s[2].len() - 1];
@@ -74,9 +79,19 @@ pub(crate) fn rounded_box(half: [f64; 3], radius: f64, arc: usize, max_cell: f64
                     let c01 = vertex(at(0, 1), &mut positions);
                     // Diagonal c00–c11 ("A") or c10–c01 ("B"): mirrored about
                     // the middle of the z axis so z → −z keeps the face set.
-                    let iz = if u == 2 { Some(iu) } else if v == 2 { Some(iv) } else { None };
+                    let iz = if u == 2 {
+                        Some(iu)
+                    } else if v == 2 {
+                        Some(iv)
+                    } else {
+                        None
+                    };
                     let diag_a = iz.is_none_or(|iz| iz < n[2] / 2);
-                    let tris = if diag_a { [[c00, c10, c11], [c00, c11, c01]] } else { [[c00, c10, c01], [c10, c11, c01]] };
+                    let tris = if diag_a {
+                        [[c00, c10, c11], [c00, c11, c01]]
+                    } else {
+                        [[c00, c10, c01], [c10, c11, c01]]
+                    };
                     for t in tris {
                         indices.push(if side == 0 { [t[0], t[2], t[1]] } else { t });
                     }
@@ -94,16 +109,26 @@ pub(crate) fn rounded_box(half: [f64; 3], radius: f64, arc: usize, max_cell: f64
 /// symmetric under z → −z. The path must not turn tighter than the radius.
 pub(crate) fn tube_xy(path: &[P2], radii: &[(f64, f64)], segments: usize) -> Mesh64 {
     let n = path.len();
-    assert!(n >= 2 && radii.len() == n, "a tube needs a path of 2+ points and one radius pair per point");
+    assert!(
+        n >= 2 && radii.len() == n,
+        "a tube needs a path of 2+ points and one radius pair per point"
+    );
     // The path must bend no tighter than the in-plane radius (the
     // circumradius of consecutive points bounds the radius of curvature).
-    debug_assert!((1..n - 1).all(|i| {
-        let (a, b, c) = (path[i - 1], path[i], path[i + 1]);
-        let (u, v, w) = ([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]], [c[0] - a[0], c[1] - a[1]]);
-        let l = |p: [f64; 2]| (p[0] * p[0] + p[1] * p[1]).sqrt();
-        let twice_area = (u[0] * v[1] - u[1] * v[0]).abs();
-        twice_area == 0.0 || l(u) * l(v) * l(w) / (2.0 * twice_area) > radii[i].0
-    }), "tube path bends tighter than the tube radius");
+    debug_assert!(
+        (1..n - 1).all(|i| {
+            let (a, b, c) = (path[i - 1], path[i], path[i + 1]);
+            let (u, v, w) = (
+                [b[0] - a[0], b[1] - a[1]],
+                [c[0] - b[0], c[1] - b[1]],
+                [c[0] - a[0], c[1] - a[1]],
+            );
+            let l = |p: [f64; 2]| (p[0] * p[0] + p[1] * p[1]).sqrt();
+            let twice_area = (u[0] * v[1] - u[1] * v[0]).abs();
+            twice_area == 0.0 || l(u) * l(v) * l(w) / (2.0 * twice_area) > radii[i].0
+        }),
+        "tube path bends tighter than the tube radius"
+    );
     let circ = circle(segments);
     let rings: Vec<Vec<[f64; 3]>> = (0..n)
         .map(|i| {

@@ -58,7 +58,11 @@ fn segments_touch(a: P2, b: P2, c: P2, d: P2) -> bool {
         return true;
     }
     let on = |p: P2, q: P2, r: P2, o: f64| {
-        o == 0.0 && r[0] >= p[0].min(q[0]) && r[0] <= p[0].max(q[0]) && r[1] >= p[1].min(q[1]) && r[1] <= p[1].max(q[1])
+        o == 0.0
+            && r[0] >= p[0].min(q[0])
+            && r[0] <= p[0].max(q[0])
+            && r[1] >= p[1].min(q[1])
+            && r[1] <= p[1].max(q[1])
     };
     on(a, b, c, d1) || on(a, b, d, d2) || on(c, d, a, d3) || on(c, d, b, d4)
 }
@@ -69,7 +73,8 @@ pub(crate) fn is_simple_polygon(pts: &[P2]) -> bool {
     let n = pts.len();
     (0..n).all(|i| {
         (i + 2..n).all(|j| {
-            (i == 0 && j == n - 1) || !segments_touch(pts[i], pts[(i + 1) % n], pts[j], pts[(j + 1) % n])
+            (i == 0 && j == n - 1)
+                || !segments_touch(pts[i], pts[(i + 1) % n], pts[j], pts[(j + 1) % n])
         })
     })
 }
@@ -137,7 +142,14 @@ impl Path2 {
     /// `n_line` pieces to the fillet start, then an arc of `n_arc` pieces.
     /// The fillet is shrunk to use at most half of either leg. The path
     /// ends at the fillet's end, on the leg toward `next`.
-    pub(crate) fn corner_to(&mut self, corner: P2, next: P2, radius: f64, n_line: usize, n_arc: usize) -> &mut Self {
+    pub(crate) fn corner_to(
+        &mut self,
+        corner: P2,
+        next: P2,
+        radius: f64,
+        n_line: usize,
+        n_arc: usize,
+    ) -> &mut Self {
         let a = self.last();
         let (din, dout) = (sub(corner, a), sub(next, corner));
         let (lin, lout) = (len(din), len(dout));
@@ -153,7 +165,11 @@ impl Path2 {
         let r = d / tan_half;
         let start = sub(corner, scale(u_in, d));
         let end = add(corner, scale(u_out, d));
-        let side = if cross > 0.0 { left_normal(u_in) } else { scale(left_normal(u_in), -1.0) };
+        let side = if cross > 0.0 {
+            left_normal(u_in)
+        } else {
+            scale(left_normal(u_in), -1.0)
+        };
         let center = add(start, scale(side, r));
         self.line_to(start, n_line);
         let (v0, v1) = (sub(start, center), sub(end, center));
@@ -183,14 +199,18 @@ mod tests {
     #[test]
     fn fillet_stays_on_its_circle_and_joins_both_legs() {
         let mut p = Path2::new([0.0, 0.0]);
-        p.corner_to([1.0, 0.0], [1.0, 1.0], 0.2, 2, 8).line_to([1.0, 1.0], 1);
+        p.corner_to([1.0, 0.0], [1.0, 1.0], 0.2, 2, 8)
+            .line_to([1.0, 1.0], 1);
         let pts = p.points();
         assert_eq!(pts[0], [0.0, 0.0]);
         assert_eq!(*pts.last().unwrap(), [1.0, 1.0]);
         // Fillet start (0.8, 0), end (1, 0.2), centre (0.8, 0.2).
         assert!(pts.iter().any(|q| len(sub(*q, [0.8, 0.0])) < 1e-12));
         assert!(pts.iter().any(|q| len(sub(*q, [1.0, 0.2])) < 1e-12));
-        for q in pts.iter().filter(|q| q[0] > 0.8 + 1e-9 && q[1] < 0.2 - 1e-9) {
+        for q in pts
+            .iter()
+            .filter(|q| q[0] > 0.8 + 1e-9 && q[1] < 0.2 - 1e-9)
+        {
             assert!((len(sub(*q, [0.8, 0.2])) - 0.2).abs() < 1e-12);
         }
         for w in pts.windows(2) {
@@ -200,8 +220,24 @@ mod tests {
 
     #[test]
     fn simple_polygon_check() {
-        assert!(is_simple_polygon(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]));
-        assert!(!is_simple_polygon(&[[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]]));
-        assert!(!is_simple_polygon(&[[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 0.0], [0.0, 1.0]]));
+        assert!(is_simple_polygon(&[
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0]
+        ]));
+        assert!(!is_simple_polygon(&[
+            [0.0, 0.0],
+            [1.0, 1.0],
+            [1.0, 0.0],
+            [0.0, 1.0]
+        ]));
+        assert!(!is_simple_polygon(&[
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 1.0],
+            [1.0, 0.0],
+            [0.0, 1.0]
+        ]));
     }
 }

@@ -29,7 +29,11 @@ pub enum SceneError {
     #[error("{path}: {message}")]
     Invalid { path: PathBuf, message: String },
     #[error("{path}: object {index}: {source}")]
-    Mesh { path: PathBuf, index: usize, source: crate::MeshError },
+    Mesh {
+        path: PathBuf,
+        index: usize,
+        source: crate::MeshError,
+    },
 }
 
 /// Camera of a scene: explicit intrinsics or a preset name.
@@ -77,7 +81,10 @@ pub struct SceneObject {
 pub struct Plane {
     pub point: [f64; 3],
     pub normal: [f64; 3],
-    #[serde(default = "default_plane_size", skip_serializing_if = "is_default_plane_size")]
+    #[serde(
+        default = "default_plane_size",
+        skip_serializing_if = "is_default_plane_size"
+    )]
     pub size: f64,
 }
 
@@ -102,23 +109,38 @@ pub struct Scene {
 impl Scene {
     /// Reads and validates a scene file.
     pub fn read(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError::Read { path: path.to_path_buf(), message: e.to_string() })?;
-        let scene: Scene = serde_json::from_str(&text)
-            .map_err(|e| SceneError::Parse { path: path.to_path_buf(), message: e.to_string() })?;
-        scene.validate().map_err(|message| SceneError::Invalid { path: path.to_path_buf(), message })?;
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Read {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let scene: Scene = serde_json::from_str(&text).map_err(|e| SceneError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        scene.validate().map_err(|message| SceneError::Invalid {
+            path: path.to_path_buf(),
+            message,
+        })?;
         Ok(scene)
     }
 
     /// Checks values JSON cannot: rotations, scales, counts, the plane.
     pub fn validate(&self) -> Result<(), String> {
-        self.camera.intrinsics().map_err(|e| format!("camera: {e}"))?;
+        self.camera
+            .intrinsics()
+            .map_err(|e| format!("camera: {e}"))?;
         if self.objects.len() > 254 {
-            return Err(format!("{} objects; at most 254 fit in an 8-bit mask", self.objects.len()));
+            return Err(format!(
+                "{} objects; at most 254 fit in an 8-bit mask",
+                self.objects.len()
+            ));
         }
         for (i, o) in self.objects.iter().enumerate() {
             if !(o.nocs_scale.is_finite() && o.nocs_scale > 0.0) {
-                return Err(format!("object {i}: nocs_scale must be a positive number of metres (got {})", o.nocs_scale));
+                return Err(format!(
+                    "object {i}: nocs_scale must be a positive number of metres (got {})",
+                    o.nocs_scale
+                ));
             }
             if !o.translation.iter().all(|v| v.is_finite()) {
                 return Err(format!("object {i}: translation is not finite"));
@@ -144,7 +166,9 @@ fn check_rotation(r: &[[f64; 3]; 3]) -> Result<(), String> {
     if !m.iter().all(|v| v.is_finite()) {
         return Err("is not finite".into());
     }
-    let err = (m * m.transpose() - nalgebra::Matrix3::identity()).abs().max();
+    let err = (m * m.transpose() - nalgebra::Matrix3::identity())
+        .abs()
+        .max();
     if err > 1e-4 {
         return Err(format!("is not orthonormal (|R·Rᵀ − I| = {err:.2e})"));
     }

@@ -7,6 +7,6 @@ mod load;
 mod render;
 
 pub use file::{CameraSpec, Plane, Scene, SceneError, SceneObject};
-pub use load::{LoadedObject, LoadedScene};
 pub use load::{model_matrix, parse_procedural, plane_mesh};
+pub use load::{LoadedObject, LoadedScene};
 pub use render::{render_scene_to_dir, ObjectMeta, RenderSceneError, RenderedScene, SceneMeta};

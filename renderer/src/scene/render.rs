@@ -3,7 +3,9 @@
 use super::load::{model_matrix, plane_mesh};
 use super::{LoadedScene, SceneError};
 use crate::camera::Intrinsics;
-use crate::gpu::{DepthRenderer, DrawItem, Frame, FrameRequest, Outputs, RenderError, MASK_BACKGROUND};
+use crate::gpu::{
+    DepthRenderer, DrawItem, Frame, FrameRequest, Outputs, RenderError, MASK_BACKGROUND,
+};
 use crate::image_io;
 use crate::Category;
 use serde::{Deserialize, Serialize};
@@ -47,14 +49,28 @@ pub struct RenderedScene {
 
 impl LoadedScene {
     /// Renders the scene (depth, mask and, if asked, the NOCS map).
-    pub fn render(&self, renderer: &mut DepthRenderer, outputs: Outputs) -> Result<RenderedScene, RenderError> {
+    pub fn render(
+        &self,
+        renderer: &mut DepthRenderer,
+        outputs: Outputs,
+    ) -> Result<RenderedScene, RenderError> {
         let gpu: Vec<_> = self
             .meshes
             .iter()
             .zip(&self.closed)
-            .map(|(m, &closed)| if closed { renderer.upload_closed(m) } else { renderer.upload(m) })
+            .map(|(m, &closed)| {
+                if closed {
+                    renderer.upload_closed(m)
+                } else {
+                    renderer.upload(m)
+                }
+            })
             .collect();
-        let plane = self.scene.plane.as_ref().map(|p| renderer.upload(&plane_mesh(p.point, p.normal, p.size)));
+        let plane = self
+            .scene
+            .plane
+            .as_ref()
+            .map(|p| renderer.upload(&plane_mesh(p.point, p.normal, p.size)));
         let mut items: Vec<DrawItem> = self
             .scene
             .objects
@@ -69,9 +85,20 @@ impl LoadedScene {
             })
             .collect();
         if let Some(p) = &plane {
-            items.push(DrawItem { mesh: p, model: model_matrix(&IDENTITY, 1.0, &[0.0; 3]), mask_id: MASK_BACKGROUND, nocs: false });
+            items.push(DrawItem {
+                mesh: p,
+                model: model_matrix(&IDENTITY, 1.0, &[0.0; 3]),
+                mask_id: MASK_BACKGROUND,
+                nocs: false,
+            });
         }
-        let frame = renderer.render(&FrameRequest { intrinsics: self.intrinsics, items }, outputs)?;
+        let frame = renderer.render(
+            &FrameRequest {
+                intrinsics: self.intrinsics,
+                items,
+            },
+            outputs,
+        )?;
         let objects = self
             .scene
             .objects
@@ -117,10 +144,16 @@ impl RenderedScene {
     /// Writes `depth.exr`, `depth.png`, `mask.png`, `coord.png` (when the
     /// NOCS map was rendered) and `meta.json` into `dir` (created).
     pub fn write(&self, dir: &Path) -> std::io::Result<()> {
-        std::fs::create_dir_all(dir).map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", dir.display())))?;
         let f = &self.frame;
         image_io::write_depth_exr(&dir.join("depth.exr"), f.width, f.height, &f.depth)?;
-        image_io::write_png_u16(&dir.join("depth.png"), f.width, f.height, &image_io::depth_to_mm(&f.depth))?;
+        image_io::write_png_u16(
+            &dir.join("depth.png"),
+            f.width,
+            f.height,
+            &image_io::depth_to_mm(&f.depth),
+        )?;
         image_io::write_png_gray8(&dir.join("mask.png"), f.width, f.height, &f.mask)?;
         if let Some(nocs) = &f.nocs {
             image_io::write_png_rgb8(&dir.join("coord.png"), f.width, f.height, nocs)?;
@@ -132,7 +165,11 @@ impl RenderedScene {
 }
 
 /// Reads a scene file, renders it with all outputs and writes the files.
-pub fn render_scene_to_dir(renderer: &mut DepthRenderer, scene: &Path, out: &Path) -> Result<(LoadedScene, RenderedScene), RenderSceneError> {
+pub fn render_scene_to_dir(
+    renderer: &mut DepthRenderer,
+    scene: &Path,
+    out: &Path,
+) -> Result<(LoadedScene, RenderedScene), RenderSceneError> {
     let loaded = LoadedScene::read(scene)?;
     let rendered = loaded.render(renderer, Outputs { nocs: true })?;
     rendered.write(out)?;

@@ -15,7 +15,13 @@ use std::path::Path;
 
 /// Options of a small procedural train build into `out`.
 pub fn small_build(out: &Path, images: u64, seed: u64) -> BuildOptions {
-    let mut o = BuildOptions::new(SourceSpec::Procedural, Split::Train, out.to_path_buf(), images, seed);
+    let mut o = BuildOptions::new(
+        SourceSpec::Procedural,
+        Split::Train,
+        out.to_path_buf(),
+        images,
+        seed,
+    );
     o.objects_per_image = (2, 4);
     o.images_per_file = Some(4);
     o.command_line = vec!["test".into()];
@@ -32,7 +38,10 @@ pub fn samples(dir: &Path) -> Vec<(Sample, SidecarLine)> {
     let m = read_manifest(dir).unwrap();
     let mut out = Vec::new();
     for e in &m.shards {
-        let c = ShardFile::open(&dir.join(&e.file)).unwrap().columns().unwrap();
+        let c = ShardFile::open(&dir.join(&e.file))
+            .unwrap()
+            .columns()
+            .unwrap();
         let lines = read_sidecar(&dir.join(&e.sidecar)).unwrap();
         assert_eq!(c.len(), lines.len());
         for (i, l) in lines.into_iter().enumerate() {
@@ -53,7 +62,12 @@ pub fn v3(a: [f32; 3]) -> Vector3<f64> {
 
 /// Closest point to `p` on triangle (a, b, c), by the Voronoi regions of
 /// its vertices, edges and face.
-pub fn closest_on_triangle(p: Vector3<f64>, a: Vector3<f64>, b: Vector3<f64>, c: Vector3<f64>) -> Vector3<f64> {
+pub fn closest_on_triangle(
+    p: Vector3<f64>,
+    a: Vector3<f64>,
+    b: Vector3<f64>,
+    c: Vector3<f64>,
+) -> Vector3<f64> {
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(&ap), ac.dot(&ap));
     if d1 <= 0.0 && d2 <= 0.0 {
@@ -94,11 +108,19 @@ pub struct SurfaceIndex {
 
 impl SurfaceIndex {
     pub fn new(mesh: &TriMesh, cell: f64) -> SurfaceIndex {
-        let tris: Vec<[Vector3<f64>; 3]> = mesh.indices.iter().map(|t| t.map(|i| v3(mesh.positions[i as usize]))).collect();
+        let tris: Vec<[Vector3<f64>; 3]> = mesh
+            .indices
+            .iter()
+            .map(|t| t.map(|i| v3(mesh.positions[i as usize])))
+            .collect();
         let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
         for (k, t) in tris.iter().enumerate() {
-            let lo: [i64; 3] = std::array::from_fn(|a| (t.iter().map(|p| p[a]).fold(f64::MAX, f64::min) / cell).floor() as i64);
-            let hi: [i64; 3] = std::array::from_fn(|a| (t.iter().map(|p| p[a]).fold(f64::MIN, f64::max) / cell).floor() as i64);
+            let lo: [i64; 3] = std::array::from_fn(|a| {
+                (t.iter().map(|p| p[a]).fold(f64::MAX, f64::min) / cell).floor() as i64
+            });
+            let hi: [i64; 3] = std::array::from_fn(|a| {
+                (t.iter().map(|p| p[a]).fold(f64::MIN, f64::max) / cell).floor() as i64
+            });
             for x in lo[0]..=hi[0] {
                 for y in lo[1]..=hi[1] {
                     for z in lo[2]..=hi[2] {
@@ -121,7 +143,12 @@ impl SurfaceIndex {
                         if x.abs().max(y.abs()).max(z.abs()) != ring {
                             continue;
                         }
-                        for &k in self.grid.get(&[c[0] + x, c[1] + y, c[2] + z]).into_iter().flatten() {
+                        for &k in self
+                            .grid
+                            .get(&[c[0] + x, c[1] + y, c[2] + z])
+                            .into_iter()
+                            .flatten()
+                        {
                             let t = &self.tris[k];
                             best = best.min((closest_on_triangle(p, t[0], t[1], t[2]) - p).norm());
                         }
@@ -147,7 +174,10 @@ pub fn tree(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
             if p.is_dir() {
                 stack.push(p);
             } else {
-                out.insert(p.strip_prefix(dir).unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap());
+                out.insert(
+                    p.strip_prefix(dir).unwrap().to_string_lossy().into_owned(),
+                    std::fs::read(&p).unwrap(),
+                );
             }
         }
     }

@@ -9,16 +9,16 @@
 //! * [`overlay`]: posed boxes and axes drawn over an image.
 
 pub mod instance;
-pub mod outputs;
 pub mod observation;
+pub mod outputs;
 pub mod overlay;
 pub mod predict;
 pub mod set;
 pub mod summary;
 
 pub use instance::InstanceResult;
-pub use outputs::write_evaluation;
 pub use observation::{DepthAndMask, ObservationError, PinholeCamera};
+pub use outputs::write_evaluation;
 pub use overlay::{BoxStyle, Picture};
 pub use predict::{predict_depth_instance, Prediction};
 pub use set::{evaluate_set, image_records, EvalSetOptions, SetEvaluation};

@@ -103,11 +103,18 @@ pub fn crop_window(
 ) -> (usize, usize, usize) {
     let (r0, c0, r1, c1) = bbox;
     let (h, w) = (r1 - r0 + 1, c1 - c0 + 1);
-    let side = ((h.max(w) / 40 + 1) * 40).min(MAX_WINDOW).min(width).min(height);
+    let side = ((h.max(w) / 40 + 1) * 40)
+        .min(MAX_WINDOW)
+        .min(width)
+        .min(height);
     let place = |centre: usize, extent: usize| -> usize {
         (centre as i64 - side as i64 / 2).clamp(0, (extent - side) as i64) as usize
     };
-    (place((r0 + r1) / 2, height), place((c0 + c1) / 2, width), side)
+    (
+        place((r0 + r1) / 2, height),
+        place((c0 + c1) / 2, width),
+        side,
+    )
 }
 
 /// Spec §4 steps 1–4 and 7 for instance `id`: pixels of the id with depth > 0 inside the
@@ -178,10 +185,8 @@ pub fn observe_instance<R: Rng + ?Sized>(
             ))
         })
         .collect();
-    let seg = Normalisation::fit(&cloud_gl).ok_or(ObservationError::TooFewPoints {
-        id,
-        found: 1,
-    })?;
+    let seg =
+        Normalisation::fit(&cloud_gl).ok_or(ObservationError::TooFewPoints { id, found: 1 })?;
     let first = seg.normalise_all(&cloud_gl);
     let obs = Normalisation::fit(&first).ok_or(ObservationError::TooFewPoints { id, found: 1 })?;
     Ok(ObservedCloud {
@@ -220,8 +225,18 @@ mod tests {
                 mask[r * w + c] = 3;
             }
         }
-        let cam = PinholeCamera { fx: 50.0, fy: 50.0, cx: 31.5, cy: 23.5 };
-        let img = DepthAndMask { width: w, height: h, depth_m: &depth, mask: &mask };
+        let cam = PinholeCamera {
+            fx: 50.0,
+            fy: 50.0,
+            cx: 31.5,
+            cy: 23.5,
+        };
+        let img = DepthAndMask {
+            width: w,
+            height: h,
+            depth_m: &depth,
+            mask: &mask,
+        };
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let obs = observe_instance(&img, 3, &cam, 256, &mut rng).unwrap();
         assert_eq!(obs.valid_pixels, 400);
@@ -232,7 +247,13 @@ mod tests {
             assert!((q.z + 0.8).abs() < 1e-6);
         }
         let err = observe_instance(&img, 4, &cam, 256, &mut rng).unwrap_err();
-        assert_eq!(err, ObservationError::MaskIdAbsent { id: 4, present: vec![3, 255] });
+        assert_eq!(
+            err,
+            ObservationError::MaskIdAbsent {
+                id: 4,
+                present: vec![3, 255]
+            }
+        );
         let mut tiny = mask.clone();
         tiny.iter_mut().for_each(|m| *m = 255);
         tiny[0] = 3;

@@ -43,7 +43,11 @@ impl Picture {
         depth_m: &[f32],
         highlight: impl Fn(usize) -> bool,
     ) -> Picture {
-        let mut valid: Vec<f32> = depth_m.iter().copied().filter(|d| *d > 0.0 && d.is_finite()).collect();
+        let mut valid: Vec<f32> = depth_m
+            .iter()
+            .copied()
+            .filter(|d| *d > 0.0 && d.is_finite())
+            .collect();
         valid.sort_by(f32::total_cmp);
         let (lo, hi) = if valid.is_empty() {
             (0.0, 1.0)
@@ -141,7 +145,9 @@ impl Picture {
             enc.set_color(png::ColorType::Rgb);
             enc.set_depth(png::BitDepth::Eight);
             let mut writer = enc.write_header().map_err(std::io::Error::other)?;
-            writer.write_image_data(&self.rgb).map_err(std::io::Error::other)?;
+            writer
+                .write_image_data(&self.rgb)
+                .map_err(std::io::Error::other)?;
             writer.finish().map_err(std::io::Error::other)?;
         }
         crate::atomic_file::write_atomic(path, &png_bytes)
@@ -154,12 +160,22 @@ mod tests {
 
     #[test]
     fn box_is_drawn_where_it_projects() {
-        let cam = PinholeCamera { fx: 100.0, fy: 100.0, cx: 49.5, cy: 39.5 };
+        let cam = PinholeCamera {
+            fx: 100.0,
+            fy: 100.0,
+            cx: 49.5,
+            cy: 39.5,
+        };
         let mut pic = Picture::from_depth(100, 80, &vec![1.0; 8000]);
         let before = pic.rgb.clone();
         let mut pose = Matrix4::identity();
         pose[(2, 3)] = 1.0;
-        pic.draw_pose(&cam, &pose, &Vector3::new(0.2, 0.2, 0.2), BoxStyle::Prediction);
+        pic.draw_pose(
+            &cam,
+            &pose,
+            &Vector3::new(0.2, 0.2, 0.2),
+            BoxStyle::Prediction,
+        );
         // The front face's left edge at x = −0.1, z = 0.9: column 49.5 − 11.1 ≈ 38.
         let px = |r: usize, c: usize| &pic.rgb[(r * 100 + c) * 3..(r * 100 + c) * 3 + 3];
         assert_eq!(px(40, 38), &[255, 0, 200]);

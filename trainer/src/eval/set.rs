@@ -90,7 +90,9 @@ pub fn evaluate_set(
                 input.points.extend_from_slice(&sample.points);
             } else {
                 for i in point_subset(opts.seed, 0, index, stored, n, false) {
-                    input.points.extend_from_slice(&sample.points[i * 3..i * 3 + 3]);
+                    input
+                        .points
+                        .extend_from_slice(&sample.points[i * 3..i * 3 + 3]);
                 }
             }
             input
@@ -114,7 +116,9 @@ pub fn evaluate_set(
                 centre: Vector3::from(truth.centroid.map(f64::from)),
                 scale: truth.radius as f64,
             };
-            let mut rng = ChaCha8Rng::seed_from_u64(opts.seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let mut rng = ChaCha8Rng::seed_from_u64(
+                opts.seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            );
             let outputs = InstanceOutputs {
                 template: &template,
                 sa: &sa,
@@ -167,4 +171,3 @@ pub fn image_records(instances: &[InstanceResult]) -> Vec<ImageRecord> {
         })
         .collect()
 }
-

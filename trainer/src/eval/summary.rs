@@ -102,7 +102,11 @@ impl ErrorSummary {
             "{:<8} {:>6} {:>10} {:>10} {:>10} {:>10} {:>9} {:>11}",
             "class", "n", "rot° med", "rot° mean", "cm med", "cm mean", "size% med", "≤10°,5cm %"
         );
-        let rows = self.classes.iter().map(|(k, v)| (*k, v)).chain([("all", &self.all)]);
+        let rows = self
+            .classes
+            .iter()
+            .map(|(k, v)| (*k, v))
+            .chain([("all", &self.all)]);
         for (name, e) in rows {
             let _ = writeln!(
                 s,

@@ -295,5 +295,8 @@ fn pick(c: &Curves, t: &super::Thresholds, stat: Statistic, metric: SummaryMetri
 
 /// Writes `bytes` to `path` atomically (see `crate::atomic_file`).
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    crate::atomic_file::write_atomic(path, bytes).map_err(|source| Error::Io { path: path.to_path_buf(), source })
+    crate::atomic_file::write_atomic(path, bytes).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }

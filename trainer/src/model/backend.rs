@@ -56,13 +56,17 @@ impl Backend {
                  core); --devices picks GPUs of --backend wgpu or cuda"
             ))),
             #[cfg(feature = "wgpu")]
-            (Backend::Wgpu, _) => {
-                pick(self, selection, &Device::enumerate(burn::tensor::DeviceType::Wgpu))
-            }
+            (Backend::Wgpu, _) => pick(
+                self,
+                selection,
+                &Device::enumerate(burn::tensor::DeviceType::Wgpu),
+            ),
             #[cfg(feature = "cuda")]
-            (Backend::Cuda, _) => {
-                pick(self, selection, &Device::enumerate(burn::tensor::DeviceType::Cuda))
-            }
+            (Backend::Cuda, _) => pick(
+                self,
+                selection,
+                &Device::enumerate(burn::tensor::DeviceType::Cuda),
+            ),
             #[allow(unreachable_patterns)]
             (other, _) => other.device().map(|d| vec![d]),
         }

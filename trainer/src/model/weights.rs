@@ -136,7 +136,9 @@ pub fn transpose(values: &[f32], rows: usize, cols: usize) -> Vec<f32> {
 /// weight init of `--init torch`).
 pub(crate) fn uniform_fan_in(spec: &LayerSpec, n: usize, rng: &mut ChaCha20Rng) -> Vec<f32> {
     let bound = 1.0 / (spec.d_in as f64).sqrt();
-    (0..n).map(|_| rng.random_range(-bound..bound) as f32).collect()
+    (0..n)
+        .map(|_| rng.random_range(-bound..bound) as f32)
+        .collect()
 }
 
 /// One N(0, 1) draw by the Box–Muller transform (two uniforms per draw, no caching, so the

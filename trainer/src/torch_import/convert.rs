@@ -111,23 +111,24 @@ fn take(
     let bytes = tensor
         .read()
         .map_err(|e| Error::format(path, format!("cannot read tensor `{name}`: {e}")))?;
-    let values: Vec<f32> =
-        match tensor.dtype() {
-            DType::F32 => bytes
-                .chunks_exact(4)
-                .map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]))
-                .collect(),
-            DType::F64 => bytes
-                .chunks_exact(8)
-                .map(|b| f64::from_ne_bytes(b.try_into().expect("8 bytes")) as f32)
-                .collect(),
-            other => return Err(Error::format(
+    let values: Vec<f32> = match tensor.dtype() {
+        DType::F32 => bytes
+            .chunks_exact(4)
+            .map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]))
+            .collect(),
+        DType::F64 => bytes
+            .chunks_exact(8)
+            .map(|b| f64::from_ne_bytes(b.try_into().expect("8 bytes")) as f32)
+            .collect(),
+        other => {
+            return Err(Error::format(
                 path,
                 format!(
                     "tensor `{name}` has dtype {other:?}; only float32 and float64 are supported"
                 ),
-            )),
-        };
+            ))
+        }
+    };
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {
         return Err(Error::format(
             path,

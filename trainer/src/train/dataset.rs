@@ -354,8 +354,9 @@ impl Shard {
     }
 
     fn ground_truth(&self, sample: usize) -> Result<GroundTruth> {
-        let st = SafeTensors::deserialize(&self.map)
-            .map_err(|e| Error::format(&self.path, format!("not a valid safetensors shard: {e}")))?;
+        let st = SafeTensors::deserialize(&self.map).map_err(|e| {
+            Error::format(&self.path, format!("not a valid safetensors shard: {e}"))
+        })?;
         let read = |name: &str, per_sample: usize| -> Result<Vec<f64>> {
             let view = st.tensor(name).map_err(|_| {
                 Error::format(

@@ -16,7 +16,9 @@ pub mod sampling;
 pub mod schedule;
 pub mod step;
 
-pub use bench::{bench_train, torch_comparison, BenchOptions, BenchReport, SpeedRatio, TorchComparison};
+pub use bench::{
+    bench_train, torch_comparison, BenchOptions, BenchReport, SpeedRatio, TorchComparison,
+};
 pub use dataset::{Dataset, Sample};
 pub use init::Init;
 pub use log::{EpochRecord, LossRecord};

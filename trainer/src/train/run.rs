@@ -22,11 +22,11 @@ use super::dataset::Dataset;
 use super::init::Init;
 use super::loader::{BatchSpec, BatchStream};
 use super::log::{read_log, write_log, EpochRecord, LossRecord, ValPose, VAL_POSE_LIMIT};
-use crate::eval::summary::error_stats;
-use crate::eval::{evaluate_set, EvalSetOptions};
 use super::sampling::epoch_order;
 use super::schedule::StepLr;
 use super::step::{micro_batch_size, train_step};
+use crate::eval::summary::error_stats;
+use crate::eval::{evaluate_set, EvalSetOptions};
 use crate::model::backend::{Backend, DeviceSelection};
 use crate::model::error::{Error, Result};
 use crate::model::file::save_model;
@@ -164,7 +164,9 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
         None => None,
     };
     // Pose errors need the ground truth the dataset builder stores; other sets log losses only.
-    let val_has_truth = val_set.as_ref().is_some_and(|set| set.ground_truth(0).is_ok());
+    let val_has_truth = val_set
+        .as_ref()
+        .is_some_and(|set| set.ground_truth(0).is_ok());
     std::fs::create_dir_all(opts.out.join("checkpoints")).map_err(Error::io(&opts.out))?;
     write_templates(&opts.out, &train_set)?;
     let schedule = StepLr {
@@ -186,11 +188,13 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
         Some((_, path)) if opts.resume => {
             resume_from(&path, &identity, &schedule, &log_path, &device)?
         }
-        Some((_, path)) => return Err(Error::Invalid(format!(
+        Some((_, path)) => {
+            return Err(Error::Invalid(format!(
             "{} already holds checkpoint {}: pass --resume to continue it, or choose another --out",
             opts.out.display(),
             path.display()
-        ))),
+        )))
+        }
         None => (
             opts.init.weights(opts.seed).to_model(&device),
             Adam::new(AdamConfig::default(), &device),
@@ -219,8 +223,7 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
             opts.workers,
         ) {
             let batch = batch?;
-            let (next, values) =
-                train_step(model, &mut adam, &batch, micro_batch, lr, &devices);
+            let (next, values) = train_step(model, &mut adam, &batch, micro_batch, lr, &devices);
             model = next;
             if values.iter().any(|v| !v.is_finite()) {
                 let (shard, sample) = train_set.locate(batch.indices[0]);

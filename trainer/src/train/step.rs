@@ -29,7 +29,12 @@ pub const DEFAULT_MICRO_BATCH: usize = 8;
 
 /// The micro-batch of a run: `given`, else [`DEFAULT_MICRO_BATCH`] on the CPU and on a GPU
 /// backend the batch shared evenly by the devices (one micro-batch per device and step).
-pub fn micro_batch_size(given: Option<usize>, backend: Backend, batch: usize, devices: usize) -> usize {
+pub fn micro_batch_size(
+    given: Option<usize>,
+    backend: Backend,
+    batch: usize,
+    devices: usize,
+) -> usize {
     given.unwrap_or(match backend {
         Backend::Cpu => DEFAULT_MICRO_BATCH,
         Backend::Wgpu | Backend::Cuda => batch.div_ceil(devices.max(1)).max(1),

@@ -11,22 +11,40 @@ use ::gltf::Accessor;
 
 /// Reads a VEC3 accessor as f32 positions (integer types converted,
 /// normalized ones mapped to [0, 1] or [-1, 1]).
-pub(super) fn read_positions(acc: &Accessor, buffers: &[Vec<u8>], max_elements: usize) -> Result<Vec<[f32; 3]>, String> {
+pub(super) fn read_positions(
+    acc: &Accessor,
+    buffers: &[Vec<u8>],
+    max_elements: usize,
+) -> Result<Vec<[f32; 3]>, String> {
     if acc.dimensions() != Dimensions::Vec3 {
         return Err(format!("has type {:?}, expected Vec3", acc.dimensions()));
     }
     let (ty, norm) = (acc.data_type(), acc.normalized());
     let s = ty.size();
     read(acc, buffers, max_elements, [0.0; 3], &|b| {
-        [component(ty, norm, &b[..s]), component(ty, norm, &b[s..2 * s]), component(ty, norm, &b[2 * s..3 * s])]
+        [
+            component(ty, norm, &b[..s]),
+            component(ty, norm, &b[s..2 * s]),
+            component(ty, norm, &b[2 * s..3 * s]),
+        ]
     })
 }
 
 /// Reads a SCALAR unsigned-integer accessor as u32 indices.
-pub(super) fn read_indices(acc: &Accessor, buffers: &[Vec<u8>], max_elements: usize) -> Result<Vec<u32>, String> {
+pub(super) fn read_indices(
+    acc: &Accessor,
+    buffers: &[Vec<u8>],
+    max_elements: usize,
+) -> Result<Vec<u32>, String> {
     let ty = acc.data_type();
-    if acc.dimensions() != Dimensions::Scalar || !matches!(ty, DataType::U8 | DataType::U16 | DataType::U32) {
-        return Err(format!("has type {:?} of {:?}, expected a scalar of u8, u16 or u32", acc.dimensions(), ty));
+    if acc.dimensions() != Dimensions::Scalar
+        || !matches!(ty, DataType::U8 | DataType::U16 | DataType::U32)
+    {
+        return Err(format!(
+            "has type {:?} of {:?}, expected a scalar of u8, u16 or u32",
+            acc.dimensions(),
+            ty
+        ));
     }
     read(acc, buffers, max_elements, 0, &|b| unsigned(b))
 }
@@ -51,7 +69,9 @@ fn component(ty: DataType, normalized: bool, b: &[u8]) -> f32 {
         DataType::I8 => f32::from(b[0] as i8),
         DataType::U16 if normalized => f32::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0,
         DataType::U16 => f32::from(u16::from_le_bytes([b[0], b[1]])),
-        DataType::I16 if normalized => (f32::from(i16::from_le_bytes([b[0], b[1]])) / 32767.0).max(-1.0),
+        DataType::I16 if normalized => {
+            (f32::from(i16::from_le_bytes([b[0], b[1]])) / 32767.0).max(-1.0)
+        }
         DataType::I16 => f32::from(i16::from_le_bytes([b[0], b[1]])),
         DataType::U32 if normalized => (f64::from(unsigned(b)) / f64::from(u32::MAX)) as f32,
         DataType::U32 => unsigned(b) as f32,
@@ -61,7 +81,9 @@ fn component(ty: DataType, normalized: bool, b: &[u8]) -> f32 {
 /// The bytes of a buffer view, checked against its buffer.
 fn view_bytes<'b>(view: &::gltf::buffer::View, buffers: &'b [Vec<u8>]) -> Result<&'b [u8], String> {
     let buffer = view.buffer().index();
-    let data = buffers.get(buffer).ok_or_else(|| format!("buffer {buffer} is not loaded"))?;
+    let data = buffers
+        .get(buffer)
+        .ok_or_else(|| format!("buffer {buffer} is not loaded"))?;
     let (start, len) = (view.offset(), view.length());
     start
         .checked_add(len)
@@ -71,11 +93,20 @@ fn view_bytes<'b>(view: &::gltf::buffer::View, buffers: &'b [Vec<u8>]) -> Result
 
 /// The byte range of `count` elements of `size` bytes every `stride` bytes
 /// from `offset` in `data`.
-fn elements(data: &[u8], offset: usize, stride: usize, size: usize, count: usize) -> Result<&[u8], String> {
+fn elements(
+    data: &[u8],
+    offset: usize,
+    stride: usize,
+    size: usize,
+    count: usize,
+) -> Result<&[u8], String> {
     if count == 0 {
         return Ok(&[]);
     }
-    let end = (count - 1).checked_mul(stride).and_then(|n| n.checked_add(size)).and_then(|n| n.checked_add(offset));
+    let end = (count - 1)
+        .checked_mul(stride)
+        .and_then(|n| n.checked_add(size))
+        .and_then(|n| n.checked_add(offset));
     end.and_then(|end| data.get(offset..end)).ok_or_else(|| {
         format!("{count} elements of {size} bytes (stride {stride}) from offset {offset} exceed the {} bytes of its buffer view", data.len())
     })
@@ -96,14 +127,24 @@ fn read<T: Clone>(
         Some(view) => {
             let stride = view.stride().unwrap_or(size);
             if stride < size {
-                return Err(format!("byteStride {stride} is smaller than its {size}-byte elements"));
+                return Err(format!(
+                    "byteStride {stride} is smaller than its {size}-byte elements"
+                ));
             }
-            let data = elements(view_bytes(&view, buffers)?, acc.offset(), stride, size, count)?;
-            (0..count).map(|i| elem(&data[i * stride..i * stride + size])).collect()
+            let data = elements(
+                view_bytes(&view, buffers)?,
+                acc.offset(),
+                stride,
+                size,
+                count,
+            )?;
+            (0..count)
+                .map(|i| elem(&data[i * stride..i * stride + size]))
+                .collect()
         }
-        None if count > max_elements => {
-            return Err(format!("declares {count} elements without a buffer view, more than the limit {max_elements}"))
-        }
+        None if count > max_elements => return Err(format!(
+            "declares {count} elements without a buffer view, more than the limit {max_elements}"
+        )),
         None => vec![zero; count],
     };
     if let Some(sparse) = acc.sparse() {
@@ -116,13 +157,27 @@ fn read<T: Clone>(
         };
         let istride = indices.view().stride().unwrap_or(isize_).max(isize_);
         let vstride = values.view().stride().unwrap_or(size).max(size);
-        let idata = elements(view_bytes(&indices.view(), buffers)?, indices.offset(), istride, isize_, n)
-            .map_err(|e| format!("sparse indices: {e}"))?;
-        let vdata = elements(view_bytes(&values.view(), buffers)?, values.offset(), vstride, size, n)
-            .map_err(|e| format!("sparse values: {e}"))?;
+        let idata = elements(
+            view_bytes(&indices.view(), buffers)?,
+            indices.offset(),
+            istride,
+            isize_,
+            n,
+        )
+        .map_err(|e| format!("sparse indices: {e}"))?;
+        let vdata = elements(
+            view_bytes(&values.view(), buffers)?,
+            values.offset(),
+            vstride,
+            size,
+            n,
+        )
+        .map_err(|e| format!("sparse values: {e}"))?;
         for k in 0..n {
             let i = unsigned(&idata[k * istride..k * istride + isize_]) as usize;
-            let slot = out.get_mut(i).ok_or_else(|| format!("sparse index {i} is out of range ({count} elements)"))?;
+            let slot = out
+                .get_mut(i)
+                .ok_or_else(|| format!("sparse index {i} is out of range ({count} elements)"))?;
             *slot = elem(&vdata[k * vstride..k * vstride + size]);
         }
     }

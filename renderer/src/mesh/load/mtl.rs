@@ -78,8 +78,17 @@ pub(super) fn material_warnings(obj_path: &Path, mtllibs: &[(usize, String)]) ->
                 continue;
             }
             match std::fs::read(&lib) {
-                Ok(bytes) => texture_warnings(obj_path, &lib, &String::from_utf8_lossy(&bytes), &mut seen, &mut warnings),
-                Err(e) => warnings.push(format!("{obj}: cannot read material library {}: {e}", lib.display())),
+                Ok(bytes) => texture_warnings(
+                    obj_path,
+                    &lib,
+                    &String::from_utf8_lossy(&bytes),
+                    &mut seen,
+                    &mut warnings,
+                ),
+                Err(e) => warnings.push(format!(
+                    "{obj}: cannot read material library {}: {e}",
+                    lib.display()
+                )),
             }
         }
     }
@@ -87,15 +96,25 @@ pub(super) fn material_warnings(obj_path: &Path, mtllibs: &[(usize, String)]) ->
 }
 
 /// Appends a warning for every missing texture referenced by one library.
-fn texture_warnings(obj_path: &Path, lib: &Path, text: &str, seen: &mut BTreeSet<PathBuf>, out: &mut Vec<String>) {
+fn texture_warnings(
+    obj_path: &Path,
+    lib: &Path,
+    text: &str,
+    seen: &mut BTreeSet<PathBuf>,
+    out: &mut Vec<String>,
+) {
     let dir = lib.parent().unwrap_or(Path::new(""));
     for (i, line) in text.lines().enumerate() {
         let words: Vec<&str> = line.split_whitespace().collect();
-        let Some((keyword, args)) = words.split_first() else { continue };
+        let Some((keyword, args)) = words.split_first() else {
+            continue;
+        };
         if !is_texture_statement(keyword) {
             continue;
         }
-        let Some(name) = texture_file(args) else { continue };
+        let Some(name) = texture_file(args) else {
+            continue;
+        };
         let tex = resolve(dir, &name);
         if !tex.is_file() && seen.insert(tex.clone()) {
             out.push(format!(
@@ -116,9 +135,19 @@ mod tests {
     #[test]
     fn texture_options_are_skipped() {
         assert_eq!(texture_file(&["tex.png"]).as_deref(), Some("tex.png"));
-        assert_eq!(texture_file(&["-s", "1", "2", "3", "-bm", "0.5", "my", "tex.png"]).as_deref(), Some("my tex.png"));
-        assert_eq!(texture_file(&["-o", "0.5", "a.jpg"]).as_deref(), Some("a.jpg"));
+        assert_eq!(
+            texture_file(&["-s", "1", "2", "3", "-bm", "0.5", "my", "tex.png"]).as_deref(),
+            Some("my tex.png")
+        );
+        assert_eq!(
+            texture_file(&["-o", "0.5", "a.jpg"]).as_deref(),
+            Some("a.jpg")
+        );
         assert_eq!(texture_file(&["-clamp", "on"]), None);
-        assert!(is_texture_statement("map_Kd") && is_texture_statement("bump") && !is_texture_statement("Kd"));
+        assert!(
+            is_texture_statement("map_Kd")
+                && is_texture_statement("bump")
+                && !is_texture_statement("Kd")
+        );
     }
 }

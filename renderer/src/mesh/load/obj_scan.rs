@@ -33,9 +33,46 @@ pub(super) struct ObjScan {
 /// Statement keywords of the OBJ format (geometry, grouping, free-form and
 /// display attributes). Anything else suggests the file is not OBJ text.
 const KNOWN_KEYWORDS: &[&str] = &[
-    "v", "vt", "vn", "vp", "f", "fo", "l", "p", "o", "g", "s", "mg", "mtllib", "usemtl", "cstype", "deg", "bmat",
-    "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end", "con", "bevel", "c_interp",
-    "d_interp", "lod", "shadow_obj", "trace_obj", "ctech", "stech", "maplib", "usemap", "call", "csh",
+    "v",
+    "vt",
+    "vn",
+    "vp",
+    "f",
+    "fo",
+    "l",
+    "p",
+    "o",
+    "g",
+    "s",
+    "mg",
+    "mtllib",
+    "usemtl",
+    "cstype",
+    "deg",
+    "bmat",
+    "step",
+    "curv",
+    "curv2",
+    "surf",
+    "parm",
+    "trim",
+    "hole",
+    "scrv",
+    "sp",
+    "end",
+    "con",
+    "bevel",
+    "c_interp",
+    "d_interp",
+    "lod",
+    "shadow_obj",
+    "trace_obj",
+    "ctech",
+    "stech",
+    "maplib",
+    "usemap",
+    "call",
+    "csh",
 ];
 
 /// Element kinds addressed by the three indices of a face vertex.
@@ -58,13 +95,22 @@ pub(super) fn scan(path: &Path, text: &str) -> Result<ObjScan, MeshError> {
     for (i, line) in text.lines().enumerate() {
         let n = i + 1;
         let mut words = line.split_whitespace();
-        let Some(keyword) = words.next() else { continue };
+        let Some(keyword) = words.next() else {
+            continue;
+        };
         match keyword {
             "v" => kinds[0].defined += 1,
             "vt" => kinds[1].defined += 1,
             "vn" => kinds[2].defined += 1,
             "l" => s.lines_to_hide.push(n),
-            "usemtl" if line.split_once(' ').map_or("", |(_, r)| r.trim()).is_empty() => s.lines_to_hide.push(n),
+            "usemtl"
+                if line
+                    .split_once(' ')
+                    .map_or("", |(_, r)| r.trim())
+                    .is_empty() =>
+            {
+                s.lines_to_hide.push(n)
+            }
             "mtllib" => {
                 let arg = line.trim_start()["mtllib".len()..].trim();
                 if !arg.is_empty() {
@@ -101,7 +147,10 @@ pub(super) fn scan(path: &Path, text: &str) -> Result<ObjScan, MeshError> {
                 let (name, plural) = (NAMES[k], PLURALS[k]);
                 return Err(err(
                     line,
-                    format!("face {name} index {value} is out of range (the file has {} {plural})", kind.defined),
+                    format!(
+                        "face {name} index {value} is out of range (the file has {} {plural})",
+                        kind.defined
+                    ),
                 ));
             }
         }
@@ -115,7 +164,9 @@ fn check_token(token: &str, line: usize, kinds: &mut [Kind; 3]) -> Result<(), St
     let names = NAMES;
     for (k, part) in token.split('/').enumerate() {
         if k >= 3 {
-            return Err(format!("face vertex '{token}' has more than three '/'-separated indices"));
+            return Err(format!(
+                "face vertex '{token}' has more than three '/'-separated indices"
+            ));
         }
         if part.is_empty() {
             if k == 0 {
@@ -123,11 +174,16 @@ fn check_token(token: &str, line: usize, kinds: &mut [Kind; 3]) -> Result<(), St
             }
             continue;
         }
-        let x: isize = part.parse().map_err(|_| format!("cannot parse face index '{part}' in '{token}'"))?;
+        let x: isize = part
+            .parse()
+            .map_err(|_| format!("cannot parse face index '{part}' in '{token}'"))?;
         let kind = &mut kinds[k];
         if x == 0 {
             if k == 0 {
-                return Err(format!("face {} index 0 is invalid (OBJ indices start at 1)", names[k]));
+                return Err(format!(
+                    "face {} index 0 is invalid (OBJ indices start at 1)",
+                    names[k]
+                ));
             }
             // tobj reads a 0 texture/normal index as "none".
         } else if x < 0 {
