@@ -1,12 +1,14 @@
 //! Rewriting a scene for Blender, which cannot build `procedural:` meshes:
 //! each one is written as an OBJ file (its vertices exactly as
 //! `procedural::generate` made them, already in the NOCS frame) and the
-//! scene names the file instead; every other mesh path becomes absolute.
+//! scene names the file instead; every other mesh path becomes absolute,
+//! and the camera is written as explicit intrinsics (the Blender script
+//! keeps no preset table).
 
 use crate::mesh::write::write_obj;
 use crate::mesh::UpAxis;
 use crate::procedural;
-use crate::scene::{parse_procedural, Scene};
+use crate::scene::{parse_procedural, CameraSpec, Scene};
 use std::collections::HashSet;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -52,6 +54,7 @@ impl MeshWriter {
     /// against `base` (the directory of the original scene file).
     pub fn rewrite(&mut self, scene: &Scene, base: &Path) -> Result<Scene, String> {
         let mut out = scene.clone();
+        out.camera = CameraSpec::Explicit(scene.camera.intrinsics()?);
         for (i, o) in out.objects.iter_mut().enumerate() {
             match parse_procedural(&o.mesh) {
                 Some(Ok((category, seed))) => {

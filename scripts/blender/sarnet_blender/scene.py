@@ -7,8 +7,10 @@
  "plane": {"point": [0, 0.1, 0.6], "normal": [0, -1, 0], "size": 20}}
 ```
 
-`camera` may be `{"preset": "camera" | "real" | "d435"}`. Mesh paths are
-relative to the scene file. `procedural:CATEGORY:SEED` meshes exist only in
+`camera` holds explicit intrinsics: the presets are resolved on the Rust
+side (`sarnet crosscheck` writes every scene it hands over with explicit
+intrinsics), so no preset table lives here. Mesh paths are relative to the
+scene file. `procedural:CATEGORY:SEED` meshes exist only in
 the Rust renderer: `sarnet crosscheck` writes them as OBJ files and hands
 this script a rewritten scene.
 """
@@ -17,13 +19,6 @@ import json
 import math
 import os
 
-# The intrinsics presets of renderer/src/camera.rs (all 640x480).
-PRESETS = {
-    "camera": (640, 480, 577.5, 577.5, 319.5, 239.5),
-    "real": (640, 480, 591.0125, 590.16775, 322.525, 244.11084),
-    "d435": (640, 480, 606.9066, 606.2557, 319.9248, 240.7983),
-}
-CATEGORIES = ("bottle", "bowl", "camera", "can", "laptop", "mug")
 DEFAULT_PLANE_SIZE = 20.0
 MAX_OBJECTS = 254
 
@@ -90,10 +85,10 @@ def _keys(obj, allowed, what, path):
 
 def _intrinsics(cam, path):
     if isinstance(cam, dict) and "preset" in cam:
-        name = str(cam["preset"]).strip().lower()
-        if name not in PRESETS:
-            raise SceneError("%s: unknown camera preset '%s' (camera, real, d435)" % (path, cam["preset"]))
-        return Intrinsics(*PRESETS[name])
+        raise SceneError(
+            "%s: camera preset '%s': this script takes explicit intrinsics (width, height, fx, fy, cx, cy); "
+            "sarnet crosscheck resolves presets before it hands a scene over" % (path, cam["preset"])
+        )
     _keys(cam, ("width", "height", "fx", "fy", "cx", "cy"), "camera", path)
     missing = [k for k in ("width", "height", "fx", "fy", "cx", "cy") if k not in cam]
     if missing:
@@ -137,8 +132,8 @@ def _object(o, index, base, path):
             "%s: %s: '%s' is a procedural mesh, which only the Rust renderer can build; "
             "run `sarnet crosscheck`, which writes it as an OBJ file first" % (path, what, mesh)
         )
-    if o["category"] not in CATEGORIES:
-        raise SceneError("%s: %s: unknown category %r (%s)" % (path, what, o["category"], ", ".join(CATEGORIES)))
+    if not isinstance(o["category"], str):
+        raise SceneError("%s: %s: category must be a string (sarnet checked its name)" % (path, what))
     scale = _number(o["nocs_scale"], what + " nocs_scale", path)
     if scale <= 0:
         raise SceneError("%s: %s: nocs_scale must be a positive number of metres" % (path, what))

@@ -8,9 +8,11 @@ import unittest
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from sarnet_blender import camera  # noqa: E402
-from sarnet_blender.scene import PRESETS, Intrinsics  # noqa: E402
+from sarnet_blender.scene import Intrinsics  # noqa: E402
 
-CASES = [Intrinsics(*PRESETS[name]) for name in ("camera", "real", "d435")] + [
+CASES = [
+    Intrinsics(640, 480, 577.5, 577.5, 319.5, 239.5),
+    Intrinsics(640, 480, 600.25, 598.5, 321.75, 242.125),
     Intrinsics(320, 240, 300.0, 340.0, 150.3, 130.7),
     Intrinsics(200, 150, 250.0, 250.0, 99.5, 74.5),
     Intrinsics(100, 300, 410.0, 405.0, 12.0, 290.0),

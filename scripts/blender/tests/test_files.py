@@ -88,7 +88,7 @@ class Files(unittest.TestCase):
 
     def test_scene_parsing(self):
         good = {
-            "camera": {"preset": "REAL"},
+            "camera": {"width": 640, "height": 480, "fx": 591.0125, "fy": 590.16775, "cx": 322.525, "cy": 244.11084},
             "objects": [{"mesh": "m/a.obj", "category": "mug", "nocs_scale": 0.2,
                          "rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "translation": [0, 0, 0.7], "up_axis": "z"}],
             "plane": {"point": [0, 0.1, 0.6], "normal": [0, -2, 0]},
@@ -108,7 +108,7 @@ class Files(unittest.TestCase):
             ({"objects": [dict(good["objects"][0], mesh="procedural:mug:1")]}, "sarnet crosscheck"),
             ({"objects": [dict(good["objects"][0], colour=1)]}, "colour"),
             ({"objects": [dict(good["objects"][0], rotation=[[1, 0, 0], [0, 1, 0], [0, 0, -1]])]}, "determinant"),
-            ({"camera": {"preset": "kinect"}}, "kinect"),
+            ({"camera": {"preset": "real"}}, "explicit intrinsics"),
         ]
         for change, needle in bad_cases:
             with open(self.path("bad.json"), "w") as f:
