@@ -66,7 +66,10 @@ fn meshes() -> Vec<(String, String, &'static str, &'static str)> {
 
 /// Three poses: seen from slightly above, tilted and turned, and an
 /// arbitrary rotation on a tilted support plane with another camera.
-fn poses() -> Vec<(Value, [[f64; 3]; 3], [f64; 3], Option<Value>)> {
+/// Camera, rotation, translation and support plane of one pose.
+type Pose = (Value, [[f64; 3]; 3], [f64; 3], Option<Value>);
+
+fn poses() -> Vec<Pose> {
     let deg = std::f64::consts::PI / 180.0;
     vec![
         (

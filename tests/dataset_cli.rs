@@ -2,8 +2,8 @@
 //! shard-and-merge give the bytes of an uninterrupted single build;
 //! check, preview, --keep-images, the Python loading lines, clear errors.
 
-use sarnet_renderer::dataset::manifest::read_manifest;
-use sarnet_renderer::dataset::shard::ShardFile;
+use sarnet_renderer::dataset::format::manifest::read_manifest;
+use sarnet_renderer::dataset::format::ShardFile;
 use sarnet_renderer::image_io::read_png;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

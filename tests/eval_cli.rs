@@ -4,8 +4,10 @@
 
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use rand::SeedableRng;
-use sarnet_trainer::pose::{estimate_pose, InstanceOutputs, Normalisation, RotationSource};
-use sarnet_trainer::train::Dataset;
+use sarnet_renderer::normalisation::Normalisation;
+use sarnet_renderer::Category;
+use sarnet_trainer::data;
+use sarnet_trainer::pose::{estimate_pose, InstanceOutputs, RotationSource};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -71,18 +73,15 @@ fn v3(p: &[f32]) -> Vector3<f64> {
 #[test]
 fn ground_truth_outputs_recover_the_stored_pose() {
     let (_, ds, _) = fixture();
-    let set = Dataset::open(ds).unwrap();
+    let set = data::open(ds).unwrap();
     assert!(set.len() >= 8, "only {} instances", set.len());
     let (mut worst_deg, mut worst_mm, mut worst_size_mm) = (0.0f64, 0.0f64, 0.0f64);
     for index in 0..set.len() {
-        let sample = set.sample(index).unwrap();
-        let truth = set.ground_truth(index).unwrap();
-        let r_gl = Matrix3::from_row_slice(&sample.rotation.map(f64::from));
-        let template: Vec<Vector3<f64>> = set
-            .template(sample.category)
-            .iter()
-            .map(|p| v3(p))
-            .collect();
+        let (sample, category, template) = data::read(&set, index).unwrap();
+        let truth = &sample;
+        let r_gl = Matrix3::from_row_slice(&data::rotation_rows(&sample).map(f64::from));
+        let template: Vec<Vector3<f64>> = template.iter().map(|p| v3(p)).collect();
+        let _ = category;
         // The outputs a perfect network gives: SA = R·K, every vote on OC, size OS.
         let sa: Vec<Vector3<f64>> = template.iter().map(|k| r_gl * k).collect();
         let votes = vec![v3(&sample.center); 2 * 1024];
@@ -99,7 +98,7 @@ fn ground_truth_outputs_recover_the_stored_pose() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(index as u64);
         let est = estimate_pose(&outputs, &obs, &Normalisation::IDENTITY, &mut rng).unwrap();
         assert_eq!(est.rotation_source, RotationSource::Ransac);
-        let gt = Matrix4::from_row_slice(&truth.pose_cv.map(f64::from));
+        let gt = Matrix4::from_fn(|r, c| f64::from(truth.pose_cv[r][c]));
         let r_gt: Matrix3<f64> = gt.fixed_view::<3, 3>(0, 0).into_owned();
         let t_gt: Vector3<f64> = gt.fixed_view::<3, 1>(0, 3).into_owned();
         // Geodesic angle by atan2 of the skew and symmetric parts: well conditioned near 0,
@@ -130,7 +129,7 @@ fn ground_truth_outputs_recover_the_stored_pose() {
 #[test]
 fn predict_back_projects_the_cloud_the_dataset_stored() {
     let (tmp, ds, model) = fixture();
-    let set = Dataset::open(ds).unwrap();
+    let set = data::open(ds).unwrap();
     // An instance with fewer pixels than stored points (wrap-padded): the dataset holds all
     // of them, so every point predict sees must be one of them (depth PNG rounds to 1 mm).
     let distinct = |i: usize| {
@@ -138,7 +137,7 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
             .sample(i)
             .unwrap()
             .points
-            .chunks_exact(3)
+            .iter()
             .map(|p| [p[0].to_bits(), p[1].to_bits(), p[2].to_bits()])
             .collect();
         bits.sort_unstable();
@@ -148,14 +147,16 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
     let index = (0..set.len())
         .find(|&i| distinct(i) < set.stored_points())
         .expect("a small instance");
-    let truth = set.ground_truth(index).unwrap();
     let sample = set.sample(index).unwrap();
+    let truth = &sample;
     let stored: Vec<Vector3<f64>> = sample
         .points
-        .chunks_exact(3)
+        .iter()
         .map(|p| v3(&truth.centroid) + v3(p) * truth.radius as f64)
         .collect();
-    let category = sarnet_trainer::train::dataset::CATEGORY_NAMES[sample.category];
+    let category = Category::from_index(usize::from(sample.category))
+        .unwrap()
+        .name();
     let out = tmp.path().join("pose.json");
     let overlay = tmp.path().join("overlay.png");
     let img = ds.join(format!("images/00000/{:04}", truth.image_index));
@@ -213,12 +214,11 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
         depth_m: &depth_m,
         mask: &ids,
     };
-    let camera = sarnet_trainer::eval::PinholeCamera {
-        fx: 577.5,
-        fy: 577.5,
-        cx: 319.5,
-        cy: 239.5,
-    };
+    let camera = set.intrinsics();
+    assert_eq!(
+        camera,
+        sarnet_renderer::Intrinsics::preset("camera").unwrap()
+    );
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     let cloud = sarnet_trainer::eval::observation::observe_instance(
         &image,
@@ -284,7 +284,7 @@ fn predict_names_the_problem_with_bad_input() {
     ]);
     assert!(err.contains("640x480") && err.contains("320x240"), "{err}");
     let err = base(&["--instance", "1", "--category", "teapot"]);
-    assert!(err.contains("unknown category `teapot`"), "{err}");
+    assert!(err.contains("unknown category 'teapot'"), "{err}");
     let meta = format!("{}_meta.txt", img.display());
     let mut c = sarnet(tmp.path());
     c.args([
@@ -332,7 +332,7 @@ fn eval_writes_results_metrics_and_errors() {
     .stdout;
     let text = String::from_utf8_lossy(&stdout);
     assert!(text.contains("rot° med"), "{text}");
-    let set = Dataset::open(ds).unwrap();
+    let set = data::open(ds).unwrap();
     let lines = std::fs::read_to_string(out.join("instances.jsonl")).unwrap();
     assert_eq!(lines.lines().count(), set.len());
     let results: serde_json::Value =

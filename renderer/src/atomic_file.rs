@@ -1,10 +1,13 @@
-//! Atomic file writes: data goes to a temporary file in the target's
-//! directory, is flushed to disk, then renamed over the target, so a crash
-//! never leaves a half-written file under the final name.
+//! Atomic file writes, for every file sarnet writes: data goes to a
+//! temporary file in the target's directory, is flushed to disk, then
+//! renamed over the target, so a crash never leaves a half-written file
+//! under the final name. Temporary names carry the process id and a
+//! counter, so concurrent writers never share one.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Writes a file atomically through `write`, which gets a buffered writer.
 pub fn write_atomic(
@@ -18,8 +21,10 @@ pub fn write_atomic(
     let name = path
         .file_name()
         .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"))?;
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
     let tmp = dir.join(format!(
-        ".{}.tmp{}",
+        ".{}.tmp{}-{n}",
         name.to_string_lossy(),
         std::process::id()
     ));
@@ -37,6 +42,16 @@ pub fn write_atomic(
         let _ = std::fs::remove_file(&tmp);
     }
     result.map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))
+}
+
+/// The error of a failed atomic write without the path it starts with, for
+/// callers whose own error type names the path.
+pub fn without_path(path: &Path, e: io::Error) -> io::Error {
+    let text = e.to_string();
+    match text.strip_prefix(&format!("{}: ", path.display())) {
+        Some(rest) => io::Error::new(e.kind(), rest.to_string()),
+        None => e,
+    }
 }
 
 /// Writes bytes atomically.

@@ -2,9 +2,8 @@
 //! procedural mug and of a 4-object scene, with draw and read-back costs.
 
 use crate::camera::Intrinsics;
-use crate::gpu::{
-    DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs, RenderError, MASK_BACKGROUND,
-};
+use crate::frame::MASK_BACKGROUND;
+use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs, RenderError};
 use crate::scene::{model_matrix, plane_mesh};
 use crate::{procedural, Category};
 use nalgebra::{Rotation3, Vector3};

@@ -1,4 +1,5 @@
-//! The six NOCS categories, their indices, names and ShapeNet synset ids.
+//! The six NOCS categories: their indices, names, ShapeNet synset ids, NOCS
+//! class ids and symmetries. The one definition every part of sarnet uses.
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -10,12 +11,12 @@ use std::str::FromStr;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Category {
-    Bottle = 0,
-    Bowl = 1,
-    Camera = 2,
-    Can = 3,
-    Laptop = 4,
-    Mug = 5,
+    Bottle,
+    Bowl,
+    Camera,
+    Can,
+    Laptop,
+    Mug,
 }
 
 impl Category {
@@ -63,6 +64,41 @@ impl Category {
         }
     }
 
+    /// The NOCS class id: index + 1 (0 is the background).
+    pub fn nocs_class_id(self) -> u32 {
+        self as u32 + 1
+    }
+
+    /// The category with NOCS class id `id` (1..6).
+    pub fn from_nocs_class_id(id: u32) -> Option<Category> {
+        id.checked_sub(1).and_then(|i| Self::from_index(i as usize))
+    }
+
+    /// Whether the shape is symmetric under any rotation about its y axis
+    /// (bottle, bowl, can): the shape-alignment loss takes the best of its
+    /// rotations about y, and evaluation ignores the angle about y.
+    pub fn is_y_symmetric(self) -> bool {
+        matches!(self, Category::Bottle | Category::Bowl | Category::Can)
+    }
+
+    /// Whether evaluation treats one instance as symmetric about y: the
+    /// y-symmetric categories always, a mug when its handle is hidden.
+    pub fn is_y_symmetric_instance(self, handle_visible: bool) -> bool {
+        self.is_y_symmetric() || (self == Category::Mug && !handle_visible)
+    }
+
+    /// The symmetry operator D of the symmetric cloud (SARNET_SPEC.md §2.3),
+    /// row-major: a half turn about y for the y-symmetric categories, the
+    /// mirror z → −z for the others (mug, laptop, camera are symmetric
+    /// about their xy plane).
+    pub fn sym_operator(self) -> [[f64; 3]; 3] {
+        if self.is_y_symmetric() {
+            [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]
+        } else {
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]
+        }
+    }
+
     /// Category from a ShapeNetCore synset id.
     pub fn from_synset(synset: &str) -> Option<Category> {
         Self::ALL.into_iter().find(|c| c.synset() == synset)
@@ -101,6 +137,26 @@ mod tests {
             assert_eq!(Category::from_synset(c.synset()), Some(c));
         }
         assert_eq!("03797390".parse::<Category>().unwrap(), Category::Mug);
+        for c in Category::ALL {
+            assert_eq!(Category::from_nocs_class_id(c.nocs_class_id()), Some(c));
+        }
+        assert_eq!(Category::Bottle.nocs_class_id(), 1);
+        assert_eq!(Category::from_nocs_class_id(0), None);
+        assert_eq!(Category::from_nocs_class_id(7), None);
         assert!("chair".parse::<Category>().is_err());
+    }
+
+    #[test]
+    fn symmetries() {
+        assert!(Category::Bottle.is_y_symmetric_instance(true));
+        assert!(Category::Mug.is_y_symmetric_instance(false));
+        assert!(!Category::Mug.is_y_symmetric_instance(true));
+        assert!(!Category::Laptop.is_y_symmetric_instance(false));
+        assert!(!Category::Mug.is_y_symmetric());
+        // The built-in dataset config uses these operators.
+        let config = crate::dataset::DatasetConfig::builtin();
+        for c in Category::ALL {
+            assert_eq!(config.categories[&c].sym_operator, c.sym_operator(), "{c}");
+        }
     }
 }

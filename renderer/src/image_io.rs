@@ -180,6 +180,8 @@ pub struct PngImage {
     pub width: u32,
     pub height: u32,
     pub channels: u32,
+    /// 8 or 16 bits per sample in the file.
+    pub bit_depth: u8,
     pub samples: Vec<u16>,
 }
 
@@ -200,6 +202,11 @@ pub fn read_png(path: &Path) -> io::Result<PngImage> {
         .map_err(|e| invalid(path, format!("corrupt PNG: {e}")))?;
     let channels = info.color_type.samples() as u32;
     let n = (info.width * info.height * channels) as usize;
+    let bit_depth = if info.bit_depth == png::BitDepth::Sixteen {
+        16
+    } else {
+        8
+    };
     let samples = match info.bit_depth {
         png::BitDepth::Sixteen => buf[..n * 2]
             .chunks_exact(2)
@@ -217,6 +224,7 @@ pub fn read_png(path: &Path) -> io::Result<PngImage> {
         width: info.width,
         height: info.height,
         channels,
+        bit_depth,
         samples,
     })
 }
@@ -248,7 +256,7 @@ mod tests {
         write_png_u16(&q, 4, 3, &mm).unwrap();
         let png = read_png(&q).unwrap();
         assert_eq!(png.channels, 1);
-        assert_eq!(png.samples, mm.iter().map(|&v| v).collect::<Vec<u16>>());
+        assert_eq!(png.samples, mm.to_vec());
         assert!(read_depth_exr(&q)
             .unwrap_err()
             .to_string()

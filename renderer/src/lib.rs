@@ -1,17 +1,40 @@
-//! sarnet-renderer: meshes (OBJ, glTF, procedural), scenes, and the headless
-//! wgpu renderer of metric depth, instance masks and NOCS coordinate maps.
+//! sarnet-renderer: the contracts every part of sarnet shares, and the
+//! headless wgpu renderer with what renders (behind the `gpu` feature).
+//!
+//! Contracts (no wgpu in their build; the trainer imports them):
+//! * [`category`]: the six NOCS categories (names, synsets, class ids, symmetries);
+//! * [`camera`]: pinhole intrinsics and their presets;
+//! * [`frames`]: the OpenCV and SAR-Net (GL) camera frames, back-projection;
+//! * [`normalisation`]: the centroid / max-radius frame of a cloud;
+//! * [`bbox`]: the NOCS box corners and edges;
+//! * [`atomic_file`]: how every file is written;
+//! * [`dataset::format`]: the dataset folder (samples, shards, manifest,
+//!   templates, NOCS image files) and its reader;
+//! * [`sensor_images`]: depth, mask and colour images read for prediction.
+//!
+//! Rendering and data making: [`mesh`], [`procedural`], [`scene`], [`frame`],
+//! [`image_io`], [`dataset`]; with `gpu`: [`gpu`], [`bench`], [`crosscheck`],
+//! `dataset::build`.
 
 pub mod atomic_file;
+pub mod bbox;
+#[cfg(feature = "gpu")]
 pub mod bench;
 pub mod camera;
 pub mod category;
+#[cfg(feature = "gpu")]
 pub mod crosscheck;
 pub mod dataset;
+pub mod frame;
+pub mod frames;
+#[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod image_io;
 pub mod mesh;
+pub mod normalisation;
 pub mod procedural;
 pub mod scene;
+pub mod sensor_images;
 
 pub use camera::Intrinsics;
 pub use category::Category;

@@ -1,4 +1,6 @@
-//! Centroid / max-radius normalisation (spec §0 frame "P", §4 steps 4 and 7).
+//! Centroid / max-radius normalisation (SARNET_SPEC.md §0 frame "P", §2.3
+//! and §4 steps 4 and 7): the training samples' clouds and the clouds fed
+//! to the network at prediction are normalised by this one definition.
 
 use nalgebra::Vector3;
 

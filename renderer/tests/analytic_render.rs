@@ -7,9 +7,8 @@
 //! - mask edges within one pixel of the analytic silhouette.
 
 use nalgebra::{Matrix3, Vector3};
-use sarnet_renderer::gpu::{
-    DepthRenderer, DrawItem, Frame, FrameRequest, Outputs, MASK_BACKGROUND,
-};
+use sarnet_renderer::frame::{Frame, MASK_BACKGROUND};
+use sarnet_renderer::gpu::{DepthRenderer, DrawItem, FrameRequest, Outputs};
 use sarnet_renderer::{Intrinsics, TriMesh};
 
 fn renderer() -> DepthRenderer {

@@ -5,7 +5,7 @@
 mod dataset_common;
 
 use dataset_common::{run, samples};
-use sarnet_renderer::dataset::manifest::read_manifest;
+use sarnet_renderer::dataset::format::manifest::read_manifest;
 use sarnet_renderer::dataset::{build, check, BuildOptions, SourceSpec};
 use sarnet_renderer::mesh::lists::Split;
 use sarnet_renderer::mesh::UpAxis;

@@ -16,16 +16,19 @@ use dataset_common::{
     closest_on_triangle, procedural_seed, run, samples, small_build, tree, v3, SurfaceIndex,
 };
 use nalgebra::{Matrix3, Vector3};
+use sarnet_renderer::bbox::box_corners;
 use sarnet_renderer::dataset::check;
 use sarnet_renderer::dataset::config::DatasetConfig;
-use sarnet_renderer::dataset::extract::{handle_visible, InstanceSpec, Sample};
-use sarnet_renderer::dataset::geometry::{box_corners, gl_flip};
-use sarnet_renderer::dataset::manifest::read_manifest;
-use sarnet_renderer::dataset::shard::SidecarLine;
-use sarnet_renderer::dataset::template::{
-    farthest_point_sampling, normalize_cloud, read_template, sample_surface,
+use sarnet_renderer::dataset::extract::{handle_visible, InstanceSpec};
+use sarnet_renderer::dataset::format::manifest::read_manifest;
+use sarnet_renderer::dataset::format::shard::SidecarLine;
+use sarnet_renderer::dataset::format::template::read_template;
+use sarnet_renderer::dataset::format::Sample;
+use sarnet_renderer::dataset::template_sampling::{
+    farthest_point_sampling, normalize_cloud, sample_surface,
 };
 use sarnet_renderer::dataset::NoiseKind;
+use sarnet_renderer::frames::flip;
 use sarnet_renderer::gpu::{DepthRenderer, DrawItem, FrameRequest, Outputs};
 use sarnet_renderer::scene::model_matrix;
 use sarnet_renderer::{procedural, Category, Intrinsics};
@@ -147,7 +150,7 @@ fn rotated_template_equals_the_template_under_the_gt_pose() {
             let scale = f64::from(s.nocs_scale);
             let posed: Vec<[f64; 3]> = fps
                 .iter()
-                .map(|k| (gl_flip() * (r_cv * (k * scale) + t_cv)).into())
+                .map(|k| (flip() * (r_cv * (k * scale) + t_cv)).into())
                 .collect();
             let want = normalize_cloud(&posed);
             let r = rotation(s);
@@ -177,7 +180,7 @@ fn center_and_size_rebuild_the_gt_box() {
         let gt = box_corners(&(v3(s.extents) * f64::from(s.nocs_scale)));
         for (k, corner) in box_corners(&os).iter().enumerate() {
             // From the targets: frame P → GL metres → OpenCV.
-            let rebuilt = gl_flip() * (c + (oc + r * corner) * radius);
+            let rebuilt = flip() * (c + (oc + r * corner) * radius);
             let truth = r_cv * gt[k] + t_cv;
             assert!(
                 (rebuilt - truth).norm() < 1e-5,
@@ -204,7 +207,7 @@ fn observed_points_go_back_to_pixel_centres_through_gl_and_opencv() {
     for (s, _) in data {
         let (c, radius) = (v3(s.centroid), f64::from(s.radius));
         for p in &s.points {
-            let q_cv = gl_flip() * (c + v3(*p) * radius);
+            let q_cv = flip() * (c + v3(*p) * radius);
             let uv = k
                 .project([q_cv.x, q_cv.y, q_cv.z])
                 .expect("in front of the camera");

@@ -653,7 +653,7 @@ struct Asset {
 
 impl Asset {
     fn view(&mut self, bytes: &[u8]) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         self.views
@@ -732,11 +732,11 @@ impl Asset {
     }
     fn glb(&self, roots: &[usize]) -> Vec<u8> {
         let mut js = serde_json::to_vec(&self.document(None, roots)).unwrap();
-        while js.len() % 4 != 0 {
+        while !js.len().is_multiple_of(4) {
             js.push(b' ');
         }
         let mut bin = self.bin.clone();
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let total = 12 + 8 + js.len() + 8 + bin.len();
@@ -984,7 +984,8 @@ fn gltf_malformed_documents_never_panic() {
         f(&mut doc);
         serde_json::to_vec(&doc).unwrap()
     };
-    let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>, &str)> = vec![
+    type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+    let cases: Vec<(&str, Edit, &str)> = vec![
         (
             "count0",
             Box::new(|d| d["accessors"][0]["count"] = json!(0)),

@@ -3,7 +3,7 @@
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use sarnet_renderer::dataset::config::{DatasetConfig, DEFAULT_CONFIG_JSON};
-use sarnet_renderer::dataset::manifest::recorded_command_line;
+use sarnet_renderer::dataset::format::manifest::recorded_command_line;
 use sarnet_renderer::dataset::preview::{load_sample, write_ply, write_preview_png, Layers};
 use sarnet_renderer::dataset::{self, BuildOptions, NoiseKind, SourceSpec};
 use sarnet_renderer::mesh::lists::Split;

@@ -3,10 +3,10 @@
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use sarnet_trainer::data;
 use sarnet_trainer::eval::{evaluate_set, write_evaluation, EvalSetOptions};
 use sarnet_trainer::metrics::IouMode;
 use sarnet_trainer::model::{load_model, Backend, HostWeights};
-use sarnet_trainer::train::Dataset;
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -61,7 +61,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         (None, None) => unreachable!("clap requires --model or --untrained"),
     };
     let model = weights.to_model(&device);
-    let set = Dataset::open(&a.data)?;
+    let set = data::open(&a.data)?;
     let opts = EvalSetOptions {
         points: a.points,
         seed: a.seed,

@@ -1,6 +1,7 @@
-//! SAR-Net trainer crate: geometry of pose recovery and the NOCS evaluation.
+//! SAR-Net trainer crate: the network in burn, training, pose recovery, evaluation and the
+//! NOCS metrics. The contracts it shares with the dataset builder (categories, camera,
+//! frames, normalisation, the dataset format, atomic files) come from `sarnet_renderer`.
 //!
-//! * [`frames`]: the OpenCV (CV) <-> SAR-Net (GL) camera-frame flip `F = diag(1, -1, -1)`.
 //! * [`align`]: Umeyama similarity fitting and its seeded RANSAC wrapper (spec §4 step 10).
 //! * [`pose`]: the pure maths of inference post-processing (spec §4 steps 4, 7, 10–13):
 //!   normalisation frames, rotation from the GL similarity, translation from votes and
@@ -9,13 +10,14 @@
 //!   `metrics.json`, text table and PNG plots.
 //! * [`model`]: the SAR-Net network in burn (spec §3), losses, model files and inference.
 //! * [`torch_import`]: reference PyTorch checkpoints → model files.
-//! * [`train`]: the dataset reader, training loop, checkpoints and benchmark.
+//! * [`data`]: datasets as training and evaluation read them (through the dataset format of
+//!   `sarnet_renderer::dataset::format`), seeded point subsets and epoch orders.
+//! * [`train`]: the training loop, checkpoints, validation and benchmark.
 //! * [`eval`]: dataset evaluation, prediction from depth and mask, overlays.
 
 pub mod align;
-pub mod atomic_file;
+pub mod data;
 pub mod eval;
-pub mod frames;
 pub mod metrics;
 pub mod model;
 pub mod pose;

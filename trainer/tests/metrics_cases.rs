@@ -1,12 +1,13 @@
 //! Hand-computed cases of the NOCS evaluation (spec §5).
 
 use nalgebra::{Matrix3, Matrix4, Rotation3, Vector3};
+use sarnet_renderer::Category;
 use sarnet_trainer::metrics::boxes::{evaluation_iou, iou_3d, IouMode};
 use sarnet_trainer::metrics::errors::{pose_error, PoseError};
 use sarnet_trainer::metrics::matching::{iou_matches, pose_matches};
 use sarnet_trainer::metrics::{
     ap, evaluate, evaluate_file, parse_records, write_plots, Error, EvalOptions, ImageRecord,
-    NocsClass, Statistic, SummaryMetric,
+    Statistic, SummaryMetric,
 };
 
 fn pose(r: Matrix3<f64>, scale: f64, t: Vector3<f64>) -> Matrix4<f64> {
@@ -93,13 +94,13 @@ fn turned_pair() -> (Matrix4<f64>, [f64; 3], Matrix4<f64>, [f64; 3]) {
 #[test]
 fn symmetric_bottle_keeps_iou_and_zero_error_laptop_does_not() {
     let (pred, ps, gt, gs) = turned_pair();
-    let bottle_sym = NocsClass::Bottle.is_y_symmetric(true);
+    let bottle_sym = Category::Bottle.is_y_symmetric_instance(true);
     let iou = evaluation_iou(&pred, &ps, &gt, &gs, bottle_sym, IouMode::Fixed);
     assert!((iou - 1.0).abs() < 1e-9, "{iou}");
     let e = pose_error(&pred, &gt, bottle_sym).unwrap();
     assert!(e.degrees.abs() < 1e-6 && e.cm.abs() < 1e-12, "{e:?}");
 
-    let laptop_sym = NocsClass::Laptop.is_y_symmetric(true);
+    let laptop_sym = Category::Laptop.is_y_symmetric_instance(true);
     let iou = evaluation_iou(&pred, &ps, &gt, &gs, laptop_sym, IouMode::Fixed);
     assert!((iou - 3.0 / 7.0).abs() < 1e-9, "{iou}");
     let e = pose_error(&pred, &gt, laptop_sym).unwrap();
@@ -109,8 +110,8 @@ fn symmetric_bottle_keeps_iou_and_zero_error_laptop_does_not() {
 #[test]
 fn mug_handle_visibility_switches_symmetry() {
     let (pred, ps, gt, gs) = turned_pair();
-    let visible = NocsClass::Mug.is_y_symmetric(true);
-    let hidden = NocsClass::Mug.is_y_symmetric(false);
+    let visible = Category::Mug.is_y_symmetric_instance(true);
+    let hidden = Category::Mug.is_y_symmetric_instance(false);
     assert!(
         (evaluation_iou(&pred, &ps, &gt, &gs, visible, IouMode::Fixed) - 3.0 / 7.0).abs() < 1e-9
     );
@@ -196,15 +197,15 @@ fn hand_ranking_gives_known_ap() {
 }
 
 fn record(
-    gt: &[(NocsClass, Matrix4<f64>, [f64; 3], bool)],
-    pred: &[(NocsClass, Matrix4<f64>, [f64; 3], f64)],
+    gt: &[(Category, Matrix4<f64>, [f64; 3], bool)],
+    pred: &[(Category, Matrix4<f64>, [f64; 3], f64)],
 ) -> ImageRecord {
     ImageRecord {
-        gt_class_ids: gt.iter().map(|g| g.0.id()).collect(),
+        gt_class_ids: gt.iter().map(|g| g.0.nocs_class_id()).collect(),
         gt_rts: gt.iter().map(|g| rows(&g.1)).collect(),
         gt_scales: gt.iter().map(|g| g.2).collect(),
         gt_handle_visibility: gt.iter().map(|g| g.3).collect(),
-        pred_class_ids: pred.iter().map(|p| p.0.id()).collect(),
+        pred_class_ids: pred.iter().map(|p| p.0.nocs_class_id()).collect(),
         pred_rts: pred.iter().map(|p| rows(&p.1)).collect(),
         pred_scales: pred.iter().map(|p| p.2).collect(),
         pred_scores: pred.iter().map(|p| p.3).collect(),
@@ -225,18 +226,18 @@ fn small_dataset() -> Vec<ImageRecord> {
     vec![
         record(
             &[
-                (NocsClass::Bottle, gt, gs, true),
-                (NocsClass::Laptop, shift(gt), gs, true),
+                (Category::Bottle, gt, gs, true),
+                (Category::Laptop, shift(gt), gs, true),
             ],
             &[
-                (NocsClass::Bottle, pred, ps, 0.9),
-                (NocsClass::Laptop, shift(pred), ps, 0.8),
-                (NocsClass::Laptop, Matrix4::zeros(), [0.0; 3], 0.1),
+                (Category::Bottle, pred, ps, 0.9),
+                (Category::Laptop, shift(pred), ps, 0.8),
+                (Category::Laptop, Matrix4::zeros(), [0.0; 3], 0.1),
             ],
         ),
         record(
-            &[(NocsClass::Bottle, gt, gs, true)],
-            &[(NocsClass::Bottle, shift(shift(pred)), ps, 0.95)],
+            &[(Category::Bottle, gt, gs, true)],
+            &[(Category::Bottle, shift(shift(pred)), ps, 0.95)],
         ),
     ]
 }
@@ -246,41 +247,41 @@ fn evaluation_end_to_end() {
     let res = evaluate(&small_dataset(), &EvalOptions::default()).unwrap();
     let v = |s, m, c| res.value(s, m, Some(c)).unwrap();
     // Bottle: 2 GTs; by score: FP (0.95), TP (0.9). AP = 1/2 · 1/2 = 0.25, acc 1/2.
-    assert!((v(Statistic::Ap, SummaryMetric::Iou50, NocsClass::Bottle) - 0.25).abs() < 1e-12);
-    assert!((v(Statistic::Acc, SummaryMetric::Iou75, NocsClass::Bottle) - 0.5).abs() < 1e-12);
+    assert!((v(Statistic::Ap, SummaryMetric::Iou50, Category::Bottle) - 0.25).abs() < 1e-12);
+    assert!((v(Statistic::Acc, SummaryMetric::Iou75, Category::Bottle) - 0.5).abs() < 1e-12);
     // Pose: only the IoU-matched bottle pair enters (1 GT, 1 prediction), error 0°, 0 cm.
-    assert_eq!(res.class(NocsClass::Bottle).num_pose_gt, 1);
+    assert_eq!(res.class(Category::Bottle).num_pose_gt, 1);
     assert_eq!(
-        v(Statistic::Ap, SummaryMetric::Deg5Cm2, NocsClass::Bottle),
+        v(Statistic::Ap, SummaryMetric::Deg5Cm2, Category::Bottle),
         1.0
     );
     assert_eq!(
-        v(Statistic::Acc, SummaryMetric::Deg5Cm2, NocsClass::Bottle),
+        v(Statistic::Acc, SummaryMetric::Deg5Cm2, Category::Bottle),
         1.0
     );
     // Laptop: IoU 3/7 ≈ 0.43 matches at 0.25, not at 0.50; the zero pose never matches.
     assert_eq!(
-        v(Statistic::Ap, SummaryMetric::Iou25, NocsClass::Laptop),
+        v(Statistic::Ap, SummaryMetric::Iou25, Category::Laptop),
         1.0
     );
     assert_eq!(
-        v(Statistic::Acc, SummaryMetric::Iou25, NocsClass::Laptop),
+        v(Statistic::Acc, SummaryMetric::Iou25, Category::Laptop),
         0.5
     );
     assert_eq!(
-        v(Statistic::Ap, SummaryMetric::Iou50, NocsClass::Laptop),
+        v(Statistic::Ap, SummaryMetric::Iou50, Category::Laptop),
         0.0
     );
     // Laptop pose: 90° off, so nothing up to 10°; accuracy over the 1 IoU-matched prediction.
     assert_eq!(
-        v(Statistic::Ap, SummaryMetric::Deg10Cm10, NocsClass::Laptop),
+        v(Statistic::Ap, SummaryMetric::Deg10Cm10, Category::Laptop),
         0.0
     );
     assert_eq!(
-        v(Statistic::Acc, SummaryMetric::Deg10Cm5, NocsClass::Laptop),
+        v(Statistic::Acc, SummaryMetric::Deg10Cm5, Category::Laptop),
         0.0
     );
-    let c = res.class(NocsClass::Laptop).curves.as_ref().unwrap();
+    let c = res.class(Category::Laptop).curves.as_ref().unwrap();
     let (d360, cm100) = (
         res.thresholds.degrees.len() - 1,
         res.thresholds.cm.len() - 1,
@@ -291,11 +292,11 @@ fn evaluation_end_to_end() {
         "60° is not enough for a 90° error"
     );
     // Classes without GT: no curves, out of the mean.
-    assert!(res.class(NocsClass::Mug).curves.is_none());
+    assert!(res.class(Category::Mug).curves.is_none());
     let mean = res
         .value(Statistic::Ap, SummaryMetric::Iou25, None)
         .unwrap();
-    let bottle = v(Statistic::Ap, SummaryMetric::Iou25, NocsClass::Bottle);
+    let bottle = v(Statistic::Ap, SummaryMetric::Iou25, Category::Bottle);
     assert!((mean - (bottle + 1.0) / 2.0).abs() < 1e-12);
 
     // metrics.json shape, in percent, null for classes without GT.
@@ -345,8 +346,8 @@ fn nocs_iou_option_changes_results() {
     let fixed = evaluate(&small_dataset(), &EvalOptions::default()).unwrap();
     let bug = evaluate(&small_dataset(), &opts).unwrap();
     assert_ne!(
-        fixed.class(NocsClass::Laptop).curves,
-        bug.class(NocsClass::Laptop).curves
+        fixed.class(Category::Laptop).curves,
+        bug.class(Category::Laptop).curves
     );
 }
 

@@ -12,7 +12,7 @@ use sarnet_trainer::model::HostWeights;
 use sarnet_trainer::train::checkpoint::{latest_checkpoint, Checkpoint};
 use sarnet_trainer::train::curves::CURVES_SIZE;
 use sarnet_trainer::train::log::read_log;
-use sarnet_trainer::train::{dataset_losses, train, Dataset, Init, TrainOptions};
+use sarnet_trainer::train::{dataset_losses, train, Init, TrainOptions};
 
 fn options(data: &Path, out: &Path, epochs: u64, batch: usize, points: usize) -> TrainOptions {
     let mut o = TrainOptions::new(data, Some(data.to_path_buf()), out);
@@ -51,7 +51,7 @@ fn overfits_64_samples() {
     opts.lr_step_epochs = 160;
     opts.checkpoint_every = 1000;
 
-    let set = Arc::new(Dataset::open(&data).unwrap());
+    let set = Arc::new(sarnet_trainer::data::open(&data).unwrap());
     assert_eq!(set.len(), 64);
     let device = Device::flex();
     let initial = dataset_losses(
@@ -253,8 +253,8 @@ fn data_errors_name_the_shard_and_the_sample() {
     nan[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
     std::fs::write(&shard, &nan).unwrap();
     let manifest = std::fs::read_to_string(data.join("manifest.json")).unwrap();
-    let old_sha = sarnet_trainer::train::dataset::hex(&sha2_digest(&original));
-    let new_sha = sarnet_trainer::train::dataset::sha256_file(&shard).unwrap();
+    let old_sha = sarnet_renderer::dataset::format::hash::hex(&sha2_digest(&original));
+    let new_sha = sarnet_renderer::dataset::format::hash::sha256_file(&shard).unwrap();
     std::fs::write(
         data.join("manifest.json"),
         manifest.replace(&old_sha, &new_sha),
@@ -276,7 +276,7 @@ fn data_errors_name_the_shard_and_the_sample() {
     expect_error(
         &data,
         &tmp.path().join("r3"),
-        &["shard-00001.safetensors", "cannot be opened"],
+        &["shard-00001.safetensors", "cannot open shard"],
     );
 }
 

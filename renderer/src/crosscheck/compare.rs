@@ -4,7 +4,7 @@
 
 use super::erode::{erode, INVALID};
 use super::stats::DiffStats;
-use crate::gpu::MASK_BACKGROUND;
+use crate::frame::MASK_BACKGROUND;
 use crate::image_io;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

@@ -5,10 +5,13 @@
 //! the pose, the scale and the normalization, positive sizes, normalized
 //! and wrap-padded points, no NaN. Problems name the shard and sample.
 
-use super::geometry::{gl_flip, rotation_error, sym_point};
-use super::manifest::{read_manifest, Manifest};
-use super::shard::{read_sidecar, sha256_file, Columns, ShardFile};
+use super::format::hash::sha256_file;
+use super::format::manifest::{read_manifest, Manifest, ShardEntry};
+use super::format::shard::read_sidecar;
+use super::format::{Columns, ShardFile};
+use super::geometry::{rotation_error, sym_point};
 use super::DatasetError;
+use crate::frames::flip;
 use crate::Category;
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
@@ -58,11 +61,7 @@ pub fn check(dir: &Path) -> Result<CheckReport, DatasetError> {
     })
 }
 
-fn check_shard(
-    dir: &Path,
-    manifest: &Manifest,
-    entry: &super::manifest::ShardEntry,
-) -> (u64, Vec<String>) {
+fn check_shard(dir: &Path, manifest: &Manifest, entry: &ShardEntry) -> (u64, Vec<String>) {
     let path = dir.join(&entry.file);
     let mut problems = Vec::new();
     let fail = |e: DatasetError| (0, vec![e.to_string()]);
@@ -216,7 +215,7 @@ pub fn check_sample(c: &Columns, i: usize, manifest: &Manifest) -> Result<(), St
         f64::from(s.pose_cv[1][3]),
         f64::from(s.pose_cv[2][3]),
     );
-    if (gl_flip() * r_cv - r).abs().max() > TOL {
+    if (flip() * r_cv - r).abs().max() > TOL {
         return Err("rotation differs from F·R_cv of pose_cv".into());
     }
     if !(s.radius > 0.0 && s.nocs_scale > 0.0)
@@ -232,7 +231,7 @@ pub fn check_sample(c: &Columns, i: usize, manifest: &Manifest) -> Result<(), St
         return Err(format!("extents {:?} do not have diagonal 1", s.extents));
     }
     let (radius, oc, centroid) = (f64::from(s.radius), v(s.center), v(s.centroid));
-    let t_gl = gl_flip() * t_cv;
+    let t_gl = flip() * t_cv;
     if (centroid + oc * radius - t_gl).norm() > TOL * (1.0 + t_gl.norm()) {
         return Err(
             "center OC does not give back the pose's translation (c + s·OC ≠ F·t_cv)".into(),

@@ -15,6 +15,7 @@ pub enum DatasetError {
     Layout(#[from] crate::mesh::layout::LayoutError),
     #[error(transparent)]
     Mesh(#[from] crate::MeshError),
+    #[cfg(feature = "gpu")]
     #[error(transparent)]
     Render(#[from] crate::gpu::RenderError),
     /// Reading or writing a file failed.
@@ -53,12 +54,7 @@ impl DatasetError {
 /// An `std::io::Error` from the atomic writers (which already name the
 /// path) as a dataset error about `path`.
 pub(crate) fn write_error(path: &Path, e: std::io::Error) -> DatasetError {
-    let text = e.to_string();
-    let shown = path.display().to_string();
-    let message = text
-        .strip_prefix(&format!("{shown}: "))
-        .map(str::to_string)
-        .unwrap_or(text);
+    let message = crate::atomic_file::without_path(path, e).to_string();
     DatasetError::Io {
         path: path.to_path_buf(),
         message,

@@ -19,14 +19,14 @@
 //!   store 1, as the NOCS ground truth does.
 
 use super::config::DatasetConfig;
-use super::geometry::{cv_to_gl, rotation_cv_to_gl};
+use super::format::sample::{Sample, SkipReason};
 use super::noise::DepthSource;
 use super::rng::{Purpose, Stream};
-use crate::gpu::Frame;
+use crate::frame::Frame;
+use crate::frames::{back_project_gl, cv_to_gl, rotation_cv_to_gl};
+use crate::normalisation::Normalisation;
 use crate::{Category, Intrinsics};
 use nalgebra::{Matrix3, Vector3};
-use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 
 /// Ground truth of one rendered object.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,79 +41,6 @@ pub struct InstanceSpec {
     pub rot_cv: Matrix3<f64>,
     /// NOCS origin in the OpenCV camera, metres.
     pub t_cv: Vector3<f64>,
-}
-
-/// Why an instance gave no sample (`as usize` is its index in [`SkipReason::ALL`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SkipReason {
-    /// No room on the table: the object was not rendered.
-    Unplaced,
-    /// Not a single pixel of the object is visible.
-    NotVisible,
-    /// Fewer than `instance.min_pixels` pixels with depth.
-    TooFewPixels,
-    /// The mask's bounding box exceeds `instance.max_bbox_px`.
-    BboxTooLarge,
-}
-
-impl SkipReason {
-    /// All reasons.
-    pub const ALL: [SkipReason; 4] = [
-        SkipReason::Unplaced,
-        SkipReason::NotVisible,
-        SkipReason::TooFewPixels,
-        SkipReason::BboxTooLarge,
-    ];
-
-    /// The name used in manifests.
-    pub fn name(self) -> &'static str {
-        match self {
-            SkipReason::Unplaced => "unplaced",
-            SkipReason::NotVisible => "not_visible",
-            SkipReason::TooFewPixels => "too_few_pixels",
-            SkipReason::BboxTooLarge => "bbox_too_large",
-        }
-    }
-}
-
-/// Skip counts by reason (every reason present, in a fixed order).
-pub type SkipCounts = BTreeMap<String, u64>;
-
-/// Zero counts for every reason.
-pub fn empty_skip_counts() -> SkipCounts {
-    SkipReason::ALL
-        .iter()
-        .map(|r| (r.name().to_string(), 0))
-        .collect()
-}
-
-/// One training sample, as stored (see `dataset::shard` for the tensors).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Sample {
-    /// Normalized observed points, frame P.
-    pub points: Vec<[f32; 3]>,
-    /// Symmetric partners, frame P.
-    pub sym_points: Vec<[f32; 3]>,
-    /// R = F·R_cv: object to GL camera.
-    pub rotation: [[f32; 3]; 3],
-    /// OC = (t_GL − c)/s.
-    pub center: [f32; 3],
-    /// OS = nocs_scale · extents / s.
-    pub size: [f32; 3],
-    /// c, GL metres.
-    pub centroid: [f32; 3],
-    /// s, metres.
-    pub radius: f32,
-    pub category: u8,
-    pub nocs_scale: f32,
-    pub extents: [f32; 3],
-    /// Object to OpenCV camera, metres, unit scale, row-major.
-    pub pose_cv: [[f32; 4]; 4],
-    pub handle_visible: u8,
-    pub num_valid: i32,
-    pub image_index: u32,
-    pub instance_id: u8,
 }
 
 /// Pixel indices and mask bounding box of each instance id of a frame.
@@ -260,24 +187,28 @@ fn build_sample(
     let (order, distinct) = choose_points(valid.len(), n, rng);
     let q: Vec<Vector3<f64>> = order
         .iter()
-        .map(|&j| cv_to_gl(back_project(width, k, valid[j].0, valid[j].1)))
+        .map(|&j| {
+            let (i, z) = valid[j];
+            back_project_gl(k, f64::from(i % width), f64::from(i / width), f64::from(z))
+        })
         .collect();
-    let c = q[..distinct].iter().sum::<Vector3<f64>>() / distinct as f64;
-    let s = q[..distinct]
-        .iter()
-        .map(|p| (p - c).norm())
-        .fold(0.0, f64::max)
-        .max(1e-9);
+    // Distinct pixels back-project to distinct points, so the frame exists;
+    // the fallback only keeps a degenerate input from stopping a build.
+    let norm = Normalisation::fit(&q[..distinct]).unwrap_or(Normalisation {
+        centre: q[0],
+        scale: 1.0,
+    });
+    let (c, s) = (norm.centre, norm.scale);
     let r = rotation_cv_to_gl(&spec.rot_cv);
     let t = cv_to_gl(spec.t_cv);
-    let oc = (t - c) / s;
+    let oc = norm.normalise(&t);
     let ext = Vector3::from(spec.extents);
     let os = ext * (spec.nocs_scale / s);
     let d = config.categories[&spec.category].sym_matrix();
     // SC_i = R·D·Rᵀ·(p_i − OC) + OC (geometry::sym_point), R·D·Rᵀ once.
     let rdr = r * d * r.transpose();
     let f = |v: Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32];
-    let points: Vec<Vector3<f64>> = q.iter().map(|p| (p - c) / s).collect();
+    let points: Vec<Vector3<f64>> = norm.normalise_all(&q);
     let sym: Vec<[f32; 3]> = points.iter().map(|p| f(rdr * (p - oc) + oc)).collect();
     let mut pose = [[0f32; 4]; 4];
     for i in 0..3 {
@@ -309,7 +240,27 @@ fn build_sample(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gpu::MASK_BACKGROUND;
+    use crate::frame::MASK_BACKGROUND;
+
+    /// A 64x48 camera and a frame of constant depth with no object.
+    fn small_frame(depth: f32) -> (Intrinsics, Frame) {
+        let k = Intrinsics {
+            width: 64,
+            height: 48,
+            fx: 60.0,
+            fy: 60.0,
+            cx: 31.5,
+            cy: 23.5,
+        };
+        let frame = Frame {
+            width: 64,
+            height: 48,
+            depth: vec![depth; 64 * 48],
+            mask: vec![MASK_BACKGROUND; 64 * 48],
+            nocs: None,
+        };
+        (k, frame)
+    }
 
     #[test]
     fn subsets_are_distinct_and_padding_wraps() {
@@ -331,21 +282,7 @@ mod tests {
     #[test]
     fn targets_follow_the_spec_formulas() {
         let config = DatasetConfig::builtin();
-        let k = Intrinsics {
-            width: 64,
-            height: 48,
-            fx: 60.0,
-            fy: 60.0,
-            cx: 31.5,
-            cy: 23.5,
-        };
-        let mut frame = Frame {
-            width: 64,
-            height: 48,
-            depth: vec![0.0; 64 * 48],
-            mask: vec![MASK_BACKGROUND; 64 * 48],
-            nocs: None,
-        };
+        let (k, mut frame) = small_frame(0.0);
         for v in 10..30 {
             for u in 20..44 {
                 frame.depth[v * 64 + u] = 1.0;
@@ -409,21 +346,7 @@ mod tests {
     fn skip_reasons_are_reported() {
         let mut config = DatasetConfig::builtin();
         config.instance.max_bbox_px = [20, 440];
-        let k = Intrinsics {
-            width: 64,
-            height: 48,
-            fx: 60.0,
-            fy: 60.0,
-            cx: 31.5,
-            cy: 23.5,
-        };
-        let mut frame = Frame {
-            width: 64,
-            height: 48,
-            depth: vec![1.0; 64 * 48],
-            mask: vec![MASK_BACKGROUND; 64 * 48],
-            nocs: None,
-        };
+        let (k, mut frame) = small_frame(1.0);
         for i in 0..10 {
             frame.mask[i] = 1; // 10 pixels: too few
         }

@@ -2,8 +2,9 @@
 //! one folder, or copied in from several) and writes the manifest, which
 //! is then byte-identical to the one of a single-machine build.
 
-use super::manifest::{finalize, read_build, BuildParams, Manifest, BUILD_FILE, IMAGE_DIR};
-use super::shard::{sha256_file, shard_file_name, sidecar_file_name};
+use super::format::hash::sha256_file;
+use super::format::manifest::{finalize, read_build, BuildParams, Manifest};
+use super::format::{image_folder, shard_file_name, sidecar_file_name, BUILD_FILE};
 use super::DatasetError;
 use std::path::{Path, PathBuf};
 
@@ -52,9 +53,9 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<Manifest, DatasetError> {
                 continue;
             }
             if reference.keep_images {
-                let images = dir.join(IMAGE_DIR).join(format!("{k:05}"));
+                let images = image_folder(dir, k);
                 if images.is_dir() {
-                    let target = out.join(IMAGE_DIR).join(format!("{k:05}"));
+                    let target = image_folder(out, k);
                     for entry in
                         std::fs::read_dir(&images).map_err(|e| DatasetError::io(&images, e))?
                     {

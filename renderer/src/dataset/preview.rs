@@ -5,13 +5,14 @@
 //! view (x right, y up) and the top view (x right, −z up). `--ply` writes
 //! the same as coloured points plus box edges.
 
-use super::extract::Sample;
-use super::geometry::{box_corners, BOX_EDGES};
-use super::manifest::read_manifest;
-use super::shard::{read_sidecar, ShardFile, SidecarLine};
-use super::template::read_template;
+use super::format::manifest::read_manifest;
+use super::format::sample::Sample;
+use super::format::shard::{read_sidecar, SidecarLine};
+use super::format::shard_file::ShardFile;
+use super::format::template::read_template;
 use super::DatasetError;
 use crate::atomic_file::write_atomic;
+use crate::bbox::{box_corners, BOX_EDGES};
 use crate::image_io::write_png_rgb8;
 use crate::Category;
 use nalgebra::{Matrix3, Vector3};
@@ -138,7 +139,8 @@ pub fn draw(layers: &Layers, size: usize) -> (u32, u32, Vec<u8>) {
         h: size,
         rgb: vec![255; 2 * size * size * 3],
     };
-    let views: [fn(&Vector3<f64>) -> (f64, f64); 2] = [|p| (p.x, p.y), |p| (p.x, -p.z)];
+    type View = fn(&Vector3<f64>) -> (f64, f64);
+    let views: [View; 2] = [|p| (p.x, p.y), |p| (p.x, -p.z)];
     for (panel, view) in views.iter().enumerate() {
         let all: Vec<(f64, f64)> = layers
             .observed

@@ -1,22 +1,11 @@
-//! Category templates (SARNET_SPEC.md §1.2): a template mesh sampled
-//! densely and deterministically on its surface, reduced by farthest-point
-//! sampling (start at index 0, greedy max-min distance) to 36 (or 16, 128)
-//! points, then normalized to centroid 0 and max radius 1. Reference
-//! templates (`{category}_fps_{n}_normalized.obj`, `v x y z` lines) can be
-//! read instead.
+//! Making category templates (SARNET_SPEC.md §1.2): a template mesh
+//! sampled densely and deterministically on its surface, reduced by
+//! farthest-point sampling (start at index 0, greedy max-min distance) to
+//! 36 (or 16, 128) points, then normalized to centroid 0 and max radius 1.
+//! (The files they are kept in are `format::template`.)
 
 use super::rng::{Purpose, Stream};
-use super::DatasetError;
 use crate::{Category, TriMesh};
-use std::path::{Path, PathBuf};
-
-/// Template sizes the builder accepts.
-pub const TEMPLATE_SIZES: [usize; 3] = [16, 36, 128];
-
-/// File name of a template: `{category}_fps_{n}_normalized.obj`.
-pub fn template_file_name(category: Category, n: usize) -> String {
-    format!("{}_fps_{n}_normalized.obj", category.name())
-}
 
 /// `n` points on the surface of `mesh`, area-weighted, from a fixed
 /// stream of `seed` (the same mesh and seed always give the same points).
@@ -118,65 +107,6 @@ pub fn template_from_mesh(
         .collect()
 }
 
-/// Text of a template file: one `v x y z` line a point.
-pub fn template_obj_text(points: &[[f32; 3]]) -> String {
-    points
-        .iter()
-        .map(|p| format!("v {} {} {}\n", p[0], p[1], p[2]))
-        .collect()
-}
-
-/// Reads a template file (`v x y z` lines; other lines ignored) and checks
-/// it has `n` points, centroid 0 and max radius 1 (within 1e-3).
-pub fn read_template(path: &Path, n: usize) -> Result<Vec<[f32; 3]>, DatasetError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| DatasetError::io(path, format!("cannot read template: {e}")))?;
-    let mut points = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let mut f = line.split_whitespace();
-        if f.next() != Some("v") {
-            continue;
-        }
-        let xyz: Vec<f32> = f.take(3).filter_map(|s| s.parse().ok()).collect();
-        if xyz.len() != 3 || !xyz.iter().all(|v| v.is_finite()) {
-            return Err(DatasetError::invalid(
-                path,
-                format!("line {}: expected 'v x y z'", i + 1),
-            ));
-        }
-        points.push([xyz[0], xyz[1], xyz[2]]);
-    }
-    if points.len() != n {
-        return Err(DatasetError::invalid(
-            path,
-            format!("{} points, expected {n}", points.len()),
-        ));
-    }
-    let c: [f64; 3] =
-        std::array::from_fn(|a| points.iter().map(|p| f64::from(p[a])).sum::<f64>() / n as f64);
-    let r = points
-        .iter()
-        .map(|p| {
-            (0..3)
-                .map(|a| (f64::from(p[a]) - c[a]).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .fold(0.0, f64::max);
-    if c.iter().any(|v| v.abs() > 1e-3) || (r - 1.0).abs() > 1e-3 {
-        return Err(DatasetError::invalid(
-            path,
-            format!("not normalized: centroid {c:?}, max radius {r}"),
-        ));
-    }
-    Ok(points)
-}
-
-/// The template file of `category` in a `--templates` folder.
-pub fn template_path(dir: &Path, category: Category, n: usize) -> PathBuf {
-    dir.join(template_file_name(category, n))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -233,37 +163,5 @@ mod tests {
                 "{p:?}"
             );
         }
-    }
-
-    #[test]
-    fn reference_templates_read_and_bad_files_are_named() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/template_FPS");
-        let mug = template_path(&dir, Category::Mug, 36);
-        assert!(
-            mug.is_file(),
-            "reference template missing: {}",
-            mug.display()
-        );
-        let k = read_template(&mug, 36).unwrap();
-        // The mug template's handle reaches x = +0.94 (SARNET_SPEC.md §1.2).
-        let xmax = k.iter().map(|p| p[0]).fold(f32::MIN, f32::max);
-        assert!((xmax - 0.9444).abs() < 1e-3, "{xmax}");
-        let e = read_template(&mug, 16).unwrap_err().to_string();
-        assert!(
-            e.contains("mug_fps_36_normalized.obj") && e.contains("36 points, expected 16"),
-            "{e}"
-        );
-        let tmp = tempfile::tempdir().unwrap();
-        let bad = tmp.path().join("x.obj");
-        std::fs::write(&bad, "v 1 2\n").unwrap();
-        assert!(read_template(&bad, 1)
-            .unwrap_err()
-            .to_string()
-            .contains("line 1"));
-        std::fs::write(&bad, template_obj_text(&[[2.0, 0.0, 0.0], [4.0, 0.0, 0.0]])).unwrap();
-        assert!(read_template(&bad, 2)
-            .unwrap_err()
-            .to_string()
-            .contains("not normalized"));
     }
 }

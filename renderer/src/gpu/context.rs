@@ -49,9 +49,11 @@ impl GpuContext {
         .map_err(|_| RenderError::NoAdapter { backends })?;
         let adapter_info = adapter.get_info();
         let supported = adapter.limits();
-        let mut limits = wgpu::Limits::default();
-        limits.max_texture_dimension_2d = supported.max_texture_dimension_2d.min(16384);
-        limits.max_buffer_size = supported.max_buffer_size.min(1 << 30);
+        let limits = wgpu::Limits {
+            max_texture_dimension_2d: supported.max_texture_dimension_2d.min(16384),
+            max_buffer_size: supported.max_buffer_size.min(1 << 30),
+            ..wgpu::Limits::default()
+        };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("sarnet"),
             required_features: wgpu::Features::empty(),

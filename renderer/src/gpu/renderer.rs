@@ -2,9 +2,8 @@
 //! in tiled batches with two batches in flight.
 
 use super::pipeline::{DrawUniform, Pipelines, MASK_FORMAT, NEAR, NOCS_FORMAT, ZBUF_FORMAT};
-use super::{
-    Frame, FrameRequest, GpuContext, GpuMesh, Outputs, RenderError, TileLayout, MASK_BACKGROUND,
-};
+use super::{FrameRequest, GpuContext, GpuMesh, Outputs, RenderError, TileLayout};
+use crate::frame::{Frame, MASK_BACKGROUND};
 use crate::mesh::TriMesh;
 use std::time::{Duration, Instant};
 

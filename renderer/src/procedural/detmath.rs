@@ -6,7 +6,10 @@ use std::f64::consts::FRAC_PI_2;
 
 /// π/2 split into a head exact in 33 bits and a tail (fdlibm's split), so
 /// `x − k·π/2` is accurate for the small arguments used here.
+// fdlibm's split of π/2, digits as published (they round to the intended bits).
+#[allow(clippy::excessive_precision)]
 const PIO2_HI: f64 = 1.570_796_326_734_125_614_17;
+#[allow(clippy::excessive_precision)]
 const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11;
 
 /// (sin x, cos x) to about 1 ulp for |x| < 1e6, computed identically on

@@ -20,7 +20,7 @@ pub(crate) fn ring_size(requested: u32) -> usize {
 /// is (−c, −s) of entry j, bit for bit.
 pub(crate) fn circle(n: usize) -> Vec<[f64; 2]> {
     assert!(
-        n >= 4 && n % 4 == 0,
+        n >= 4 && n.is_multiple_of(4),
         "ring size {n} must be a multiple of 4"
     );
     let q = n / 4;
@@ -52,7 +52,7 @@ pub(crate) fn ring_stack(start: [f64; 3], rings: &[Vec<[f64; 3]>], end: [f64; 3]
     assert!(!rings.is_empty(), "a ring stack needs at least one ring");
     let m = rings[0].len();
     assert!(
-        m >= 4 && m % 4 == 0,
+        m >= 4 && m.is_multiple_of(4),
         "ring size {m} must be a multiple of 4"
     );
     let k_rings = rings.len();

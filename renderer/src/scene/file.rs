@@ -149,7 +149,7 @@ impl Scene {
         }
         if let Some(p) = &self.plane {
             let n = (p.normal[0].powi(2) + p.normal[1].powi(2) + p.normal[2].powi(2)).sqrt();
-            if !(n.is_finite() && n > 1e-9) || !p.point.iter().all(|v| v.is_finite()) {
+            if !(n.is_finite() && n > 1e-9 && p.point.iter().all(|v| v.is_finite())) {
                 return Err("plane: point must be finite and normal non-zero".into());
             }
             if !(p.size.is_finite() && p.size > 0.0) {

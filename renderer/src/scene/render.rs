@@ -3,9 +3,8 @@
 use super::load::{model_matrix, plane_mesh};
 use super::{LoadedScene, SceneError};
 use crate::camera::Intrinsics;
-use crate::gpu::{
-    DepthRenderer, DrawItem, Frame, FrameRequest, Outputs, RenderError, MASK_BACKGROUND,
-};
+use crate::frame::{Frame, MASK_BACKGROUND};
+use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, Outputs, RenderError};
 use crate::image_io;
 use crate::Category;
 use serde::{Deserialize, Serialize};

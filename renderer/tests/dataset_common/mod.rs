@@ -4,9 +4,10 @@
 #![allow(dead_code)]
 
 use nalgebra::Vector3;
-use sarnet_renderer::dataset::extract::Sample;
-use sarnet_renderer::dataset::manifest::read_manifest;
-use sarnet_renderer::dataset::shard::{read_sidecar, ShardFile, SidecarLine};
+use sarnet_renderer::dataset::format::manifest::read_manifest;
+use sarnet_renderer::dataset::format::shard::{read_sidecar, SidecarLine};
+use sarnet_renderer::dataset::format::Sample;
+use sarnet_renderer::dataset::format::ShardFile;
 use sarnet_renderer::dataset::{build, BuildOptions, BuildSummary, SourceSpec};
 use sarnet_renderer::mesh::lists::Split;
 use sarnet_renderer::TriMesh;

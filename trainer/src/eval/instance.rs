@@ -3,9 +3,10 @@
 use nalgebra::{Matrix4, Vector3};
 use serde::Serialize;
 
-use crate::metrics::{errors::pose_error, NocsClass};
+use crate::data::Sample;
+use crate::metrics::errors::pose_error;
 use crate::pose::{PoseEstimate, RotationSource};
-use crate::train::dataset::GroundTruth;
+use sarnet_renderer::Category;
 
 /// A 4x4 as nested rows.
 pub type Rows4 = [[f64; 4]; 4];
@@ -45,16 +46,11 @@ pub struct InstanceResult {
 
 impl InstanceResult {
     /// Pairs an estimate with its ground truth and computes the errors.
-    pub fn new(
-        sample: usize,
-        category: usize,
-        truth: &GroundTruth,
-        estimate: &PoseEstimate,
-    ) -> Self {
-        let class = NocsClass::from_id(category as u32 + 1).expect("category checked on read");
-        let gt = Matrix4::from_row_slice(&truth.pose_cv.map(f64::from));
+    pub fn new(sample: usize, class: Category, truth: &Sample, estimate: &PoseEstimate) -> Self {
+        let handle_visible = truth.handle_visible != 0;
+        let gt = Matrix4::from_fn(|r, c| f64::from(truth.pose_cv[r][c]));
         let pred = estimate.pose_cv();
-        let e = pose_error(&pred, &gt, class.is_y_symmetric(truth.handle_visible))
+        let e = pose_error(&pred, &gt, class.is_y_symmetric_instance(handle_visible))
             .expect("both poses have the bottom row [0 0 0 1]");
         let gt_size = Vector3::from(truth.extents.map(f64::from)) * truth.nocs_scale as f64;
         let size_error_percent = (0..3)
@@ -65,7 +61,7 @@ impl InstanceResult {
             image_index: truth.image_index,
             instance_id: truth.instance_id,
             category: class.name(),
-            handle_visible: truth.handle_visible,
+            handle_visible,
             gt_pose_cv: to_rows(&gt),
             gt_nocs_scale: truth.nocs_scale as f64,
             gt_extents: truth.extents.map(f64::from),
@@ -79,8 +75,8 @@ impl InstanceResult {
     }
 
     /// The NOCS class.
-    pub fn class(&self) -> NocsClass {
-        NocsClass::ALL
+    pub fn class(&self) -> Category {
+        Category::ALL
             .into_iter()
             .find(|c| c.name() == self.category)
             .expect("built from a class")

@@ -17,9 +17,9 @@ pub mod set;
 pub mod summary;
 
 pub use instance::InstanceResult;
-pub use observation::{DepthAndMask, ObservationError, PinholeCamera};
+pub use observation::{DepthAndMask, ObservationError};
 pub use outputs::write_evaluation;
 pub use overlay::{BoxStyle, Picture};
-pub use predict::{predict_depth_instance, Prediction};
+pub use predict::{predict_depth_instance, predict_files, PredictRequest, Prediction};
 pub use set::{evaluate_set, image_records, EvalSetOptions, SetEvaluation};
 pub use summary::{summarise, ErrorStats, ErrorSummary};

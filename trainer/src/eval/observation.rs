@@ -9,8 +9,9 @@
 use nalgebra::Vector3;
 use rand::Rng;
 
-use crate::frames::cv_to_gl;
-use crate::pose::Normalisation;
+use sarnet_renderer::camera::Intrinsics;
+use sarnet_renderer::frames::back_project_gl;
+use sarnet_renderer::normalisation::Normalisation;
 
 /// Fewest valid pixels the reference accepts for an instance.
 pub const MIN_PIXELS: usize = 32;
@@ -18,26 +19,6 @@ pub const MIN_PIXELS: usize = 32;
 pub const INPUT_POINTS: usize = 2048;
 /// Largest crop window side in pixels.
 pub const MAX_WINDOW: usize = 440;
-
-/// Pinhole intrinsics (pixels; integer pixel indices are pixel centres).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PinholeCamera {
-    /// Focal length along image columns.
-    pub fx: f64,
-    /// Focal length along image rows.
-    pub fy: f64,
-    /// Principal point column.
-    pub cx: f64,
-    /// Principal point row.
-    pub cy: f64,
-}
-
-impl PinholeCamera {
-    /// Projects a CV-frame point to (column, row); `None` behind the camera.
-    pub fn project(&self, p: &Vector3<f64>) -> Option<(f64, f64)> {
-        (p.z > 1e-9).then(|| (self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy))
-    }
-}
 
 /// A depth image (metres, 0 = invalid) with its instance mask, row-major.
 #[derive(Debug, Clone, Copy)]
@@ -123,7 +104,7 @@ pub fn crop_window(
 pub fn observe_instance<R: Rng + ?Sized>(
     image: &DepthAndMask<'_>,
     id: u16,
-    camera: &PinholeCamera,
+    camera: &Intrinsics,
     points: usize,
     rng: &mut R,
 ) -> Result<ObservedCloud, ObservationError> {
@@ -178,11 +159,7 @@ pub fn observe_instance<R: Rng + ?Sized>(
         .iter()
         .map(|&i| {
             let (r, c, z) = pixels[i];
-            cv_to_gl(&Vector3::new(
-                (c as f64 - camera.cx) * z / camera.fx,
-                (r as f64 - camera.cy) * z / camera.fy,
-                z,
-            ))
+            back_project_gl(camera, c as f64, r as f64, z)
         })
         .collect();
     let seg =
@@ -225,7 +202,9 @@ mod tests {
                 mask[r * w + c] = 3;
             }
         }
-        let cam = PinholeCamera {
+        let cam = Intrinsics {
+            width: 64,
+            height: 48,
             fx: 50.0,
             fy: 50.0,
             cx: 31.5,

@@ -8,8 +8,8 @@ use anyhow::Context;
 
 use super::set::SetEvaluation;
 use super::summary::{summarise, ErrorSummary};
-use crate::atomic_file::write_atomic;
 use crate::metrics::{evaluate, write_plots, EvalOptions, EvalResult, IouMode};
+use sarnet_renderer::atomic_file::write_bytes_atomic;
 
 /// Scores an evaluation and writes its files into `out` (created if needed).
 pub fn write_evaluation(
@@ -20,7 +20,7 @@ pub fn write_evaluation(
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let write = |name: &str, bytes: Vec<u8>| -> anyhow::Result<()> {
         let path = out.join(name);
-        write_atomic(&path, &bytes).with_context(|| format!("writing {}", path.display()))
+        write_bytes_atomic(&path, &bytes).context("writing an evaluation file")
     };
     write("results.json", serde_json::to_vec(&evaluation.records)?)?;
     let mut lines = Vec::new();

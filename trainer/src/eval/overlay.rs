@@ -6,7 +6,8 @@ use std::path::Path;
 use nalgebra::{Matrix4, Point3, Vector3};
 use plotters::prelude::*;
 
-use super::observation::PinholeCamera;
+use sarnet_renderer::bbox::{box_corners, BOX_EDGES};
+use sarnet_renderer::camera::Intrinsics;
 
 /// An RGB8 picture, row-major.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,7 +90,7 @@ impl Picture {
     /// prediction, the object axes (x red, y green, z blue; half the box size long).
     pub fn draw_pose(
         &mut self,
-        camera: &PinholeCamera,
+        camera: &Intrinsics,
         pose_cv: &Matrix4<f64>,
         size_m: &Vector3<f64>,
         style: BoxStyle,
@@ -97,29 +98,18 @@ impl Picture {
         let project = |p: Vector3<f64>| -> Option<(i32, i32)> {
             let q = pose_cv.transform_point(&Point3::from(p));
             camera
-                .project(&q.coords)
-                .map(|(u, v)| (u.round() as i32, v.round() as i32))
+                .project([q.x, q.y, q.z])
+                .map(|[u, v]| (u.round() as i32, v.round() as i32))
         };
-        let half = size_m / 2.0;
-        let corner = |i: usize| {
-            Vector3::new(
-                if i & 1 == 0 { half.x } else { -half.x },
-                if i & 2 == 0 { half.y } else { -half.y },
-                if i & 4 == 0 { half.z } else { -half.z },
-            )
-        };
-        let mut lines: Vec<(Vector3<f64>, Vector3<f64>, RGBColor, u32)> = Vec::new();
+        let corners = box_corners(size_m);
         let (box_colour, width) = match style {
             BoxStyle::Prediction => (RGBColor(255, 0, 200), 2),
             BoxStyle::GroundTruth => (RGBColor(255, 255, 255), 1),
         };
-        for i in 0..8 {
-            for bit in [1, 2, 4] {
-                if i & bit == 0 {
-                    lines.push((corner(i), corner(i | bit), box_colour, width));
-                }
-            }
-        }
+        let mut lines: Vec<(Vector3<f64>, Vector3<f64>, RGBColor, u32)> = BOX_EDGES
+            .iter()
+            .map(|&(a, b)| (corners[a], corners[b], box_colour, width))
+            .collect();
         if style == BoxStyle::Prediction {
             let l = size_m.max() / 2.0;
             lines.push((Vector3::zeros(), Vector3::x() * l, RGBColor(255, 40, 40), 3));
@@ -150,7 +140,7 @@ impl Picture {
                 .map_err(std::io::Error::other)?;
             writer.finish().map_err(std::io::Error::other)?;
         }
-        crate::atomic_file::write_atomic(path, &png_bytes)
+        sarnet_renderer::atomic_file::write_bytes_atomic(path, &png_bytes)
     }
 }
 
@@ -160,7 +150,9 @@ mod tests {
 
     #[test]
     fn box_is_drawn_where_it_projects() {
-        let cam = PinholeCamera {
+        let cam = Intrinsics {
+            width: 100,
+            height: 80,
             fx: 100.0,
             fy: 100.0,
             cx: 49.5,

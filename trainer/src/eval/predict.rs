@@ -1,4 +1,6 @@
-//! `sarnet predict`: pose and size of one instance of a depth image.
+//! `sarnet predict`: pose and size of one instance of a depth image, from
+//! the image files ([`predict_files`]) or from decoded images
+//! ([`predict_depth_instance`]).
 
 use nalgebra::Vector3;
 use rand::SeedableRng;
@@ -6,11 +8,20 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::instance::{to_rows, Rows4};
-use super::observation::{observe_instance, DepthAndMask, ObservationError, PinholeCamera};
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use sarnet_renderer::camera::Intrinsics;
+use sarnet_renderer::dataset::format::template::read_template_folder;
+use sarnet_renderer::sensor_images::{read_color, read_depth_m, read_mask};
+use sarnet_renderer::Category;
+
+use super::observation::{observe_instance, DepthAndMask, ObservationError, MIN_PIXELS};
+use super::overlay::{BoxStyle, Picture};
+use crate::model::architecture::TEMPLATE_POINTS;
 use crate::model::error::{Error, Result};
-use crate::model::{predict, HostInput, SarNet};
+use crate::model::{load_model, predict, Backend, HostInput, SarNet};
 use crate::pose::{estimate_pose, InstanceOutputs, PoseEstimate, RotationSource};
-use crate::train::dataset::CATEGORY_NAMES;
 
 /// What `sarnet predict` writes to `pose.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -35,6 +46,140 @@ pub struct Prediction {
     pub seed: u64,
 }
 
+/// Most points `sarnet predict` feeds the network (the reference uses 2048).
+pub const MAX_PREDICT_POINTS: usize = 65_536;
+
+/// What `sarnet predict` is asked.
+#[derive(Debug, Clone)]
+pub struct PredictRequest {
+    /// Model file.
+    pub model: PathBuf,
+    /// Depth image (EXR, 16-bit PNG in mm or NOCS CAMERA RGB PNG).
+    pub depth: PathBuf,
+    /// Instance mask PNG.
+    pub mask: PathBuf,
+    /// Instance id in the mask.
+    pub instance: u16,
+    pub category: Category,
+    pub intrinsics: Intrinsics,
+    /// Colour image for the overlay; default the depth image.
+    pub color: Option<PathBuf>,
+    /// Template folder; default the model's run folder.
+    pub templates: Option<PathBuf>,
+    /// Points fed to the network.
+    pub points: usize,
+    pub seed: u64,
+    /// `pose.json` to write.
+    pub out: PathBuf,
+    /// Overlay PNG to write.
+    pub overlay: Option<PathBuf>,
+    pub backend: Backend,
+}
+
+/// Reads the images and the templates, predicts, writes `pose.json` (and
+/// the overlay). Every error names the file.
+pub fn predict_files(req: &PredictRequest) -> anyhow::Result<Prediction> {
+    if !(MIN_PIXELS..=MAX_PREDICT_POINTS).contains(&req.points) {
+        bail!(
+            "--points must be between {MIN_PIXELS} and {MAX_PREDICT_POINTS}, got {}",
+            req.points
+        );
+    }
+    let k = req.intrinsics;
+    let depth = read_depth_m(&req.depth)?;
+    let (w, h) = (depth.width, depth.height);
+    let mask = read_mask(&req.mask)?;
+    if (mask.width, mask.height) != (w, h) {
+        bail!(
+            "{}: mask is {}x{}, the depth image {} is {w}x{h}",
+            req.mask.display(),
+            mask.width,
+            mask.height,
+            req.depth.display()
+        );
+    }
+    if (k.width, k.height) != (w, h) {
+        bail!(
+            "{}: depth image is {w}x{h}, the intrinsics are for {}x{} (give \
+             width,height,fx,fy,cx,cy)",
+            req.depth.display(),
+            k.width,
+            k.height
+        );
+    }
+    let template_dir = match &req.templates {
+        Some(d) => d.clone(),
+        None => req
+            .model
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default(),
+    };
+    let templates = read_template_folder(&template_dir, TEMPLATE_POINTS)
+        .context("reading templates (pass --templates with the training set's folder)")?;
+    let template: &[[f32; 3]; TEMPLATE_POINTS] = templates
+        .get(&req.category)
+        .and_then(|t| t.as_slice().try_into().ok())
+        .with_context(|| {
+            format!(
+                "{}: no {} template of {TEMPLATE_POINTS} points",
+                template_dir.display(),
+                req.category
+            )
+        })?;
+    let model = load_model(&req.model)?.to_model(&req.backend.device()?);
+    let image = DepthAndMask {
+        width: w as usize,
+        height: h as usize,
+        depth_m: &depth.values,
+        mask: &mask.values,
+    };
+    let (prediction, estimate) = predict_depth_instance(
+        &model,
+        template,
+        req.category.index(),
+        &image,
+        req.instance,
+        &k,
+        req.points,
+        req.seed,
+    )
+    .with_context(|| format!("{} / {}", req.depth.display(), req.mask.display()))?;
+    let json = serde_json::to_string_pretty(&prediction)?;
+    sarnet_renderer::atomic_file::write_bytes_atomic(&req.out, json.as_bytes())?;
+    if let Some(path) = &req.overlay {
+        let mut picture = match &req.color {
+            Some(c) => {
+                let rgb = read_color(c)?;
+                if (rgb.width, rgb.height) != (w, h) {
+                    bail!(
+                        "{}: colour image is {}x{}, the depth image is {w}x{h}",
+                        c.display(),
+                        rgb.width,
+                        rgb.height
+                    );
+                }
+                Picture {
+                    width: w,
+                    height: h,
+                    rgb: rgb.values,
+                }
+            }
+            None => {
+                Picture::from_depth_masked(w, h, &depth.values, |i| mask.values[i] == req.instance)
+            }
+        };
+        picture.draw_pose(
+            &k,
+            &estimate.pose_cv(),
+            &estimate.size_m,
+            BoxStyle::Prediction,
+        );
+        picture.write_png(path)?;
+    }
+    Ok(prediction)
+}
+
 /// Predicts instance `id` of category `category` (0..=5) with `template` (36 points).
 /// `points` is the network input size (the reference uses 2048).
 #[allow(clippy::too_many_arguments)]
@@ -44,7 +189,7 @@ pub fn predict_depth_instance(
     category: usize,
     image: &DepthAndMask<'_>,
     id: u16,
-    camera: &PinholeCamera,
+    camera: &Intrinsics,
     points: usize,
     seed: u64,
 ) -> Result<(Prediction, PoseEstimate)> {
@@ -82,7 +227,7 @@ pub fn predict_depth_instance(
     let (r0, c0, r1, c1) = cloud.bbox;
     Ok((
         Prediction {
-            category: CATEGORY_NAMES[category],
+            category: Category::from_index(category).map_or("unknown", Category::name),
             instance_id: id,
             pose_cv: to_rows(&estimate.pose_cv()),
             size_m: estimate.size_m.into(),

@@ -8,12 +8,13 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::instance::InstanceResult;
+use crate::data::sampling::point_subset;
+use crate::data::{self, DatasetReader};
 use crate::metrics::ImageRecord;
 use crate::model::error::{Error, Result};
 use crate::model::{predict, HostInput, SarNet};
-use crate::pose::{estimate_pose, InstanceOutputs, Normalisation};
-use crate::train::sampling::point_subset;
-use crate::train::Dataset;
+use crate::pose::{estimate_pose, InstanceOutputs};
+use sarnet_renderer::normalisation::Normalisation;
 
 /// Options of a dataset evaluation.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,7 +54,7 @@ pub struct SetEvaluation {
 /// `progress(done, total)` is called after each batch.
 pub fn evaluate_set(
     model: &SarNet,
-    set: &Dataset,
+    set: &DatasetReader,
     opts: &EvalSetOptions,
     mut progress: impl FnMut(usize, usize),
 ) -> Result<SetEvaluation> {
@@ -84,22 +85,17 @@ pub fn evaluate_set(
         };
         let mut truths = Vec::with_capacity(end - start);
         for index in start..end {
-            let sample = set.sample(index)?;
-            let truth = set.ground_truth(index)?;
+            let (sample, category, template) = data::read(set, index)?;
             if n == stored {
-                input.points.extend_from_slice(&sample.points);
+                input.points.extend(sample.points.iter().flatten());
             } else {
                 for i in point_subset(opts.seed, 0, index, stored, n, false) {
-                    input
-                        .points
-                        .extend_from_slice(&sample.points[i * 3..i * 3 + 3]);
+                    input.points.extend_from_slice(&sample.points[i]);
                 }
             }
-            input
-                .template
-                .extend(set.template(sample.category).iter().flatten());
-            input.categories.push(sample.category);
-            truths.push((sample.category, truth));
+            input.template.extend(template.iter().flatten());
+            input.categories.push(category.index());
+            truths.push((category, sample));
         }
         let out = predict(model, &input);
         for (j, (category, truth)) in truths.into_iter().enumerate() {
@@ -160,11 +156,11 @@ pub fn image_records(instances: &[InstanceResult]) -> Vec<ImageRecord> {
     by_image
         .into_values()
         .map(|list| ImageRecord {
-            gt_class_ids: list.iter().map(|i| i.class().id()).collect(),
+            gt_class_ids: list.iter().map(|i| i.class().nocs_class_id()).collect(),
             gt_rts: list.iter().map(|i| i.gt_rt_scaled()).collect(),
             gt_scales: list.iter().map(|i| i.gt_extents).collect(),
             gt_handle_visibility: list.iter().map(|i| i.handle_visible).collect(),
-            pred_class_ids: list.iter().map(|i| i.class().id()).collect(),
+            pred_class_ids: list.iter().map(|i| i.class().nocs_class_id()).collect(),
             pred_rts: list.iter().map(|i| i.pred_pose_cv).collect(),
             pred_scales: list.iter().map(|i| i.pred_size_m).collect(),
             pred_scores: list.iter().map(|_| 1.0).collect(),

@@ -6,7 +6,7 @@ use std::fmt::Write;
 use serde::Serialize;
 
 use super::instance::InstanceResult;
-use crate::metrics::NocsClass;
+use sarnet_renderer::Category;
 
 /// Error statistics of one class (or of all instances).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -81,7 +81,7 @@ pub fn error_stats(list: &[&InstanceResult]) -> ErrorStats {
 /// Summarises instances by class.
 pub fn summarise(instances: &[InstanceResult]) -> ErrorSummary {
     let mut classes = BTreeMap::new();
-    for class in NocsClass::ALL {
+    for class in Category::ALL {
         let list: Vec<&InstanceResult> = instances.iter().filter(|i| i.class() == class).collect();
         if !list.is_empty() {
             classes.insert(class.name(), error_stats(&list));

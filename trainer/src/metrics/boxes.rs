@@ -11,7 +11,7 @@
 //!   formula on per-**corner** max/min over x, y, z (`axis=0` on the 3x8 array), i.e.
 //!   8 "overlaps" multiplied together. Only for reproducing older numbers.
 //!
-//! For y-symmetric GT ([`super::NocsClass::is_y_symmetric`]) the predicted pose is
+//! For y-symmetric GT ([`sarnet_renderer::Category::is_y_symmetric_instance`]) the predicted pose is
 //! right-multiplied by `Ry(2πi/20)`, i = 0..19, and the max IoU is kept (starting at 0).
 
 use nalgebra::{Matrix4, Vector3};

@@ -18,8 +18,9 @@ use super::boxes::{evaluation_iou, IouMode};
 use super::errors::{pose_error, PoseError};
 use super::input::{load_records, ImageRecord, Pose4};
 use super::matching::{iou_matches, pose_matches};
-use super::{Error, NocsClass, Result, Thresholds};
+use super::{Error, Result, Thresholds};
 use nalgebra::Matrix4;
+use sarnet_renderer::Category;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -61,7 +62,7 @@ pub struct Curves {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClassResult {
     /// The class.
-    pub class: NocsClass,
+    pub class: Category,
     /// GT instances (the IoU recall denominator).
     pub num_gt: usize,
     /// Predictions.
@@ -81,7 +82,7 @@ pub struct EvalResult {
     pub options: EvalOptions,
     /// Thresholds the curves are indexed by.
     pub thresholds: Thresholds,
-    /// One entry per class, in [`NocsClass::ALL`] order.
+    /// One entry per class, in [`Category::ALL`] order.
     pub classes: Vec<ClassResult>,
     /// Mean over the classes that have curves; `None` if none has.
     pub mean: Option<Curves>,
@@ -91,12 +92,12 @@ pub struct EvalResult {
 
 impl EvalResult {
     /// The result of one class.
-    pub fn class(&self, class: NocsClass) -> &ClassResult {
+    pub fn class(&self, class: Category) -> &ClassResult {
         &self.classes[class.index()]
     }
 
     /// Curves of a class, or of the mean for `None`.
-    pub fn curves(&self, class: Option<NocsClass>) -> Option<&Curves> {
+    pub fn curves(&self, class: Option<Category>) -> Option<&Curves> {
         match class {
             Some(c) => self.class(c).curves.as_ref(),
             None => self.mean.as_ref(),
@@ -113,17 +114,17 @@ pub fn evaluate_file(input: &Path, opts: &EvalOptions) -> Result<EvalResult> {
 /// Evaluates validated records (see [`ImageRecord::validate`]).
 pub fn evaluate(records: &[ImageRecord], opts: &EvalOptions) -> Result<EvalResult> {
     let thresholds = Thresholds::nocs();
-    let mut accs: Vec<ClassAcc> = NocsClass::ALL
+    let mut accs: Vec<ClassAcc> = Category::ALL
         .iter()
         .map(|_| ClassAcc::new(&thresholds))
         .collect();
     for (r, rec) in records.iter().enumerate() {
         check_lengths(r, rec)?;
-        for class in NocsClass::ALL {
+        for class in Category::ALL {
             accumulate(r, rec, class, opts, &thresholds, &mut accs[class.index()])?;
         }
     }
-    let classes: Vec<ClassResult> = NocsClass::ALL
+    let classes: Vec<ClassResult> = Category::ALL
         .iter()
         .zip(accs)
         .map(|(&class, acc)| acc.finish(class, &thresholds))
@@ -162,7 +163,7 @@ impl ClassAcc {
         }
     }
 
-    fn finish(self, class: NocsClass, t: &Thresholds) -> ClassResult {
+    fn finish(self, class: Category, t: &Thresholds) -> ClassResult {
         let curves = (self.num_gt > 0).then(|| {
             let score = |order: &[usize], flags: &[bool], num_gt: usize| {
                 let sorted: Vec<bool> = order.iter().map(|&k| flags[k]).collect();
@@ -231,12 +232,12 @@ fn matrix(p: &Pose4) -> Matrix4<f64> {
 fn accumulate(
     r: usize,
     rec: &ImageRecord,
-    class: NocsClass,
+    class: Category,
     opts: &EvalOptions,
     t: &Thresholds,
     acc: &mut ClassAcc,
 ) -> Result<()> {
-    let id = class.id();
+    let id = class.nocs_class_id();
     let gts: Vec<usize> = (0..rec.gt_class_ids.len())
         .filter(|&j| rec.gt_class_ids[j] == id)
         .collect();
@@ -254,7 +255,7 @@ fn accumulate(
     let pred_pose: Vec<Matrix4<f64>> = preds.iter().map(|&i| matrix(&rec.pred_rts[i])).collect();
     let symmetric: Vec<bool> = gts
         .iter()
-        .map(|&j| class.is_y_symmetric(rec.gt_handle_visibility[j]))
+        .map(|&j| class.is_y_symmetric_instance(rec.gt_handle_visibility[j]))
         .collect();
     let overlaps: Vec<Vec<f32>> = preds
         .iter()

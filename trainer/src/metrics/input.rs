@@ -16,7 +16,8 @@
 //! Other fields (e.g. an image path) are ignored. Errors name the record index, the
 //! field and, for list elements, the element index.
 
-use super::{Error, NocsClass, Result};
+use super::{Error, Result};
+use sarnet_renderer::Category;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::path::Path;
@@ -98,7 +99,7 @@ impl ImageRecord {
             if let Some((i, id)) = ids
                 .iter()
                 .enumerate()
-                .find(|(_, &id)| NocsClass::from_id(id).is_none())
+                .find(|(_, &id)| Category::from_nocs_class_id(id).is_none())
             {
                 return Err(Error::Field {
                     record,

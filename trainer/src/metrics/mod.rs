@@ -1,6 +1,5 @@
 //! The NOCS evaluation with SAR-Net's fixed 3D IoU (spec §5).
 //!
-//! * [`classes`]: the six categories and which are y-symmetric;
 //! * [`input`]: the JSON input records;
 //! * [`boxes`]: box corners and 3D IoU (fixed, or the original NOCS bug);
 //! * [`errors`]: rotation/translation errors;
@@ -22,7 +21,6 @@
 
 pub mod ap;
 pub mod boxes;
-pub mod classes;
 pub mod errors;
 pub mod evaluate;
 pub mod input;
@@ -32,7 +30,6 @@ pub mod report;
 pub mod thresholds;
 
 pub use boxes::IouMode;
-pub use classes::NocsClass;
 pub use evaluate::{evaluate, evaluate_file, ClassResult, Curves, EvalOptions, EvalResult};
 pub use input::{load_records, parse_records, ImageRecord};
 pub use plots::write_plots;

@@ -11,9 +11,10 @@
 
 use super::evaluate::{Curves, EvalResult};
 use super::report::write_atomic;
-use super::{Error, NocsClass, Result};
+use super::{Error, Result};
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
+use sarnet_renderer::Category;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
@@ -143,14 +144,14 @@ fn series(result: &EvalResult, curves: &Curves, panel: Panel) -> Vec<(f64, f64)>
     }
 }
 
-fn class_color(c: NocsClass) -> RGBColor {
+fn class_color(c: Category) -> RGBColor {
     match c {
-        NocsClass::Bottle => RGBColor(31, 119, 180),
-        NocsClass::Bowl => RGBColor(255, 127, 14),
-        NocsClass::Camera => RGBColor(44, 160, 44),
-        NocsClass::Can => RGBColor(214, 39, 40),
-        NocsClass::Laptop => RGBColor(148, 103, 189),
-        NocsClass::Mug => RGBColor(140, 86, 75),
+        Category::Bottle => RGBColor(31, 119, 180),
+        Category::Bowl => RGBColor(255, 127, 14),
+        Category::Camera => RGBColor(44, 160, 44),
+        Category::Can => RGBColor(214, 39, 40),
+        Category::Laptop => RGBColor(148, 103, 189),
+        Category::Mug => RGBColor(140, 86, 75),
     }
 }
 

@@ -1,7 +1,8 @@
 //! The summary metrics: `metrics.json` and the text table (spec §5.7 "printed metrics").
 
 use super::evaluate::{Curves, EvalResult};
-use super::{Error, NocsClass, Result};
+use super::{Error, Result};
+use sarnet_renderer::Category;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -48,15 +49,15 @@ impl SummaryMetric {
         SummaryMetric::Deg10Cm10,
     ];
     /// The accuracy metrics (the mAP list without 10°10cm).
-    pub const ACC: [SummaryMetric; 7] = [
-        SummaryMetric::Iou25,
-        SummaryMetric::Iou50,
-        SummaryMetric::Iou75,
-        SummaryMetric::Deg5Cm2,
-        SummaryMetric::Deg5Cm5,
-        SummaryMetric::Deg10Cm2,
-        SummaryMetric::Deg10Cm5,
-    ];
+    pub const ACC: [SummaryMetric; 7] = {
+        let mut acc = [SummaryMetric::Iou25; 7];
+        let mut i = 0;
+        while i < acc.len() {
+            acc[i] = Self::AP[i];
+            i += 1;
+        }
+        acc
+    };
 
     /// Key in `metrics.json`: `iou25`, …, `5deg2cm`, ….
     pub fn key(self) -> &'static str {
@@ -116,14 +117,14 @@ pub struct ClassValues {
 
 impl ClassValues {
     /// The value of `class`, or of the mean for `None`.
-    pub fn get(&self, class: Option<NocsClass>) -> Option<f64> {
+    pub fn get(&self, class: Option<Category>) -> Option<f64> {
         match class {
-            Some(NocsClass::Bottle) => self.bottle,
-            Some(NocsClass::Bowl) => self.bowl,
-            Some(NocsClass::Camera) => self.camera,
-            Some(NocsClass::Can) => self.can,
-            Some(NocsClass::Laptop) => self.laptop,
-            Some(NocsClass::Mug) => self.mug,
+            Some(Category::Bottle) => self.bottle,
+            Some(Category::Bowl) => self.bowl,
+            Some(Category::Camera) => self.camera,
+            Some(Category::Can) => self.can,
+            Some(Category::Laptop) => self.laptop,
+            Some(Category::Mug) => self.mug,
             None => self.mean,
         }
     }
@@ -187,21 +188,21 @@ impl EvalResult {
         &self,
         stat: Statistic,
         metric: SummaryMetric,
-        class: Option<NocsClass>,
+        class: Option<Category>,
     ) -> Option<f64> {
         let curves = self.curves(class)?;
         pick(curves, &self.thresholds, stat, metric)
     }
 
     fn class_values(&self, stat: Statistic, metric: SummaryMetric) -> ClassValues {
-        let v = |c: Option<NocsClass>| self.value(stat, metric, c).map(|x| x * 100.0);
+        let v = |c: Option<Category>| self.value(stat, metric, c).map(|x| x * 100.0);
         ClassValues {
-            bottle: v(Some(NocsClass::Bottle)),
-            bowl: v(Some(NocsClass::Bowl)),
-            camera: v(Some(NocsClass::Camera)),
-            can: v(Some(NocsClass::Can)),
-            laptop: v(Some(NocsClass::Laptop)),
-            mug: v(Some(NocsClass::Mug)),
+            bottle: v(Some(Category::Bottle)),
+            bowl: v(Some(Category::Bowl)),
+            camera: v(Some(Category::Camera)),
+            can: v(Some(Category::Can)),
+            laptop: v(Some(Category::Laptop)),
+            mug: v(Some(Category::Mug)),
             mean: v(None),
         }
     }
@@ -242,7 +243,7 @@ impl EvalResult {
     pub fn table(&self) -> String {
         let mut out = String::new();
         out.push_str(&format!("{:<14}", "metric"));
-        for c in NocsClass::ALL {
+        for c in Category::ALL {
             out.push_str(&format!("{:>8}", c.name()));
         }
         out.push_str(&format!("{:>8}\n", "mean"));
@@ -257,7 +258,7 @@ impl EvalResult {
             };
             out.push_str(&format!("{:<14}", format!("{name} {}", m.key())));
             let vals = self.class_values(stat, m);
-            for c in NocsClass::ALL.map(Some).into_iter().chain([None]) {
+            for c in Category::ALL.map(Some).into_iter().chain([None]) {
                 match vals.get(c) {
                     Some(v) => out.push_str(&format!("{v:>8.1}")),
                     None => out.push_str(&format!("{:>8}", "-")),
@@ -266,7 +267,7 @@ impl EvalResult {
             out.push('\n');
         }
         out.push_str(&format!("{:<14}", "#GT"));
-        for c in NocsClass::ALL {
+        for c in Category::ALL {
             out.push_str(&format!("{:>8}", self.class(c).num_gt));
         }
         out.push_str(&format!(
@@ -293,10 +294,10 @@ fn pick(c: &Curves, t: &super::Thresholds, stat: Statistic, metric: SummaryMetri
     })
 }
 
-/// Writes `bytes` to `path` atomically (see `crate::atomic_file`).
+/// Writes `bytes` to `path` atomically (see `sarnet_renderer::atomic_file`).
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    crate::atomic_file::write_atomic(path, bytes).map_err(|source| Error::Io {
+    sarnet_renderer::atomic_file::write_bytes_atomic(path, bytes).map_err(|e| Error::Io {
         path: path.to_path_buf(),
-        source,
+        source: sarnet_renderer::atomic_file::without_path(path, e),
     })
 }

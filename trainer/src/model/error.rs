@@ -38,6 +38,10 @@ pub enum Error {
     /// An argument or option is invalid.
     #[error("{0}")]
     Invalid(String),
+    /// A dataset folder is unreadable or breaks the format (its own error
+    /// names the file, shard and sample).
+    #[error(transparent)]
+    Dataset(#[from] sarnet_renderer::dataset::DatasetError),
 }
 
 impl Error {
@@ -46,6 +50,16 @@ impl Error {
         Error::Format {
             path: path.into(),
             message: message.into(),
+        }
+    }
+
+    /// A closure turning an error of an atomic write (which names the path
+    /// already) into [`Error::Io`] for `path`.
+    pub fn write(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> Self {
+        let path = path.into();
+        move |e| Error::Io {
+            source: sarnet_renderer::atomic_file::without_path(&path, e),
+            path,
         }
     }
 

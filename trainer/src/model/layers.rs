@@ -14,7 +14,7 @@ use burn::tensor::{Device, Tensor, TensorData};
 pub const INSTANCE_NORM_EPS: f64 = 1e-5;
 
 /// Number of object categories; every head has `3 * CATEGORIES` outputs (spec §3.3).
-pub const CATEGORIES: usize = 6;
+pub const CATEGORIES: usize = sarnet_renderer::Category::ALL.len();
 
 /// `InstanceNorm1d(affine = False, track_running_stats = False)` over the point axis of a
 /// `[B, N, C]` activation: per sample and channel, subtract the mean over the N points and

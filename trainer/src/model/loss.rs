@@ -1,6 +1,7 @@
 //! Training targets and the four losses of spec §3.5 (unit weights).
 
 use burn::tensor::{Device, Tensor, TensorData};
+use sarnet_renderer::Category;
 
 use super::architecture::TEMPLATE_POINTS;
 use super::network::SarNetOutput;
@@ -8,9 +9,10 @@ use super::network::SarNetOutput;
 /// Candidate rotations of the shape-alignment target (spec §2.2 step 4).
 pub const SA_CANDIDATES: usize = 12;
 
-/// Categories symmetric about their y axis: bottle (0), bowl (1), can (3).
+/// Whether category index `category` is symmetric about its y axis
+/// ([`Category::is_y_symmetric`]: bottle, bowl, can).
 pub fn is_y_symmetric(category: usize) -> bool {
-    matches!(category, 0 | 1 | 3)
+    Category::from_index(category).is_some_and(Category::is_y_symmetric)
 }
 
 /// The 12 shape-alignment targets of one sample, `[12, 36, 3]` row-major (spec §2.2 step 4):

@@ -54,6 +54,8 @@ pub struct SarNetOutput {
 }
 
 /// Which symmetric cloud forms the coarse shape `G' = [P ; SC]` (spec §3.3 step 4).
+// One value per forward pass, moved in: boxing the tensor would buy nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum CoarseShape {
     /// Test mode: the predicted symmetric cloud.

@@ -11,7 +11,7 @@ use super::error::{Error, Result};
 
 /// Writes `bytes` to `path` atomically (see `crate::atomic_file`).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    crate::atomic_file::write_atomic(path, bytes).map_err(Error::io(path))
+    sarnet_renderer::atomic_file::write_bytes_atomic(path, bytes).map_err(Error::write(path))
 }
 
 /// One f32 tensor to write: name, shape, values (row-major).

@@ -2,9 +2,9 @@
 
 use crate::align::{ransac_similarity, RansacParams};
 use crate::pose::recover::{metric_size, pose_cv, rotation_cv_from_gl, translation_cv_from_votes};
-use crate::pose::Normalisation;
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use rand::Rng;
+use sarnet_renderer::normalisation::Normalisation;
 
 /// The network outputs of one instance, in frame P.
 #[derive(Debug, Clone, Copy)]

@@ -5,10 +5,10 @@
 //! cloud (`c`, `s`). The outputs here undo both and flip to the OpenCV frame.
 
 use crate::align::{ransac_similarity, RansacParams};
-use crate::frames::{flip_rotation, gl_to_cv};
-use crate::pose::Normalisation;
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use rand::Rng;
+use sarnet_renderer::frames::{flip_rotation, gl_to_cv};
+use sarnet_renderer::normalisation::Normalisation;
 
 /// Turns the GL-frame scaled rotation `s·R_GL` of a similarity fit (template → predicted
 /// SA) into a pure CV-frame rotation: negate rows 1 and 2 (`F · M`), then divide by
@@ -53,7 +53,7 @@ pub fn translation_cv_from_votes(
     obs: &Normalisation,
     seg: &Normalisation,
 ) -> Option<Vector3<f64>> {
-    vote_centre(votes).map(|o| gl_to_cv(&translation_gl(&o, obs, seg)))
+    vote_centre(votes).map(|o| gl_to_cv(translation_gl(&o, obs, seg)))
 }
 
 /// Metric extents along the object axes: `pred_OS · s · s_seg`.
@@ -76,10 +76,10 @@ pub fn pose_cv(rotation_cv: &Matrix3<f64>, translation_cv: &Vector3<f64>) -> Mat
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frames::flip;
     use nalgebra::Rotation3;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+    use sarnet_renderer::frames::flip;
 
     #[test]
     fn rotation_from_gl_similarity_is_pure_cv_rotation() {

@@ -3,7 +3,7 @@
 //! One safetensors file holds the model (`model.{key}.weight|bias`, layout of the model file),
 //! Adam's moments (`adam.m.…`, `adam.v.…`, same layout) and, in the `sarnet` metadata entry,
 //! the step count, the schedule, the RNG state (seed and next epoch: every draw is keyed by
-//! them, see [`sampling`](super::sampling)) and the options that must not change on resume.
+//! them, see [`sampling`](crate::data::sampling)) and the options that must not change on resume.
 //! Written atomically; equal state gives equal bytes.
 
 use std::path::{Path, PathBuf};

@@ -11,8 +11,8 @@ use std::thread::JoinHandle;
 
 use burn::tensor::{Device, Tensor, TensorData};
 
-use super::dataset::Dataset;
-use super::sampling::point_subset;
+use crate::data::sampling::point_subset;
+use crate::data::{self, DatasetReader};
 use crate::model::architecture::TEMPLATE_POINTS;
 use crate::model::error::Result;
 use crate::model::loss::{sa_targets, Targets, SA_CANDIDATES};
@@ -69,7 +69,7 @@ impl HostBatch {
     }
 
     /// Reads and assembles the samples `indices` of `dataset`.
-    pub fn assemble(dataset: &Dataset, indices: &[usize], spec: BatchSpec) -> Result<Self> {
+    pub fn assemble(dataset: &DatasetReader, indices: &[usize], spec: BatchSpec) -> Result<Self> {
         let n = spec.points;
         let b = indices.len();
         let mut batch = HostBatch {
@@ -84,7 +84,7 @@ impl HostBatch {
             size: Vec::with_capacity(b * 3),
         };
         for &index in indices {
-            let sample = dataset.sample(index)?;
+            let (sample, category, template) = data::read(dataset, index)?;
             let subset = point_subset(
                 spec.seed,
                 spec.epoch,
@@ -94,19 +94,15 @@ impl HostBatch {
                 spec.resample,
             );
             for &i in &subset {
-                batch
-                    .points
-                    .extend_from_slice(&sample.points[i * 3..i * 3 + 3]);
-                batch
-                    .sym_points
-                    .extend_from_slice(&sample.sym_points[i * 3..i * 3 + 3]);
+                batch.points.extend_from_slice(&sample.points[i]);
+                batch.sym_points.extend_from_slice(&sample.sym_points[i]);
             }
-            let template = dataset.template(sample.category);
             batch.template.extend(template.iter().flatten());
+            let rotation = data::rotation_rows(&sample);
             batch
                 .sa_targets
-                .extend(sa_targets(&sample.rotation, template, sample.category));
-            batch.categories.push(sample.category);
+                .extend(sa_targets(&rotation, template, category.index()));
+            batch.categories.push(category.index());
             batch.center.extend_from_slice(&sample.center);
             batch.size.extend_from_slice(&sample.size);
         }
@@ -170,7 +166,7 @@ impl BatchStream {
     /// Starts `workers` threads assembling the batches of `order` (chunks of `batch_size`;
     /// the last one may be smaller).
     pub fn start(
-        dataset: Arc<Dataset>,
+        dataset: Arc<DatasetReader>,
         order: Vec<usize>,
         batch_size: usize,
         spec: BatchSpec,

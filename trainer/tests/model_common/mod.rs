@@ -58,9 +58,8 @@ pub fn max_abs_diff(a: &[f32], b: &[f32]) -> f32 {
         .fold(0.0, f32::max)
 }
 
-/// Writes a synthetic dataset in the layout `train::dataset` reads: `shards` shards of
-/// `per_shard` samples with `stored` points each, a manifest with SHA-256 sums, and the
-/// reference templates. Samples are consistent with spec §2.3: a rotated, scaled, translated
+/// Writes a synthetic dataset in the dataset format (`write_sample_set`): `shards` shards of
+/// `per_shard` samples with `stored` points each, and the reference templates. Samples are consistent with spec §2.3: a rotated, scaled, translated
 /// template-like cloud, normalised; OC, OS and SC computed from the same pose.
 pub fn write_dataset(
     dir: &std::path::Path,
@@ -70,38 +69,25 @@ pub fn write_dataset(
     seed: u64,
 ) {
     use rand::{Rng, SeedableRng};
-    use sarnet_trainer::train::dataset::{read_template_obj, sha256_file, CATEGORY_NAMES};
-    std::fs::create_dir_all(dir.join("templates")).unwrap();
+    use sarnet_renderer::dataset::format::sample_set::write_sample_set;
+    use sarnet_renderer::dataset::format::template::read_template_folder;
+    use sarnet_renderer::dataset::format::Sample;
+    use sarnet_renderer::Category;
     let reference =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/template_FPS");
-    let mut templates = Vec::new();
-    for name in CATEGORY_NAMES {
-        let src = reference.join(format!("{name}_fps_36_normalized.obj"));
-        assert!(
-            src.is_file(),
-            "reference template missing: {}",
-            src.display()
-        );
-        std::fs::copy(
-            &src,
-            dir.join("templates")
-                .join(format!("{name}_fps_36_normalized.obj")),
-        )
-        .unwrap();
-        templates.push(read_template_obj(&src).unwrap());
-    }
+    let by_category = read_template_folder(&reference, 36).unwrap();
+    assert_eq!(
+        by_category.len(),
+        6,
+        "reference templates in {}",
+        reference.display()
+    );
+    let templates: Vec<&Vec<[f32; 3]>> = Category::ALL.iter().map(|c| &by_category[c]).collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut entries = Vec::new();
-    for s in 0..shards {
-        let (mut pts, mut sym, mut rot, mut cen, mut siz, mut cat) = (
-            Vec::new(),
-            Vec::new(),
-            Vec::new(),
-            Vec::new(),
-            Vec::new(),
-            Vec::new(),
-        );
+    let mut samples = Vec::new();
+    for _ in 0..shards {
         for _ in 0..per_shard {
+            let (mut pts, mut sym) = (Vec::new(), Vec::new());
             let c = rng.random_range(0..6usize);
             // Random rotation from a random unit quaternion.
             let q: [f64; 4] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
@@ -152,95 +138,50 @@ pub fn write_dataset(
             };
             for p in &cloud {
                 let pn: [f64; 3] = std::array::from_fn(|i| (p[i] - mean[i]) / radius);
-                pts.extend(pn.map(|v| v as f32));
+                pts.push(pn.map(|v| v as f32));
                 // SC = R·D·Rᵀ·(p − OC) + OC
                 let u: [f64; 3] = std::array::from_fn(|i| pn[i] - oc[i]);
                 let obj: [f64; 3] = std::array::from_fn(|j| {
                     (0..3).map(|i| r[i * 3 + j] * u[i]).sum::<f64>() * d[j]
                 });
-                sym.extend(
-                    (0..3).map(|i| {
-                        ((0..3).map(|j| r[i * 3 + j] * obj[j]).sum::<f64>() + oc[i]) as f32
-                    }),
-                );
+                sym.push(std::array::from_fn(|i| {
+                    ((0..3).map(|j| r[i * 3 + j] * obj[j]).sum::<f64>() + oc[i]) as f32
+                }));
             }
-            rot.extend(r.map(|v| v as f32));
-            cen.extend(oc.map(|v| v as f32));
             let ext: [f64; 3] = std::array::from_fn(|i| {
                 let (lo, hi) = tpl.iter().fold((f64::MAX, f64::MIN), |(lo, hi), k| {
                     (lo.min(k[i] as f64), hi.max(k[i] as f64))
                 });
                 hi - lo
             });
-            siz.extend(ext.map(|e| (e * scale / radius) as f32));
-            cat.push(c as u8);
+            // The pose in the OpenCV frame: F·[R | t] with F = diag(1, −1, −1).
+            let f = [1.0, -1.0, -1.0];
+            let pose_cv: [[f32; 4]; 4] = std::array::from_fn(|i| {
+                if i == 3 {
+                    [0.0, 0.0, 0.0, 1.0]
+                } else {
+                    std::array::from_fn(|j| (f[i] * if j < 3 { r[i * 3 + j] } else { t[i] }) as f32)
+                }
+            });
+            let image_index = samples.len() as u32;
+            samples.push(Sample {
+                points: pts,
+                sym_points: sym,
+                rotation: std::array::from_fn(|i| std::array::from_fn(|j| r[i * 3 + j] as f32)),
+                center: oc.map(|v| v as f32),
+                size: ext.map(|e| (e * scale / radius) as f32),
+                centroid: mean.map(|v| v as f32),
+                radius: radius as f32,
+                category: c as u8,
+                nocs_scale: scale as f32,
+                extents: ext.map(|e| e as f32),
+                pose_cv,
+                handle_visible: 1,
+                num_valid: stored as i32,
+                image_index,
+                instance_id: 1,
+            });
         }
-        let file = format!("shard-{s:05}.safetensors");
-        write_shard(
-            &dir.join(&file),
-            per_shard,
-            stored,
-            &pts,
-            &sym,
-            &rot,
-            &cen,
-            &siz,
-            &cat,
-        );
-        let sha = sha256_file(&dir.join(&file)).unwrap();
-        entries.push(serde_json::json!({"file": file, "sha256": sha, "samples": per_shard}));
     }
-    let manifest = serde_json::json!({"format": "sarnet-dataset", "shards": entries});
-    std::fs::write(
-        dir.join("manifest.json"),
-        serde_json::to_string_pretty(&manifest).unwrap(),
-    )
-    .unwrap();
-}
-
-/// Writes one shard with the tensors the reader needs (and an extra one it must ignore).
-#[allow(clippy::too_many_arguments)]
-pub fn write_shard(
-    path: &std::path::Path,
-    samples: usize,
-    stored: usize,
-    points: &[f32],
-    sym: &[f32],
-    rot: &[f32],
-    center: &[f32],
-    size: &[f32],
-    category: &[u8],
-) {
-    use safetensors::tensor::TensorView;
-    use safetensors::Dtype;
-    let bytes = |v: &[f32]| -> Vec<u8> { v.iter().flat_map(|x| x.to_le_bytes()).collect() };
-    let data = [
-        (
-            "points",
-            vec![samples, stored, 3],
-            bytes(points),
-            Dtype::F32,
-        ),
-        (
-            "sym_points",
-            vec![samples, stored, 3],
-            bytes(sym),
-            Dtype::F32,
-        ),
-        ("rotation", vec![samples, 3, 3], bytes(rot), Dtype::F32),
-        ("center", vec![samples, 3], bytes(center), Dtype::F32),
-        ("size", vec![samples, 3], bytes(size), Dtype::F32),
-        ("category", vec![samples], category.to_vec(), Dtype::U8),
-        (
-            "scale",
-            vec![samples],
-            bytes(&vec![1.0; samples]),
-            Dtype::F32,
-        ),
-    ];
-    let views: Vec<(String, TensorView<'_>)> = data
-        .iter()
-        .map(|(n, s, b, d)| (n.to_string(), TensorView::new(*d, s.clone(), b).unwrap()))
-        .collect();
-    std::fs::write(path, safetensors::serialize(views, None).unwrap()).unwrap();
+    write_sample_set(dir, "synthetic-test", &samples, per_shard, &by_category).unwrap();
 }

@@ -6,28 +6,23 @@
 //! Neither holds wall-clock times, host names or paths the command line
 //! did not name, so the same build gives byte-identical files.
 
-use super::config::DatasetConfig;
-use super::error::write_error;
-use super::extract::{empty_skip_counts, SkipCounts};
-use super::noise::NoiseKind;
-use super::shard::{sha256_file, shard_file_name, sidecar_file_name, ShardFile};
-use super::DatasetError;
+use super::hash::sha256_file;
+use super::sample::{empty_skip_counts, SkipCounts};
+use super::shard_file::ShardFile;
+use super::{
+    kept_image_line, shard_file_name, sidecar_file_name, BUILD_FILE, IMAGE_DIR, MANIFEST_FILE,
+};
 use crate::atomic_file::write_bytes_atomic;
+use crate::dataset::config::DatasetConfig;
+use crate::dataset::error::write_error;
+use crate::dataset::noise::NoiseKind;
+use crate::dataset::DatasetError;
 use crate::mesh::lists::Split;
 use crate::mesh::UpAxis;
 use crate::Category;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
-
-/// Name of the build description file.
-pub const BUILD_FILE: &str = "build.json";
-/// Name of the manifest.
-pub const MANIFEST_FILE: &str = "manifest.json";
-/// Folder of the templates used.
-pub const TEMPLATE_DIR: &str = "templates";
-/// Folder of the `--keep-images` files.
-pub const IMAGE_DIR: &str = "images";
 
 /// One template of the build.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -296,13 +291,7 @@ pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
     };
     if manifest.build.keep_images {
         let list: String = (0..manifest.build.images)
-            .map(|i| {
-                let (k, j) = (
-                    i / manifest.build.images_per_file,
-                    i % manifest.build.images_per_file,
-                );
-                format!("{k:05}/{j:04}\n")
-            })
+            .map(|i| kept_image_line(manifest.build.images_per_file, i) + "\n")
             .collect();
         let path = dir.join(IMAGE_DIR).join("list.txt");
         write_bytes_atomic(&path, list.as_bytes()).map_err(|e| write_error(&path, e))?;

@@ -13,9 +13,9 @@
 //! - `XXXX_meta.txt`: one `inst_id cls_id synset model_id` line per object
 //!   (cls_id = category index + 1).
 
-use super::error::write_error;
-use super::DatasetError;
-use crate::gpu::{Frame, MASK_BACKGROUND};
+use crate::dataset::error::write_error;
+use crate::dataset::DatasetError;
+use crate::frame::{Frame, MASK_BACKGROUND};
 use crate::image_io::{depth_to_mm, write_png_gray8, write_png_rgb8};
 use crate::Category;
 use std::path::Path;
@@ -32,6 +32,26 @@ pub fn encode_depth_rgb(depth_m: &[f32]) -> Vec<u8> {
     depth_to_mm(depth_m)
         .iter()
         .flat_map(|&mm| [(mm & 0xff) as u8, (mm >> 8) as u8, 0])
+        .collect()
+}
+
+/// The CAMERA depth value that means "no depth" (NOCS writes it for
+/// background pixels of some scenes).
+pub const DEPTH_RGB_INVALID_MM: u32 = 32001;
+
+/// Decodes the CAMERA-style depth of RGB(A) samples (`channels` per pixel)
+/// to metres: mm = 256·G + R; 0 and [`DEPTH_RGB_INVALID_MM`] are no depth.
+pub fn decode_depth_rgb(samples: &[u16], channels: usize) -> Vec<f32> {
+    samples
+        .chunks_exact(channels)
+        .map(|p| {
+            let mm = 256 * u32::from(p[1]) + u32::from(p[0]);
+            if mm == DEPTH_RGB_INVALID_MM {
+                0.0
+            } else {
+                mm as f32 / 1000.0
+            }
+        })
         .collect()
 }
 
@@ -111,6 +131,7 @@ mod tests {
         // OpenCV BGR: ch[1] = G, ch[2] = R; 256·G + R = 1235 mm.
         let (r, g) = (d.samples[0], d.samples[1]);
         assert_eq!(256 * g + r, 1235);
+        assert_eq!(decode_depth_rgb(&d.samples, 3), vec![1.235, 0.0]);
         assert_eq!(&d.samples[3..6], &[0, 0, 0]);
         let m = read_png(&dir.path().join("0003_mask.png")).unwrap();
         assert_eq!(m.samples, vec![1, 255]);

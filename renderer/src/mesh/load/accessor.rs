@@ -142,9 +142,11 @@ fn read<T: Clone>(
                 .map(|i| elem(&data[i * stride..i * stride + size]))
                 .collect()
         }
-        None if count > max_elements => return Err(format!(
+        None if count > max_elements => {
+            return Err(format!(
             "declares {count} elements without a buffer view, more than the limit {max_elements}"
-        )),
+        ))
+        }
         None => vec![zero; count],
     };
     if let Some(sparse) = acc.sparse() {

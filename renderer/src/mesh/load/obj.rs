@@ -47,7 +47,6 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
         ignore_points: true,
         ignore_lines: true,
         single_index: false,
-        ..Default::default()
     };
     // Materials are only checked for missing files (see `mtl`), so tobj gets
     // an empty library for every `mtllib`.

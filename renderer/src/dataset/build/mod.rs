@@ -1,0 +1,161 @@
+//! `sarnet dataset build`: scenes rendered on one GPU context, instances
+//! extracted in parallel on rayon, samples written shard file by shard
+//! file.
+//!
+//! The shard unit makes sharding, resuming and merging exact: file k
+//! covers images [k·M, (k+1)·M) with M = `images_per_file` (default
+//! ⌊4096 / max objects per image⌋, so no file exceeds 4096 samples), and
+//! every draw of an image comes from streams of (seed, image index). A
+//! `--shard I/N` run builds the files k ≡ I (mod N). A file is written to
+//! a temporary name and renamed, sidecar first, so a file that exists is
+//! complete; a rerun of the same command skips those and rebuilds the
+//! rest, giving the bytes of an uninterrupted build. Images are rendered
+//! per file in the same tile order every time, so even the rasterizer sees
+//! the same work.
+//!
+//! The parts: `options` (what a build takes), `plan` (catalogue, shard unit,
+//! templates, build.json), `models` (meshes on the GPU), `pipeline` (one
+//! shard file: render, extract in parallel, fold in image order, write),
+//! `accumulate`, `progress`, `stale` (temporary files of killed runs).
+
+mod accumulate;
+mod models;
+mod options;
+mod pipeline;
+mod plan;
+mod progress;
+mod stale;
+
+pub use options::BuildOptions;
+
+use super::error::write_error;
+use super::format::manifest::{claim_build_dir, finalize, Manifest};
+use super::format::sample::{empty_skip_counts, SkipCounts};
+use super::format::{shard_file_name, TEMPLATE_DIR};
+use super::DatasetError;
+use crate::atomic_file::write_bytes_atomic;
+use crate::gpu::DepthRenderer;
+use crate::scene::plane_mesh;
+use models::load_models;
+use pipeline::{build_file, FileScene, Progress};
+use plan::Plan;
+use progress::progress_bar;
+use stale::remove_stale_temp_files;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// What a build run did.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BuildSummary {
+    pub out: PathBuf,
+    pub files_total: usize,
+    /// Files of this run's share that were already complete.
+    pub files_present: usize,
+    pub files_built: usize,
+    pub images_rendered: u64,
+    pub samples_written: u64,
+    pub skipped: SkipCounts,
+    /// Catalogue, templates, mesh loading and GPU start-up.
+    pub setup_seconds: f64,
+    /// Everything, setup included.
+    pub total_seconds: f64,
+    pub adapter: Option<String>,
+    /// Written when the whole build is present (unsharded runs).
+    #[serde(skip)]
+    pub manifest: Option<Manifest>,
+}
+
+/// Runs a build (or the share `--shard` names) and, for an unsharded
+/// build, writes the manifest.
+pub fn build(opts: &BuildOptions) -> Result<BuildSummary, DatasetError> {
+    let start = Instant::now();
+    let plan = Plan::new(opts)?;
+    std::fs::create_dir_all(&opts.out)
+        .map_err(|e| DatasetError::io(&opts.out, format!("cannot create: {e}")))?;
+    let (params, template_files) = plan.params(opts);
+    claim_build_dir(&opts.out, &params)?;
+    for (name, text) in &template_files {
+        let path = opts.out.join(TEMPLATE_DIR).join(name);
+        std::fs::create_dir_all(path.parent().unwrap_or(&opts.out))
+            .map_err(|e| DatasetError::io(&opts.out, e))?;
+        if std::fs::read(&path).ok().as_deref() != Some(text.as_slice()) {
+            write_bytes_atomic(&path, text).map_err(|e| write_error(&path, e))?;
+        }
+    }
+    let (index, count) = opts.shard;
+    let mine: Vec<usize> = (0..plan.files)
+        .filter(|k| k % count as usize == index as usize)
+        .collect();
+    let pending: Vec<usize> = mine
+        .iter()
+        .copied()
+        .filter(|&k| !opts.out.join(shard_file_name(k)).is_file())
+        .collect();
+    let mut summary = BuildSummary {
+        out: opts.out.clone(),
+        files_total: plan.files,
+        files_present: mine.len() - pending.len(),
+        files_built: 0,
+        images_rendered: 0,
+        samples_written: 0,
+        skipped: empty_skip_counts(),
+        setup_seconds: 0.0,
+        total_seconds: 0.0,
+        adapter: None,
+        manifest: None,
+    };
+    if !pending.is_empty() {
+        for &k in &pending {
+            remove_stale_temp_files(&opts.out, k)?;
+        }
+        let mut renderer = DepthRenderer::new()?;
+        summary.adapter = Some(renderer.context().describe());
+        let models = load_models(&plan, opts, &pending, &mut renderer)?;
+        let table = renderer.upload(&plane_mesh(
+            [0.0; 3],
+            [0.0, 1.0, 0.0],
+            opts.config.scene.table_size_m,
+        ));
+        summary.setup_seconds = start.elapsed().as_secs_f64();
+        let total_images: u64 = pending
+            .iter()
+            .map(|&k| plan.images_of(k).count() as u64)
+            .sum();
+        let bar = progress_bar(opts.progress, total_images, "images");
+        let run_start = Instant::now();
+        for &k in &pending {
+            let scene = FileScene {
+                plan: &plan,
+                opts,
+                models: &models,
+                table: &table,
+            };
+            let progress = Progress {
+                bar: &bar,
+                samples_before: summary.samples_written,
+                run_start,
+            };
+            let out = build_file(&scene, k, &mut renderer, &progress)?;
+            summary.files_built += 1;
+            summary.images_rendered += out.images;
+            summary.samples_written += out.samples;
+            for (r, n) in out.skipped {
+                *summary.skipped.entry(r).or_default() += n;
+            }
+            if opts.abort_after_files == Some(summary.files_built) {
+                bar.abandon();
+                eprintln!(
+                    "SARNET_TEST_ABORT_AFTER_SHARDS: aborting after {} shard files",
+                    summary.files_built
+                );
+                std::process::abort();
+            }
+        }
+        bar.finish_and_clear();
+    }
+    if count == 1 {
+        summary.manifest = Some(finalize(&opts.out)?);
+    }
+    summary.total_seconds = start.elapsed().as_secs_f64();
+    Ok(summary)
+}

@@ -1,0 +1,83 @@
+//! The dataset format: everything a dataset folder holds and how it is
+//! named, written and read. The builder writes through it, and `check`,
+//! `merge`, `preview`, the trainer and the evaluator read through it; no
+//! other code knows the layout.
+//!
+//! ```text
+//! build.json                what the build is (options, config, templates)   manifest.rs
+//! manifest.json             build.json + counts, skips, each shard's SHA-256  manifest.rs
+//! templates/{cat}_fps_{n}_normalized.obj                                      template.rs
+//! shard-00000.safetensors   ≤ 4096 samples (tensors: columns::TENSORS)        shard.rs, shard_file.rs
+//! shard-00000.jsonl         the model of each sample                          shard.rs
+//! images/00000/0000_{depth,mask,coord}.png, _meta.txt (--keep-images)         nocs_files.rs
+//! images/list.txt           the kept images, `00000/0000` a line
+//! ```
+//!
+//! File k covers images [k·M, (k+1)·M) with M = `images_per_file` of the
+//! build; image i is kept as `images/{i / M:05}/{i % M:04}_*`.
+//! [`DatasetReader`] opens a finished folder for training and evaluation.
+
+pub mod columns;
+pub mod hash;
+pub mod manifest;
+pub mod nocs_files;
+pub mod reader;
+pub mod sample;
+pub mod sample_set;
+pub mod shard;
+pub mod shard_file;
+pub mod template;
+
+pub use columns::Columns;
+pub use manifest::{BuildParams, Manifest};
+pub use reader::DatasetReader;
+pub use sample::{Sample, SkipCounts, SkipReason};
+pub use shard_file::ShardFile;
+
+use std::path::{Path, PathBuf};
+
+/// Version of the shard and manifest format.
+pub const FORMAT_VERSION: u32 = 1;
+/// Most samples one shard file holds.
+pub const MAX_SAMPLES_PER_SHARD: usize = 4096;
+/// Name of the build description file.
+pub const BUILD_FILE: &str = "build.json";
+/// Name of the manifest.
+pub const MANIFEST_FILE: &str = "manifest.json";
+/// Folder of the templates used.
+pub const TEMPLATE_DIR: &str = "templates";
+/// Folder of the `--keep-images` files.
+pub const IMAGE_DIR: &str = "images";
+
+/// File name of shard file `k`: `shard-00000.safetensors`.
+pub fn shard_file_name(k: usize) -> String {
+    format!("shard-{k:05}.safetensors")
+}
+
+/// File name of the sidecar of shard file `k`: `shard-00000.jsonl`.
+pub fn sidecar_file_name(k: usize) -> String {
+    format!("shard-{k:05}.jsonl")
+}
+
+/// The kept-image folder of shard file `k`: `DIR/images/00000`.
+pub fn image_folder(dir: &Path, k: usize) -> PathBuf {
+    dir.join(IMAGE_DIR).join(format!("{k:05}"))
+}
+
+/// The stem of kept image `j` of a folder: `0000`.
+pub fn image_stem(j: u64) -> String {
+    format!("{j:04}")
+}
+
+/// Where image `image` of a build with `images_per_file` images a file is
+/// kept: `DIR/images/{k:05}/{j:04}` (append `_depth.png` and so on).
+pub fn kept_image(dir: &Path, images_per_file: u64, image: u64) -> PathBuf {
+    let (k, j) = (image / images_per_file, image % images_per_file);
+    image_folder(dir, k as usize).join(image_stem(j))
+}
+
+/// The `images/list.txt` line of image `image`: `00000/0000`.
+pub fn kept_image_line(images_per_file: u64, image: u64) -> String {
+    let (k, j) = (image / images_per_file, image % images_per_file);
+    format!("{k:05}/{}", image_stem(j))
+}
