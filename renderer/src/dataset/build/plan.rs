@@ -7,7 +7,7 @@ use crate::dataset::format::manifest::{BuildParams, TemplateEntry};
 use crate::dataset::format::template::{
     read_template, template_file_name, template_obj_text, template_path,
 };
-use crate::dataset::format::{FORMAT_VERSION, TEMPLATE_DIR};
+use crate::dataset::format::{FORMAT_VERSION, GENERATOR_VERSION, TEMPLATE_DIR};
 use crate::dataset::scene_plan::{choose_models, ModelKey};
 use crate::dataset::source::{template_model, Catalogue, ModelRef};
 use crate::dataset::template_sampling::template_from_mesh;
@@ -101,6 +101,7 @@ impl Plan {
         }
         let params = BuildParams {
             format_version: FORMAT_VERSION,
+            generator_version: GENERATOR_VERSION,
             command_line: opts.command_line.clone(),
             seed: opts.seed,
             source: opts.source.to_string(),

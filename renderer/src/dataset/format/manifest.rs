@@ -40,6 +40,9 @@ pub struct TemplateEntry {
 #[serde(deny_unknown_fields)]
 pub struct BuildParams {
     pub format_version: u32,
+    /// [`super::GENERATOR_VERSION`] of the code that made the build.
+    #[serde(default)]
+    pub generator_version: u32,
     /// The command line as given, program name as `sarnet`, without
     /// `--shard` (every shard of a build records the same line).
     pub command_line: Vec<String>,
@@ -305,6 +308,54 @@ pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_build_of_another_generator_version_is_not_resumed() {
+        use crate::dataset::format::sample::Sample;
+        use crate::dataset::format::sample_set::write_sample_set;
+        let dir = tempfile::tempdir().unwrap();
+        let sample = Sample {
+            points: vec![[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]],
+            sym_points: vec![[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]],
+            rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            center: [0.0; 3],
+            size: [1.0; 3],
+            centroid: [0.0, 0.0, -1.0],
+            radius: 0.1,
+            category: 0,
+            nocs_scale: 0.2,
+            extents: [0.5; 3],
+            pose_cv: [
+                [1.0, 0.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0, 0.0],
+                [0.0, 0.0, 1.0, 1.0],
+                [0.0; 4],
+            ],
+            handle_visible: 1,
+            num_valid: 2,
+            image_index: 0,
+            instance_id: 1,
+        };
+        let t = BTreeMap::from([(Category::Bottle, vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])]);
+        let m = write_sample_set(dir.path(), "test", &[sample], 1, &t).unwrap();
+        assert_eq!(
+            m.build.generator_version,
+            crate::dataset::format::GENERATOR_VERSION
+        );
+        // The same parameters claim the folder again (a resume) ...
+        claim_build_dir(dir.path(), &m.build).unwrap();
+        // ... but a build.json written before the version was recorded does not.
+        let path = dir.path().join(BUILD_FILE);
+        let mut old: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+        old.as_object_mut().unwrap().remove("generator_version");
+        std::fs::write(&path, serde_json::to_vec(&old).unwrap()).unwrap();
+        assert_eq!(read_build(dir.path()).unwrap().generator_version, 0);
+        let e = claim_build_dir(dir.path(), &m.build)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("generator_version: 0 vs 1"), "{e}");
+    }
 
     #[test]
     fn shard_option_is_left_out_of_the_recorded_command_line() {

@@ -38,6 +38,12 @@ use std::path::{Path, PathBuf};
 
 /// Version of the shard and manifest format.
 pub const FORMAT_VERSION: u32 = 1;
+/// Version of the generator: scene sampling, rendering, the noise models
+/// and sample extraction, everything that turns a build's parameters into
+/// bytes. Bumped whenever the same parameters would give other bytes, so a
+/// build folder written by other code is never resumed or merged into
+/// (`build.json` records it; folders from before it was recorded read as 0).
+pub const GENERATOR_VERSION: u32 = 1;
 /// Most samples one shard file holds.
 pub const MAX_SAMPLES_PER_SHARD: usize = 4096;
 /// Name of the build description file.

@@ -9,7 +9,7 @@ use super::manifest::{claim_build_dir, finalize, BuildParams, Manifest, Template
 use super::sample::{empty_skip_counts, Sample};
 use super::shard::{sidecar_text, write_shard, ShardMeta, SidecarLine};
 use super::template::{template_file_name, template_obj_text};
-use super::{shard_file_name, sidecar_file_name, FORMAT_VERSION, TEMPLATE_DIR};
+use super::{shard_file_name, sidecar_file_name, FORMAT_VERSION, GENERATOR_VERSION, TEMPLATE_DIR};
 use crate::atomic_file::write_bytes_atomic;
 use crate::dataset::config::DatasetConfig;
 use crate::dataset::error::write_error;
@@ -66,6 +66,7 @@ pub fn write_sample_set(
     let files = samples.len().div_ceil(per_file);
     let params = BuildParams {
         format_version: FORMAT_VERSION,
+        generator_version: GENERATOR_VERSION,
         command_line: Vec::new(),
         seed: 0,
         source: source.to_string(),
