@@ -52,20 +52,21 @@ pub fn peak_rss_mb() -> f64 {
         .map_or(0.0, |kb| kb / 1024.0)
 }
 
-/// A random pose looking at the object from 0.5 to 0.9 m.
-fn random_model(rng: &mut rand_chacha::ChaCha8Rng, scale: f64, offset: [f64; 2]) -> [[f64; 4]; 4] {
+/// A random rotation (row-major): about a random axis by up to `max_angle`
+/// radians times the axis draw's length (the benchmarks' object poses).
+pub(crate) fn random_rotation(rng: &mut impl rand::Rng, max_angle: f64) -> [[f64; 3]; 3] {
     let axis = Vector3::new(
         rng.random_range(-1.0..1.0),
         rng.random_range(-1.0..1.0),
         rng.random_range(-1.0..1.0),
     );
-    let r = Rotation3::from_scaled_axis(axis * 3.0);
-    let m = r.matrix();
-    let rot = [
-        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
-    ];
+    let m = *Rotation3::from_scaled_axis(axis * max_angle).matrix();
+    std::array::from_fn(|a| std::array::from_fn(|b| m[(a, b)]))
+}
+
+/// A random pose looking at the object from 0.5 to 0.9 m.
+fn random_model(rng: &mut rand_chacha::ChaCha8Rng, scale: f64, offset: [f64; 2]) -> [[f64; 4]; 4] {
+    let rot = random_rotation(rng, 3.0);
     let t = [
         offset[0] + rng.random_range(-0.03..0.03),
         offset[1] + rng.random_range(-0.03..0.03),

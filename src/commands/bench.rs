@@ -23,18 +23,8 @@ pub enum BenchCommand {
 
 #[derive(Args)]
 pub struct TrainBenchArgs {
-    /// Backend: cpu, wgpu or cuda.
-    #[arg(long, default_value = "cpu")]
-    backend: String,
-    /// Devices to train on, data parallel: `all` or indices such as 0,1 (as
-    /// `sarnet train --devices`); the default is the backend's default device.
-    /// Inference and --vs-torch's PyTorch run use one device.
-    #[arg(long)]
-    devices: Option<sarnet_trainer::model::DeviceSelection>,
-    /// Samples per forward/backward pass [default: 8 on cpu; the batch shared by
-    /// the devices on wgpu/cuda].
-    #[arg(long)]
-    micro_batch: Option<usize>,
+    #[command(flatten)]
+    compute: super::devices::DeviceArgs,
     /// Samples per training step.
     #[arg(long, default_value_t = 32)]
     batch: usize,
@@ -181,9 +171,9 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Dataset(a) => super::dataset::bench(a),
         BenchCommand::Train(a) => {
             let opts = sarnet_trainer::train::BenchOptions {
-                backend: a.backend.parse()?,
-                devices: a.devices.unwrap_or_default(),
-                micro_batch: a.micro_batch,
+                backend: a.compute.backend,
+                devices: a.compute.devices.unwrap_or_default(),
+                micro_batch: a.compute.micro_batch,
                 batch: a.batch,
                 points: a.points,
                 steps: a.steps,

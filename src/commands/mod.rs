@@ -4,6 +4,7 @@ mod bench;
 mod crosscheck;
 mod dataset;
 mod demo;
+mod devices;
 mod eval;
 mod meshes;
 mod metrics;

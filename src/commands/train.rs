@@ -36,21 +36,8 @@ pub struct TrainArgs {
     /// Redraw the points of every sample each epoch instead.
     #[arg(long)]
     resample: bool,
-    /// Backend: cpu, wgpu or cuda (the GPU ones need the cargo features `wgpu` / `cuda`).
-    #[arg(long, default_value = "cpu")]
-    backend: String,
-    /// Train data parallel on several devices of --backend: `all`, or indices
-    /// such as 0,1,2,3 into the devices burn finds (CUDA ordinals; wgpu
-    /// adapters). Each step's micro-batches are spread over the devices and
-    /// their gradients summed on the first, which holds the weights. The cpu
-    /// backend is one device. Default: the backend's default device.
-    #[arg(long)]
-    devices: Option<sarnet_trainer::model::DeviceSelection>,
-    /// Samples per forward/backward pass; a batch's gradients are summed over
-    /// its micro-batches (the same step up to float rounding) [default: 8 on
-    /// cpu; the batch shared by the devices on wgpu/cuda].
-    #[arg(long)]
-    micro_batch: Option<usize>,
+    #[command(flatten)]
+    compute: super::devices::DeviceArgs,
     /// Continue from the last checkpoint of --out (reproduces the uninterrupted run).
     #[arg(long)]
     resume: bool,
@@ -79,9 +66,9 @@ pub fn train(a: TrainArgs) -> anyhow::Result<()> {
     opts.lr_step_epochs = a.lr_step_epochs;
     opts.points = a.points;
     opts.resample = a.resample;
-    opts.backend = a.backend.parse::<Backend>()?;
-    opts.devices = a.devices.unwrap_or_default();
-    opts.micro_batch = a.micro_batch;
+    opts.backend = a.compute.backend;
+    opts.devices = a.compute.devices.unwrap_or_default();
+    opts.micro_batch = a.compute.micro_batch;
     opts.resume = a.resume;
     opts.seed = a.seed;
     opts.init = a.init.parse::<train::Init>()?;

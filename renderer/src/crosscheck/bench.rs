@@ -15,13 +15,13 @@ use super::blender::Blender;
 use super::compare::{compare, DepthMap, Thresholds};
 use super::prepare::MeshWriter;
 use super::run::CrosscheckError;
-use crate::bench::peak_rss_mb;
+use crate::bench::{peak_rss_mb, random_rotation};
 use crate::camera::Intrinsics;
 use crate::frame::MASK_BACKGROUND;
 use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, Outputs, RenderError};
 use crate::scene::{model_matrix, plane_mesh, CameraSpec, LoadedScene, Plane, Scene, SceneObject};
 use crate::Category;
-use nalgebra::{Rotation3, Vector3};
+
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
 use std::path::Path;
@@ -62,19 +62,13 @@ pub fn bench_scenes(n: usize, seed: u64) -> Vec<Scene> {
             let objects = (0..count)
                 .map(|j| {
                     let category = Category::ALL[(i + j) % 6];
-                    let axis = Vector3::new(
-                        rng.random_range(-1.0..1.0),
-                        rng.random_range(-1.0..1.0),
-                        rng.random_range(-1.0..1.0),
-                    );
-                    let r = Rotation3::from_scaled_axis(axis * 2.0);
-                    let m = r.matrix();
+                    let rotation = random_rotation(&mut rng, 2.0);
                     let off = if count == 1 { [0.0, 0.0] } else { offsets[j] };
                     SceneObject {
                         mesh: format!("procedural:{}:{}", category.name(), (i / 6) as u64),
                         category,
                         nocs_scale: 0.2,
-                        rotation: std::array::from_fn(|a| std::array::from_fn(|b| m[(a, b)])),
+                        rotation,
                         translation: [
                             off[0] + rng.random_range(-0.02..0.02),
                             off[1] + rng.random_range(-0.02..0.02),

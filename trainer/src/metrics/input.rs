@@ -114,10 +114,7 @@ impl ImageRecord {
 
 /// Reads and parses an evaluation input file (see [`parse_records`]).
 pub fn load_records(path: &Path) -> Result<Vec<ImageRecord>> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(crate::model::error::Error::io(path))?;
     parse_records(&text)
 }
 

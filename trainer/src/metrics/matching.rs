@@ -19,12 +19,42 @@ pub struct Matches {
     pub gt: Vec<Option<usize>>,
 }
 
+/// What the greedy scan does with one (prediction, GT) candidate.
+enum Step {
+    /// Match them and go on to the next prediction.
+    Take,
+    /// Try this prediction's next GT.
+    Pass,
+    /// Give up on this prediction.
+    Stop,
+}
+
 impl Matches {
-    fn new(num_pred: usize, num_gt: usize) -> Self {
-        Self {
-            pred: vec![None; num_pred],
+    /// The greedy scan both matchings share: each prediction in turn visits
+    /// its GTs in `orders[i]`, skipping GTs already matched, and `step`
+    /// decides on the others.
+    fn greedy(orders: &[Vec<usize>], num_gt: usize, step: impl Fn(usize, usize) -> Step) -> Self {
+        let mut m = Self {
+            pred: vec![None; orders.len()],
             gt: vec![None; num_gt],
+        };
+        for (i, order) in orders.iter().enumerate() {
+            for &j in order {
+                if m.gt[j].is_some() {
+                    continue;
+                }
+                match step(i, j) {
+                    Step::Take => {
+                        m.gt[j] = Some(i);
+                        m.pred[i] = Some(j);
+                        break;
+                    }
+                    Step::Pass => {}
+                    Step::Stop => break,
+                }
+            }
         }
+        m
     }
 }
 
@@ -48,24 +78,16 @@ pub fn iou_matches(overlaps: &[Vec<f32>], num_gt: usize, thresholds: &[f64]) -> 
     thresholds
         .iter()
         .map(|&tau| {
-            let mut m = Matches::new(overlaps.len(), num_gt);
-            for (i, order) in orders.iter().enumerate() {
-                for &j in order {
-                    if m.gt[j].is_some() {
-                        continue;
-                    }
-                    let iou = f64::from(overlaps[i][j]);
-                    if iou < tau {
-                        break;
-                    }
-                    if iou > tau {
-                        m.gt[j] = Some(i);
-                        m.pred[i] = Some(j);
-                        break;
-                    }
+            Matches::greedy(&orders, num_gt, |i, j| {
+                let iou = f64::from(overlaps[i][j]);
+                if iou < tau {
+                    Step::Stop
+                } else if iou > tau {
+                    Step::Take
+                } else {
+                    Step::Pass
                 }
-            }
-            m
+            })
         })
         .collect()
 }
@@ -99,22 +121,14 @@ pub fn pose_matches(
             cm_thresholds
                 .iter()
                 .map(|&max_cm| {
-                    let mut m = Matches::new(errors.len(), num_gt);
-                    for (i, order) in orders.iter().enumerate() {
-                        for &j in order {
-                            if m.gt[j].is_some() {
-                                continue;
-                            }
-                            let e = errors[i][j];
-                            if !(e.degrees <= max_deg && e.cm <= max_cm) {
-                                continue;
-                            }
-                            m.gt[j] = Some(i);
-                            m.pred[i] = Some(j);
-                            break;
+                    Matches::greedy(&orders, num_gt, |i, j| {
+                        let e = errors[i][j];
+                        if e.degrees <= max_deg && e.cm <= max_cm {
+                            Step::Take
+                        } else {
+                            Step::Pass
                         }
-                    }
-                    m
+                    })
                 })
                 .collect()
         })

@@ -41,14 +41,10 @@ use std::path::PathBuf;
 /// Errors of the evaluation.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
+    /// A file could not be read or written (the crate's file error, which
+    /// names the path).
+    #[error(transparent)]
+    File(#[from] crate::model::error::Error),
     /// Malformed JSON.
     #[error("invalid JSON: {source}")]
     Json {

@@ -57,10 +57,7 @@ fn register_fonts() {
 /// needed. Returns the written paths. Classes without GT are left out.
 pub fn write_plots(dir: &Path, result: &EvalResult) -> Result<Vec<PathBuf>> {
     register_fonts();
-    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
+    std::fs::create_dir_all(dir).map_err(crate::model::error::Error::io(dir))?;
     let mut written = Vec::new();
 
     let path = dir.join("mAP.png");

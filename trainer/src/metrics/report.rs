@@ -296,8 +296,7 @@ fn pick(c: &Curves, t: &super::Thresholds, stat: Statistic, metric: SummaryMetri
 
 /// Writes `bytes` to `path` atomically (see `sarnet_renderer::atomic_file`).
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    sarnet_renderer::atomic_file::write_bytes_atomic(path, bytes).map_err(|e| Error::Io {
-        path: path.to_path_buf(),
-        source: sarnet_renderer::atomic_file::without_path(path, e),
-    })
+    sarnet_renderer::atomic_file::write_bytes_atomic(path, bytes)
+        .map_err(crate::model::error::Error::write(path))?;
+    Ok(())
 }

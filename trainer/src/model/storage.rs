@@ -132,27 +132,17 @@ pub fn read_ints(st: &SafeTensors<'_>, name: &str, path: &Path) -> Result<(Vec<u
         .tensor(name)
         .map_err(|_| Error::format(path, format!("missing tensor `{name}`")))?;
     let data = view.data();
+    fn ints<const N: usize>(data: &[u8], le: fn([u8; N]) -> i64) -> Vec<i64> {
+        data.chunks_exact(N)
+            .map(|b| le(b.try_into().expect("N bytes")))
+            .collect()
+    }
     let values: Vec<i64> = match view.dtype() {
-        Dtype::I64 => data
-            .chunks_exact(8)
-            .map(|b| i64::from_le_bytes(b.try_into().expect("8 bytes")))
-            .collect(),
-        Dtype::I32 => data
-            .chunks_exact(4)
-            .map(|b| i32::from_le_bytes(b.try_into().expect("4 bytes")) as i64)
-            .collect(),
-        Dtype::U32 => data
-            .chunks_exact(4)
-            .map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")) as i64)
-            .collect(),
-        Dtype::I16 => data
-            .chunks_exact(2)
-            .map(|b| i16::from_le_bytes(b.try_into().expect("2 bytes")) as i64)
-            .collect(),
-        Dtype::U16 => data
-            .chunks_exact(2)
-            .map(|b| u16::from_le_bytes(b.try_into().expect("2 bytes")) as i64)
-            .collect(),
+        Dtype::I64 => ints(data, i64::from_le_bytes),
+        Dtype::I32 => ints(data, |b| i64::from(i32::from_le_bytes(b))),
+        Dtype::U32 => ints(data, |b| i64::from(u32::from_le_bytes(b))),
+        Dtype::I16 => ints(data, |b| i64::from(i16::from_le_bytes(b))),
+        Dtype::U16 => ints(data, |b| i64::from(u16::from_le_bytes(b))),
         Dtype::U8 => data.iter().map(|&b| b as i64).collect(),
         Dtype::I8 => data.iter().map(|&b| b as i8 as i64).collect(),
         other => {
