@@ -84,7 +84,10 @@ impl Intrinsics {
         Ok(k)
     }
 
-    /// Checks that the intrinsics can be rendered.
+    /// Checks that the intrinsics can be rendered: a size of 1 to 8192
+    /// pixels, finite values, focal lengths that give a field of view between
+    /// about 0.1° and 179° (0.005 to 500 image widths, heights), and a
+    /// principal point within one image size of the image.
     pub fn validate(&self) -> Result<(), String> {
         if self.width == 0 || self.height == 0 || self.width > 8192 || self.height > 8192 {
             return Err(format!(
@@ -97,6 +100,23 @@ impl Intrinsics {
             return Err(format!(
                 "intrinsics must be finite with fx, fy > 0 (got {all:?})"
             ));
+        }
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        for (name, f, side) in [("fx", self.fx, w), ("fy", self.fy, h)] {
+            if !(0.005 * side..=500.0 * side).contains(&f) {
+                return Err(format!(
+                    "{name} = {f} is outside 0.005 to 500 times the image side ({side} px): \
+                     a field of view from about 0.1° to 179°"
+                ));
+            }
+        }
+        for (name, c, side) in [("cx", self.cx, w), ("cy", self.cy, h)] {
+            if !(-side..=2.0 * side).contains(&c) {
+                return Err(format!(
+                    "{name} = {c} puts the principal point more than an image side ({side} px) \
+                     outside the image"
+                ));
+            }
         }
         Ok(())
     }
@@ -146,6 +166,11 @@ mod tests {
         assert_eq!((k.width, k.fy), (640, 601.0));
         assert!(Intrinsics::parse("1,2,3").is_err());
         assert!(Intrinsics::parse("0,600,320,240").is_err());
+        let e = Intrinsics::parse("1e30,600,320,240").unwrap_err();
+        assert!(e.contains("fx = 1000000000000000000000000000000"), "{e}");
+        assert!(Intrinsics::parse("600,600,5000,240")
+            .unwrap_err()
+            .contains("cx = 5000"));
     }
 
     #[test]

@@ -37,11 +37,74 @@ pub enum SceneError {
 }
 
 /// Camera of a scene: explicit intrinsics or a preset name.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// Read strictly: `{"preset": NAME}` takes no other field, explicit
+/// intrinsics need exactly `width`, `height` (whole numbers), `fx`, `fy`,
+/// `cx`, `cy`, and every error names the field.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum CameraSpec {
     Preset { preset: String },
     Explicit(Intrinsics),
+}
+
+impl<'de> Deserialize<'de> for CameraSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let map = serde_json::Map::<String, serde_json::Value>::deserialize(d)
+            .map_err(|e| D::Error::custom(format!("camera must be an object ({e})")))?;
+        parse_camera(&map).map_err(|m| D::Error::custom(format!("camera: {m}")))
+    }
+}
+
+const INTRINSICS_FIELDS: [&str; 6] = ["width", "height", "fx", "fy", "cx", "cy"];
+
+fn parse_camera(map: &serde_json::Map<String, serde_json::Value>) -> Result<CameraSpec, String> {
+    if let Some(name) = map.get("preset") {
+        if let Some(other) = map.keys().find(|k| *k != "preset") {
+            return Err(format!(
+                "a preset takes no other field (got `{other}`); give either {{\"preset\": …}} \
+                 or all of width, height, fx, fy, cx, cy"
+            ));
+        }
+        let name = name
+            .as_str()
+            .ok_or("`preset` must be a string (camera, real, d435)")?;
+        return Ok(CameraSpec::Preset {
+            preset: name.to_string(),
+        });
+    }
+    if let Some(other) = map
+        .keys()
+        .find(|k| !INTRINSICS_FIELDS.contains(&k.as_str()))
+    {
+        return Err(format!(
+            "unknown field `{other}` (expected width, height, fx, fy, cx, cy, or preset)"
+        ));
+    }
+    let number = |name: &str| -> Result<f64, String> {
+        let v = map
+            .get(name)
+            .ok_or_else(|| format!("`{name}` is missing"))?;
+        v.as_f64()
+            .ok_or_else(|| format!("`{name}` must be a number, got {v}"))
+    };
+    let side = |name: &str| -> Result<u32, String> {
+        let v = map
+            .get(name)
+            .ok_or_else(|| format!("`{name}` is missing"))?;
+        v.as_u64()
+            .and_then(|n| u32::try_from(n).ok())
+            .ok_or_else(|| format!("`{name}` must be a whole number of pixels, got {v}"))
+    };
+    Ok(CameraSpec::Explicit(Intrinsics {
+        width: side("width")?,
+        height: side("height")?,
+        fx: number("fx")?,
+        fy: number("fy")?,
+        cx: number("cx")?,
+        cy: number("cy")?,
+    }))
 }
 
 impl CameraSpec {
@@ -192,6 +255,38 @@ mod tests {
         s.validate().unwrap();
         assert_eq!(s.camera.intrinsics().unwrap().fx, 577.5);
         assert_eq!(s.objects[0].up_axis, UpAxis::Y);
+        // Cameras are read strictly, naming the field.
+        for (camera, needle) in [
+            (
+                r#"{"preset": "camera", "width": 64}"#,
+                "a preset takes no other field (got `width`)",
+            ),
+            (
+                r#"{"width": 64, "height": 48, "fx": 50, "fy": 50, "cx": 31.5}"#,
+                "`cy` is missing",
+            ),
+            (r#"{"widht": 64}"#, "unknown field `widht`"),
+            (
+                r#"{"width": "64", "height": 48}"#,
+                "`width` must be a whole number",
+            ),
+            (
+                r#"{"width": -1, "height": 48}"#,
+                "`width` must be a whole number",
+            ),
+            (
+                r#"{"width": 1099511627776, "height": 48}"#,
+                "`width` must be a whole number",
+            ),
+            (r#"{"preset": 3}"#, "`preset` must be a string"),
+            (r#"[1, 2]"#, "camera must be an object"),
+        ] {
+            let text = format!(r#"{{"camera": {camera}, "objects": []}}"#);
+            let e = serde_json::from_str::<Scene>(&text)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(needle), "{camera}: {e}");
+        }
         let explicit = r#"{"camera": {"width": 64, "height": 48, "fx": 50, "fy": 50, "cx": 31.5, "cy": 23.5}, "objects": []}"#;
         let s: Scene = serde_json::from_str(explicit).unwrap();
         assert_eq!(s.camera.intrinsics().unwrap().width, 64);
