@@ -13,10 +13,10 @@
 
 mod crosscheck_common;
 
-use crosscheck_common::{blender_python, object, read_json, sarnet, text, write_scene};
+use crosscheck_common::{blender_python, crosscheck, object, read_json, text, write_scene};
 use sarnet_renderer::image_io::{read_depth_exr, read_png};
 use serde_json::json;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// One test camera and the rectangle's pixel span: columns c0+1..=c1 and
 /// rows r0+1..=r1 (edges at c0 + 0.3, c1 + 0.7, r0 + 0.3, r1 + 0.7).
@@ -89,12 +89,7 @@ fn write_case(dir: &Path, c: &Case) {
     );
     let camera = json!({"width": k[0] as u32, "height": k[1] as u32, "fx": k[2], "fy": k[3], "cx": k[4], "cy": k[5]});
     let plane = json!({"point": PLANE_POINT, "normal": PLANE_NORMAL, "size": 20.0});
-    write_scene(
-        &dir.join(format!("{}.json", c.name)),
-        camera,
-        vec![rect],
-        Some(plane),
-    );
+    write_scene(&dir.join(format!("{}.json", c.name)), camera, vec![rect], Some(plane));
 }
 
 /// Checks one renderer's output of a case; returns the largest plane depth
@@ -116,11 +111,7 @@ fn check(dir: &Path, c: &Case, who: &str) -> (f64, f64) {
             let i = (v * w + u) as usize;
             let (m, d) = (mask.samples[i], f64::from(depth.depth[i]));
             if inside(u, v) {
-                assert_eq!(
-                    m, 1,
-                    "{who} {}: pixel ({u}, {v}) should show the rectangle",
-                    c.name
-                );
+                assert_eq!(m, 1, "{who} {}: pixel ({u}, {v}) should show the rectangle", c.name);
                 assert!(
                     (d - RECT_Z).abs() < 2e-6,
                     "{who} {}: rectangle depth {d} at ({u}, {v})",
@@ -128,11 +119,7 @@ fn check(dir: &Path, c: &Case, who: &str) -> (f64, f64) {
                 );
                 continue;
             }
-            assert_eq!(
-                m, 255,
-                "{who} {}: pixel ({u}, {v}) should be background",
-                c.name
-            );
+            assert_eq!(m, 255, "{who} {}: pixel ({u}, {v}) should be background", c.name);
             let (uf, vf) = (f64::from(u), f64::from(v));
             let z = plane_depth(&c.k, uf, vf);
             // Depth change for a 0.01-pixel sample offset in u and v, plus
@@ -161,24 +148,15 @@ fn blender_camera_and_depth_pass_match_the_pinhole_model() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let mut args = vec!["crosscheck".to_string()];
-    for c in &CASES {
-        write_case(dir.path(), c);
-        args.extend([
-            "--scene".into(),
-            dir.path()
-                .join(format!("{}.json", c.name))
-                .display()
-                .to_string(),
-        ]);
-    }
+    let scenes: Vec<PathBuf> = CASES
+        .iter()
+        .map(|c| {
+            write_case(dir.path(), c);
+            dir.path().join(format!("{}.json", c.name))
+        })
+        .collect();
     let out = dir.path().join("out");
-    args.extend(["--out".into(), out.display().to_string()]);
-    let o = sarnet()
-        .args(&args)
-        .env("SARNET_BLENDER_PYTHON", &python)
-        .output()
-        .unwrap();
+    let o = crosscheck(&python, &scenes, &out);
     assert!(o.status.success(), "{}", text(&o));
     for c in &CASES {
         let scene_dir = out.join(c.name);

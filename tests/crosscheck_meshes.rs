@@ -9,7 +9,7 @@
 mod crosscheck_common;
 
 use crosscheck_common::{
-    blender_python, fixture, mul, object, read_json, rotation, sarnet, text, write_scene,
+    blender_python, crosscheck, fixture, mul, object, read_json, rotation, text, write_scene,
 };
 use serde_json::{json, Value};
 use std::time::Instant;
@@ -33,33 +33,13 @@ fn meshes() -> Vec<(String, String, &'static str, &'static str)> {
             "bowl",
             "y",
         ),
-        (
-            "gltf_waterbottle",
-            "gltf/khronos_waterbottle/WaterBottle.glb",
-            "bottle",
-            "y",
-        ),
-        (
-            "gltf_evo_bowl",
-            "gltf/tri_evo_bowl/evo_bowl.gltf",
-            "bowl",
-            "y",
-        ),
-        (
-            "gltf_laptop",
-            "gltf/kenney_laptop/laptop.glb",
-            "laptop",
-            "y",
-        ),
+        ("gltf_waterbottle", "gltf/khronos_waterbottle/WaterBottle.glb", "bottle", "y"),
+        ("gltf_evo_bowl", "gltf/tri_evo_bowl/evo_bowl.gltf", "bowl", "y"),
+        ("gltf_laptop", "gltf/kenney_laptop/laptop.glb", "laptop", "y"),
         ("ycb_mug", "obj/ycb_025_mug/textured.obj", "mug", "z"),
     ];
     for (name, rel, cat, up) in fixtures {
-        out.push((
-            name.to_string(),
-            fixture(rel).display().to_string(),
-            cat,
-            up,
-        ));
+        out.push((name.to_string(), fixture(rel).display().to_string(), cat, up));
     }
     out
 }
@@ -74,10 +54,7 @@ fn poses() -> Vec<Pose> {
     vec![
         (
             json!({"preset": "real"}),
-            mul(
-                rotation([1.0, 0.0, 0.0], -20.0 * deg),
-                rotation([0.0, 1.0, 0.0], 30.0 * deg),
-            ),
+            mul(rotation([1.0, 0.0, 0.0], -20.0 * deg), rotation([0.0, 1.0, 0.0], 30.0 * deg)),
             [0.0, 0.0, 0.7],
             None,
         ),
@@ -85,10 +62,7 @@ fn poses() -> Vec<Pose> {
             json!({"preset": "real"}),
             mul(
                 rotation([0.0, 0.0, 1.0], 25.0 * deg),
-                mul(
-                    rotation([1.0, 0.0, 0.0], 40.0 * deg),
-                    rotation([0.0, 1.0, 0.0], -60.0 * deg),
-                ),
+                mul(rotation([1.0, 0.0, 0.0], 40.0 * deg), rotation([0.0, 1.0, 0.0], -60.0 * deg)),
             ),
             [0.03, -0.02, 0.65],
             None,
@@ -108,29 +82,19 @@ fn sarnet_and_blender_agree_on_every_mesh_and_pose() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let mut args = vec!["crosscheck".to_string()];
+    let mut scenes = Vec::new();
     let mut names = Vec::new();
     for (name, mesh, category, up) in meshes() {
         for (p, (camera, r, t, plane)) in poses().into_iter().enumerate() {
             let scene = dir.path().join(format!("{name}_pose{p}.json"));
-            write_scene(
-                &scene,
-                camera,
-                vec![object(&mesh, category, up, 0.25, r, t)],
-                plane,
-            );
-            args.extend(["--scene".into(), scene.display().to_string()]);
+            write_scene(&scene, camera, vec![object(&mesh, category, up, 0.25, r, t)], plane);
+            scenes.push(scene);
             names.push(format!("{name}_pose{p}"));
         }
     }
     let out = dir.path().join("out");
-    args.extend(["--out".into(), out.display().to_string()]);
     let start = Instant::now();
-    let o = sarnet()
-        .args(&args)
-        .env("SARNET_BLENDER_PYTHON", &python)
-        .output()
-        .unwrap();
+    let o = crosscheck(&python, &scenes, &out);
     let secs = start.elapsed().as_secs_f64();
     let summary_path = out.join("summary.json");
     if !summary_path.is_file() {

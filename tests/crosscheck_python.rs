@@ -21,10 +21,6 @@ fn blender_side_python_unit_tests_pass() {
         .output()
         .unwrap_or_else(|e| panic!("{}: {e}", python.display()));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        o.status.success(),
-        "Python unit tests failed in {}:\n{err}",
-        dir.display()
-    );
+    assert!(o.status.success(), "Python unit tests failed in {}:\n{err}", dir.display());
     assert!(err.contains("Ran ") && err.contains("OK"), "{err}");
 }

@@ -2,12 +2,14 @@
 //! shard-and-merge give the bytes of an uninterrupted single build;
 //! check, preview, --keep-images, the Python loading lines, clear errors.
 
+mod common;
+
+use common::{procedural_build, run, run_ok, tree};
 use sarnet_renderer::dataset::format::manifest::read_manifest;
 use sarnet_renderer::dataset::format::ShardFile;
 use sarnet_renderer::image_io::read_png;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
@@ -19,76 +21,24 @@ shard = load_file("ds/" + manifest["shards"][0]["file"])
 print({k: v.shape for k, v in shard.items()}, np.bincount(shard["category"], minlength=6))
 "#;
 
+/// The sarnet binary in `cwd`, without the test hook that aborts a build.
 fn sarnet(cwd: &Path) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sarnet"));
-    c.current_dir(cwd)
-        .env_remove("WGPU_BACKEND")
-        .env_remove("SARNET_TEST_ABORT_AFTER_SHARDS");
+    let mut c = common::sarnet(cwd);
+    c.env_remove("SARNET_TEST_ABORT_AFTER_SHARDS");
     c
-}
-
-fn run(cmd: &mut Command) -> Output {
-    cmd.output().expect("sarnet runs")
-}
-
-fn run_ok(cmd: &mut Command) -> Output {
-    let out = run(cmd);
-    assert!(
-        out.status.success(),
-        "sarnet failed: {}\nstderr:\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
 }
 
 /// The build every comparison uses: 12 images, 1..3 objects, 2 images a
 /// file (6 files), into `ds` relative to the working folder.
 fn build_args(extra: &[&str]) -> Vec<String> {
-    let mut a: Vec<String> = [
-        "dataset",
-        "build",
-        "--source",
-        "procedural",
-        "--split",
+    let mut a = procedural_build(
         "train",
-        "--out",
-        "ds",
-        "--images",
         "12",
-        "--seed",
         "7",
-        "--objects-per-image",
-        "1..3",
-        "--images-per-file",
-        "2",
-        "--quiet",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+        &["--objects-per-image", "1..3", "--images-per-file", "2", "--quiet"],
+    );
     a.extend(extra.iter().map(|s| s.to_string()));
     a
-}
-
-/// Every file under `dir` (relative path → bytes).
-fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.insert(
-                    p.strip_prefix(dir).unwrap().to_string_lossy().into_owned(),
-                    std::fs::read(&p).unwrap(),
-                );
-            }
-        }
-    }
-    out
 }
 
 fn assert_same_tree(got: &Path, want: &Path) {
@@ -135,13 +85,8 @@ fn fresh(name: &str) -> PathBuf {
 fn resume_after_a_hard_abort_gives_the_uninterrupted_bytes() {
     let reference = reference();
     let root = fresh("dataset_cli_abort");
-    let out = run(sarnet(&root)
-        .args(build_args(&[]))
-        .env("SARNET_TEST_ABORT_AFTER_SHARDS", "2"));
-    assert!(
-        !out.status.success(),
-        "the abort hook did not stop the build"
-    );
+    let out = run(sarnet(&root).args(build_args(&[])).env("SARNET_TEST_ABORT_AFTER_SHARDS", "2"));
+    assert!(!out.status.success(), "the abort hook did not stop the build");
     let ds = root.join("ds");
     assert!(
         ds.join("shard-00001.safetensors").is_file()
@@ -171,10 +116,7 @@ fn resume_after_sigkill_gives_the_uninterrupted_bytes() {
         .unwrap();
     let start = Instant::now();
     while !ds.join("shard-00000.safetensors").exists() {
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "no shard file appeared"
-        );
+        assert!(start.elapsed() < Duration::from_secs(120), "no shard file appeared");
         if child.try_wait().unwrap().is_some() {
             break;
         }
@@ -207,14 +149,7 @@ fn shards_in_separate_or_shared_folders_merge_into_the_single_build() {
     assert!(String::from_utf8_lossy(&unfinished.stderr).contains("unfinished"));
     let merged = root.join("merged");
     std::fs::create_dir_all(&merged).unwrap();
-    run_ok(sarnet(&root).args([
-        "dataset",
-        "merge",
-        "--out",
-        "merged/ds",
-        "node0/ds",
-        "node1/ds",
-    ]));
+    run_ok(sarnet(&root).args(["dataset", "merge", "--out", "merged/ds", "node0/ds", "node1/ds"]));
     assert_same_tree(&merged.join("ds"), reference);
 
     // Three shards into one shared folder, then merge in place.
@@ -260,10 +195,7 @@ fn check_and_preview_a_finished_build() {
     );
     let img = read_png(&png).unwrap();
     assert_eq!((img.width, img.height, img.channels), (960, 480, 3));
-    assert!(
-        img.samples.iter().any(|&v| v != 255),
-        "the preview is blank"
-    );
+    assert!(img.samples.iter().any(|&v| v != 255), "the preview is blank");
     let text = std::fs::read_to_string(&ply).unwrap();
     assert!(text.starts_with("ply\nformat ascii 1.0\n") && text.contains("element edge 12"));
     let bad = run(sarnet(root)
@@ -303,14 +235,8 @@ fn check_names_the_bad_shard_and_sample() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("shard-00001.safetensors: SHA-256"), "{err}");
-    assert!(
-        err.contains("shard-00001.safetensors: sample 1: rotation is not a rotation"),
-        "{err}"
-    );
-    assert!(
-        !err.contains("shard-00000") && !err.contains("panicked"),
-        "{err}"
-    );
+    assert!(err.contains("shard-00001.safetensors: sample 1: rotation is not a rotation"), "{err}");
+    assert!(!err.contains("shard-00000") && !err.contains("panicked"), "{err}");
 }
 
 #[test]
@@ -320,10 +246,7 @@ fn keep_images_writes_nocs_camera_files_and_leaves_the_samples_alone() {
     run_ok(sarnet(&root).args(build_args(&["--keep-images"])));
     let ds = root.join("ds");
     for k in 0..6 {
-        for name in [
-            format!("shard-{k:05}.safetensors"),
-            format!("shard-{k:05}.jsonl"),
-        ] {
+        for name in [format!("shard-{k:05}.safetensors"), format!("shard-{k:05}.jsonl")] {
             assert!(
                 std::fs::read(ds.join(&name)).unwrap()
                     == std::fs::read(reference.join(&name)).unwrap(),
@@ -335,10 +258,7 @@ fn keep_images_writes_nocs_camera_files_and_leaves_the_samples_alone() {
     assert_eq!(list.lines().count(), 12);
     assert_eq!(list.lines().nth(3), Some("00001/0001"));
     // Sample 0 of shard 0 is in image 0: its points are pixels of the files.
-    let c = ShardFile::open(&ds.join("shard-00000.safetensors"))
-        .unwrap()
-        .columns()
-        .unwrap();
+    let c = ShardFile::open(&ds.join("shard-00000.safetensors")).unwrap().columns().unwrap();
     let s = c.sample(0);
     assert_eq!(s.image_index, 0);
     let depth = read_png(&ds.join("images/00000/0000_depth.png")).unwrap();
@@ -351,10 +271,8 @@ fn keep_images_writes_nocs_camera_files_and_leaves_the_samples_alone() {
     for p in s.points.iter().step_by(97) {
         let q: [f64; 3] = std::array::from_fn(|a| f(s.centroid[a]) + f(p[a]) * radius);
         let (x, y, z) = (q[0], -q[1], -q[2]);
-        let (u, w) = (
-            (k.fx * x / z + k.cx).round() as usize,
-            (k.fy * y / z + k.cy).round() as usize,
-        );
+        let (u, w) =
+            ((k.fx * x / z + k.cx).round() as usize, (k.fy * y / z + k.cy).round() as usize);
         let i = w * 640 + u;
         // CAMERA depth: 256·G + R (OpenCV BGR channels 1 and 2).
         let mm = 256 * u32::from(depth.samples[3 * i + 1]) + u32::from(depth.samples[3 * i]);
@@ -367,16 +285,10 @@ fn keep_images_writes_nocs_camera_files_and_leaves_the_samples_alone() {
             (0..3).map(|b| f(s.rotation[b][a]) * d[b]).sum::<f64>() * radius / scale
         });
         let px = &coord.samples[3 * i..3 * i + 3];
-        let nocs = [
-            f64::from(px[0]) / 255.0,
-            f64::from(px[1]) / 255.0,
-            1.0 - f64::from(px[2]) / 255.0,
-        ];
+        let nocs =
+            [f64::from(px[0]) / 255.0, f64::from(px[1]) / 255.0, 1.0 - f64::from(px[2]) / 255.0];
         for a in 0..3 {
-            assert!(
-                (nocs[a] - 0.5 - o[a]).abs() < 0.01,
-                "coord {nocs:?} vs object point {o:?}"
-            );
+            assert!((nocs[a] - 0.5 - o[a]).abs() < 0.01, "coord {nocs:?} vs object point {o:?}");
         }
     }
     let meta = std::fs::read_to_string(ds.join("images/00000/0000_meta.txt")).unwrap();
@@ -403,9 +315,7 @@ fn python() -> PathBuf {
 fn the_readme_python_lines_load_a_shard() {
     let reference = reference();
     let py = python();
-    let probe = Command::new(&py)
-        .args(["-c", "import safetensors, numpy"])
-        .output();
+    let probe = Command::new(&py).args(["-c", "import safetensors, numpy"]).output();
     match probe {
         Ok(o) if o.status.success() => {}
         _ => panic!(
@@ -420,35 +330,19 @@ fn the_readme_python_lines_load_a_shard() {
         + "R = shard['rotation']; assert np.allclose(R @ R.transpose(0, 2, 1), np.eye(3), atol=1e-5)\n"
         + "print(json.dumps({'center': shard['center'].tolist(), 'num_valid': shard['num_valid'].tolist(), 'category': shard['category'].tolist()}))\n";
     let out = Command::new(&py).args(["-c", &script]).output().unwrap();
-    assert!(
-        out.status.success(),
-        "python failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "python failed:\n{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
     let last: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
-    let c = ShardFile::open(&reference.join("shard-00000.safetensors"))
-        .unwrap()
-        .columns()
-        .unwrap();
+    let c = ShardFile::open(&reference.join("shard-00000.safetensors")).unwrap().columns().unwrap();
     let centers: Vec<f32> = last["center"]
         .as_array()
         .unwrap()
         .iter()
-        .flat_map(|r| {
-            r.as_array()
-                .unwrap()
-                .iter()
-                .map(|x| x.as_f64().unwrap() as f32)
-        })
+        .flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32))
         .collect();
     assert_eq!(centers, c.center);
-    let nv: Vec<i32> = last["num_valid"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_i64().unwrap() as i32)
-        .collect();
+    let nv: Vec<i32> =
+        last["num_valid"].as_array().unwrap().iter().map(|x| x.as_i64().unwrap() as i32).collect();
     assert_eq!(nv, c.num_valid);
     assert_eq!(last["category"].as_array().unwrap().len(), c.len());
 }
@@ -467,44 +361,40 @@ fn bad_input_gets_a_clear_error() {
         }
     };
     std::fs::write(root.join("bad.json"), "{\"format_version\": 1").unwrap();
-    fails(
-        build_args(&["--config", "bad.json"]),
-        &root,
-        &["bad.json: invalid dataset config"],
-    );
-    // The reference folder holds another seed: refuse to mix builds.
-    let mut other_seed = build_args(&[]);
-    other_seed[11] = "8".into();
-    fails(
-        other_seed,
-        reference.parent().unwrap(),
-        &["build.json", "different build", "seed: 7 vs 8"],
-    );
-    let mut shapenet = build_args(&[]);
-    shapenet[3] = "shapenet:/nonexistent/ShapeNetCore.v2".into();
-    fails(shapenet, &root, &["/nonexistent/ShapeNetCore.v2"]);
-    fails(
-        build_args(&["--templates", "/nonexistent/templates"]),
-        &root,
-        &["/nonexistent/templates/", "_fps_36_normalized.obj"],
-    );
-    fails(build_args(&["--shard", "2/2"]), &root, &["I/N"]);
-    fails(
-        build_args(&["--template-points", "20"]),
-        &root,
-        &["16, 36, 128"],
-    );
-    let mut per_file = build_args(&[]);
-    per_file[15] = "5000".into();
-    fails(per_file, &root, &["--images-per-file 5000"]);
-    let mut objects = build_args(&[]);
-    objects[13] = "0..3".into();
-    fails(objects, &root, &["1 <= MIN <= MAX"]);
-    fails(
-        vec!["dataset".into(), "check".into(), "nothing".into()],
-        &root,
-        &["nothing/manifest.json"],
-    );
+    // The reference build's arguments with the one at `at` replaced.
+    let changed = |at: usize, value: &str| {
+        let mut a = build_args(&[]);
+        a[at] = value.into();
+        a
+    };
+    let reference_root = reference.parent().unwrap();
+    let cases: [(Vec<String>, &Path, &[&str]); 9] = [
+        (build_args(&["--config", "bad.json"]), &root, &["bad.json: invalid dataset config"]),
+        // The reference folder holds another seed: refuse to mix builds.
+        (changed(11, "8"), reference_root, &["build.json", "different build", "seed: 7 vs 8"]),
+        (
+            changed(3, "shapenet:/nonexistent/ShapeNetCore.v2"),
+            &root,
+            &["/nonexistent/ShapeNetCore.v2"],
+        ),
+        (
+            build_args(&["--templates", "/nonexistent/templates"]),
+            &root,
+            &["/nonexistent/templates/", "_fps_36_normalized.obj"],
+        ),
+        (build_args(&["--shard", "2/2"]), &root, &["I/N"]),
+        (build_args(&["--template-points", "20"]), &root, &["16, 36, 128"]),
+        (changed(15, "5000"), &root, &["--images-per-file 5000"]),
+        (changed(13, "0..3"), &root, &["1 <= MIN <= MAX"]),
+        (
+            vec!["dataset".into(), "check".into(), "nothing".into()],
+            &root,
+            &["nothing/manifest.json"],
+        ),
+    ];
+    for (args, cwd, want) in cases {
+        fails(args, cwd, want);
+    }
     // The reference templates are read, checked and copied.
     let templates = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/template_FPS");
     if templates.is_dir() {
@@ -512,10 +402,7 @@ fn bad_input_gets_a_clear_error() {
         with_templates[9] = "2".into();
         run_ok(sarnet(&root).args(with_templates));
         let copied = std::fs::read(root.join("ds/templates/mug_fps_36_normalized.obj")).unwrap();
-        assert_eq!(
-            copied,
-            std::fs::read(templates.join("mug_fps_36_normalized.obj")).unwrap()
-        );
+        assert_eq!(copied, std::fs::read(templates.join("mug_fps_36_normalized.obj")).unwrap());
     }
 }
 
@@ -547,10 +434,7 @@ fn help_explains_every_build_option() {
             .position(|l| l.trim_start().starts_with(opt))
             .unwrap_or_else(|| panic!("{opt} missing from --help"));
         let text = lines.get(at + 1).map_or("", |l| l.trim());
-        assert!(
-            text.len() > 20 && !text.starts_with('-'),
-            "{opt} is not explained:\n{help}"
-        );
+        assert!(text.len() > 20 && !text.starts_with('-'), "{opt} is not explained:\n{help}");
     }
     let out = run_ok(sarnet(Path::new(".")).args(["dataset", "config"]));
     assert!(String::from_utf8_lossy(&out.stdout).contains("\"sym_operator\""));

@@ -2,39 +2,32 @@
 //! metrics are in the `sarnet metrics` format, and a rerun resumes every stage and gives
 //! the same bytes.
 
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-fn demo(cwd: &Path) -> std::process::Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_sarnet"))
-        .current_dir(cwd)
-        .env_remove("WGPU_BACKEND")
-        .args([
-            "demo",
-            "--out",
-            "d",
-            "--train-images",
-            "24",
-            "--val-images",
-            "6",
-            "--epochs",
-            "2",
-            "--points",
-            "64",
-            "--batch",
-            "8",
-            "--overlays",
-            "2",
-            "--quiet",
-        ])
-        .output()
-        .expect("sarnet runs");
-    assert!(
-        out.status.success(),
-        "demo failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
+use common::{run_ok, sarnet};
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// `sarnet demo` at a tiny size into `d`, which must succeed.
+fn demo(cwd: &Path) -> Output {
+    run_ok(sarnet(cwd).args([
+        "demo",
+        "--out",
+        "d",
+        "--train-images",
+        "24",
+        "--val-images",
+        "6",
+        "--epochs",
+        "2",
+        "--points",
+        "64",
+        "--batch",
+        "8",
+        "--overlays",
+        "2",
+        "--quiet",
+    ]))
 }
 
 #[test]
@@ -63,27 +56,12 @@ fn tiny_demo_writes_report_and_metrics_and_resumes() {
         "![loss curves](run/curves.png)",
         "overlays/val-0001.png",
     ] {
-        assert!(
-            report.contains(needle),
-            "report.md lacks {needle}:\n{report}"
-        );
+        assert!(report.contains(needle), "report.md lacks {needle}:\n{report}");
     }
     let metrics: serde_json::Value =
         serde_json::from_slice(&std::fs::read(d.join("metrics.json")).unwrap()).unwrap();
-    for key in [
-        "iou25",
-        "iou50",
-        "iou75",
-        "5deg2cm",
-        "5deg5cm",
-        "10deg2cm",
-        "10deg5cm",
-        "10deg10cm",
-    ] {
-        assert!(
-            metrics["mAP"][key].get("mean").is_some(),
-            "metrics.json lacks mAP.{key}.mean"
-        );
+    for key in "iou25 iou50 iou75 5deg2cm 5deg5cm 10deg2cm 10deg5cm 10deg10cm".split(' ') {
+        assert!(metrics["mAP"][key].get("mean").is_some(), "metrics.json lacks mAP.{key}.mean");
     }
     assert!(metrics["acc"].get("10deg10cm").is_none());
     let stderr = String::from_utf8_lossy(&first.stderr);
@@ -114,20 +92,13 @@ fn tiny_demo_writes_report_and_metrics_and_resumes() {
         .args(["--out", "pose.json", "--overlay", "overlay.png"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "predict failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "predict failed:\n{}", String::from_utf8_lossy(&out.stderr));
     let pose: serde_json::Value =
         serde_json::from_slice(&std::fs::read(tmp.path().join("pose.json")).unwrap()).unwrap();
     assert_eq!(pose["category"], category);
     assert!(tmp.path().join("overlay.png").is_file());
     let log = std::fs::read_to_string(d.join("run/log.jsonl")).unwrap();
-    assert!(
-        log.lines().all(|l| l.contains("\"val_pose\"")),
-        "log.jsonl lacks val_pose:\n{log}"
-    );
+    assert!(log.lines().all(|l| l.contains("\"val_pose\"")), "log.jsonl lacks val_pose:\n{log}");
 
     // A rerun finds both datasets complete and training finished, and reproduces the files.
     let metrics_before = std::fs::read(d.join("metrics.json")).unwrap();
@@ -138,12 +109,6 @@ fn tiny_demo_writes_report_and_metrics_and_resumes() {
         stderr.contains("0 files built, 4 present") && stderr.contains("(resuming)"),
         "{stderr}"
     );
-    assert_eq!(
-        std::fs::read(d.join("metrics.json")).unwrap(),
-        metrics_before
-    );
-    assert_eq!(
-        std::fs::read(d.join("run/model.safetensors")).unwrap(),
-        model_before
-    );
+    assert_eq!(std::fs::read(d.join("metrics.json")).unwrap(), metrics_before);
+    assert_eq!(std::fs::read(d.join("run/model.safetensors")).unwrap(), model_before);
 }

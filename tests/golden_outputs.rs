@@ -10,53 +10,25 @@
 //! one made it, and those hashes are compared on a CPU of the same class only
 //! (the dataset's hashes always are).
 
+mod common;
+
+use common::{files, procedural_build, run_ok, sarnet};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const GOLDEN: &str = "tests/golden/outputs.json";
 
-fn sarnet(cwd: &Path, args: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sarnet"))
-        .current_dir(cwd)
-        .env_remove("WGPU_BACKEND")
-        .args(args)
-        .output()
-        .expect("sarnet runs");
-    assert!(
-        out.status.success(),
-        "sarnet {args:?} failed: {}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
 /// Relative path → SHA-256 of every file below `dir`.
 fn hash_tree(dir: &Path, prefix: &str, out: &mut BTreeMap<String, String>) {
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p
-                    .strip_prefix(dir)
-                    .unwrap()
-                    .to_string_lossy()
-                    .replace('\\', "/");
-                out.insert(format!("{prefix}{rel}"), hash_file(&p));
-            }
-        }
+    for (rel, p) in files(dir) {
+        let rel = rel.replace('\\', "/");
+        out.insert(format!("{prefix}{rel}"), hash_file(&p));
     }
 }
 
 fn hash_file(p: &Path) -> String {
-    Sha256::digest(std::fs::read(p).unwrap())
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    Sha256::digest(std::fs::read(p).unwrap()).iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// The CPU class that decides burn-flex's matrix kernels.
@@ -77,70 +49,47 @@ fn kernel_class() -> &'static str {
 fn fixed_seed_outputs_match_the_golden_hashes() {
     let tmp = tempfile::tempdir().unwrap();
     let cwd = tmp.path();
-    sarnet(
-        cwd,
-        &[
-            "dataset",
-            "build",
-            "--source",
-            "procedural",
-            "--split",
-            "train",
-            "--out",
-            "ds",
-            "--images",
-            "10",
-            "--seed",
-            "17",
-            "--images-per-file",
-            "4",
-            "--keep-images",
-            "--noise",
-            "realsense",
-            "--quiet",
-        ],
-    );
-    sarnet(
-        cwd,
-        &[
-            "train",
-            "--data",
-            "ds",
-            "--out",
-            "run",
-            "--epochs",
-            "1",
-            "--batch",
-            "4",
-            "--points",
-            "64",
-            "--seed",
-            "5",
-            "--init",
-            "kaiming",
-            "--lr",
-            "1e-3",
-            "--workers",
-            "1",
-        ],
-    );
-    sarnet(
-        cwd,
-        &[
-            "eval",
-            "--model",
-            "run/model.safetensors",
-            "--data",
-            "ds",
-            "--out",
-            "eval",
-            "--points",
-            "128",
-            "--seed",
-            "2",
-            "--quiet",
-        ],
-    );
+    run_ok(sarnet(cwd).args(procedural_build(
+        "train",
+        "10",
+        "17",
+        &["--images-per-file", "4", "--keep-images", "--noise", "realsense", "--quiet"],
+    )));
+    run_ok(sarnet(cwd).args([
+        "train",
+        "--data",
+        "ds",
+        "--out",
+        "run",
+        "--epochs",
+        "1",
+        "--batch",
+        "4",
+        "--points",
+        "64",
+        "--seed",
+        "5",
+        "--init",
+        "kaiming",
+        "--lr",
+        "1e-3",
+        "--workers",
+        "1",
+    ]));
+    run_ok(sarnet(cwd).args([
+        "eval",
+        "--model",
+        "run/model.safetensors",
+        "--data",
+        "ds",
+        "--out",
+        "eval",
+        "--points",
+        "128",
+        "--seed",
+        "2",
+        "--quiet",
+    ]));
     let mut data = BTreeMap::new();
     hash_tree(&cwd.join("ds"), "ds/", &mut data);
     let mut model = BTreeMap::new();
@@ -155,11 +104,7 @@ fn fixed_seed_outputs_match_the_golden_hashes() {
     let golden_path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(GOLDEN);
     if std::env::var_os("SARNET_UPDATE_GOLDEN").is_some() {
         std::fs::create_dir_all(golden_path.parent().unwrap()).unwrap();
-        std::fs::write(
-            &golden_path,
-            serde_json::to_string_pretty(&got).unwrap() + "\n",
-        )
-        .unwrap();
+        std::fs::write(&golden_path, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
         eprintln!("wrote {}", golden_path.display());
         return;
     }
@@ -170,28 +115,15 @@ fn fixed_seed_outputs_match_the_golden_hashes() {
     .unwrap();
     let differ = |section: &str| -> Vec<String> {
         let (g, w) = (&got[section], &want[section]);
-        let keys: std::collections::BTreeSet<&String> = g
-            .as_object()
-            .unwrap()
-            .keys()
-            .chain(w.as_object().unwrap().keys())
-            .collect();
-        keys.into_iter()
-            .filter(|k| g.get(k.as_str()) != w.get(k.as_str()))
-            .cloned()
-            .collect()
+        let keys: std::collections::BTreeSet<&String> =
+            g.as_object().unwrap().keys().chain(w.as_object().unwrap().keys()).collect();
+        keys.into_iter().filter(|k| g.get(k.as_str()) != w.get(k.as_str())).cloned().collect()
     };
     let data_diff = differ("dataset");
-    assert!(
-        data_diff.is_empty(),
-        "dataset files differ from {GOLDEN}: {data_diff:?}"
-    );
+    assert!(data_diff.is_empty(), "dataset files differ from {GOLDEN}: {data_diff:?}");
     if want["model_kernels"] == got["model_kernels"] {
         let model_diff = differ("model");
-        assert!(
-            model_diff.is_empty(),
-            "model/eval files differ from {GOLDEN}: {model_diff:?}"
-        );
+        assert!(model_diff.is_empty(), "model/eval files differ from {GOLDEN}: {model_diff:?}");
     } else {
         eprintln!(
             "model hashes not compared: recorded with {} kernels, this CPU uses {}",

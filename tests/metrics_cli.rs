@@ -46,13 +46,7 @@ fn perfect_and_shifted_predictions_score_as_expected() {
     assert!(m["acc"]["10deg10cm"].is_null(), "acc has no 10deg10cm");
     let pngs = std::fs::read_dir(&out)
         .unwrap()
-        .filter(|e| {
-            e.as_ref()
-                .unwrap()
-                .path()
-                .extension()
-                .is_some_and(|x| x == "png")
-        })
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "png"))
         .count();
     assert!(pngs >= 3, "{pngs} plots");
     // A malformed file names the file.

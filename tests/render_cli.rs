@@ -1,25 +1,11 @@
 //! End-to-end tests of `sarnet render`, `sarnet meshes` and their files.
 
+mod common;
+
+use common::{command as sarnet, run_ok};
 use sarnet_renderer::image_io::{read_depth_exr, read_png};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn sarnet() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sarnet"));
-    c.env_remove("WGPU_BACKEND");
-    c
-}
-
-fn run_ok(cmd: &mut Command) -> Output {
-    let out = cmd.output().expect("sarnet runs");
-    assert!(
-        out.status.success(),
-        "sarnet failed: {}\nstderr:\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -29,25 +15,20 @@ fn tabletop() -> PathBuf {
     repo().join("renderer/examples/scenes/tabletop.json")
 }
 
-fn render(scene: &Path, out: &Path, envs: &[(&str, &str)]) -> Output {
+/// `sarnet render --scene SCENE --out OUT`.
+fn render_cmd(scene: &Path, out: &Path) -> Command {
     let mut c = sarnet();
-    c.args(["render", "--scene"])
-        .arg(scene)
-        .arg("--out")
-        .arg(out);
-    for (k, v) in envs {
-        c.env(k, v);
-    }
+    c.args(["render", "--scene"]).arg(scene).arg("--out").arg(out);
+    c
+}
+
+fn render(scene: &Path, out: &Path, envs: &[(&str, &str)]) -> Output {
+    let mut c = render_cmd(scene, out);
+    c.envs(envs.iter().copied());
     run_ok(&mut c)
 }
 
-const FILES: [&str; 5] = [
-    "depth.exr",
-    "depth.png",
-    "mask.png",
-    "coord.png",
-    "meta.json",
-];
+const FILES: [&str; 5] = ["depth.exr", "depth.png", "mask.png", "coord.png", "meta.json"];
 
 #[test]
 fn render_is_byte_identical_across_runs_and_thread_counts() {
@@ -67,10 +48,7 @@ fn render_is_byte_identical_across_runs_and_thread_counts() {
         let first = std::fs::read(outputs[0].join(f)).unwrap();
         assert!(!first.is_empty());
         for o in &outputs[1..] {
-            assert!(
-                first == std::fs::read(o.join(f)).unwrap(),
-                "{f} differs between runs"
-            );
+            assert!(first == std::fs::read(o.join(f)).unwrap(), "{f} differs between runs");
         }
     }
 }
@@ -112,22 +90,14 @@ fn output_files_agree_with_each_other_and_the_poses() {
     // Visible pixel counts match the mask.
     assert_eq!(meta.objects.len(), 6);
     for o in &meta.objects {
-        let n = mask
-            .samples
-            .iter()
-            .filter(|&&m| m == u16::from(o.id))
-            .count();
+        let n = mask.samples.iter().filter(|&&m| m == u16::from(o.id)).count();
         assert_eq!(n, o.visible_pixels, "object {}", o.id);
         assert!(n > 1000, "object {} barely visible", o.id);
         assert!((o.extents.iter().map(|e| e * e).sum::<f32>().sqrt() - 1.0).abs() < 1e-5);
     }
     // The table has depth but no id; background pixels have no NOCS colour.
-    let table = depth
-        .depth
-        .iter()
-        .zip(&mask.samples)
-        .filter(|(d, m)| **d > 0.0 && **m == 255)
-        .count();
+    let table =
+        depth.depth.iter().zip(&mask.samples).filter(|(d, m)| **d > 0.0 && **m == 255).count();
     assert!(table > 50_000, "support plane missing ({table} px)");
     // NOCS map: each object pixel, back-projected and taken to the object
     // frame with the pose, is the coordinate the map shows (8-bit).
@@ -143,11 +113,7 @@ fn output_files_agree_with_each_other_and_the_poses() {
             }
             let o = meta.objects.iter().find(|o| o.id == id).unwrap();
             let q = k.back_project(f64::from(u), f64::from(v), f64::from(depth.depth[i]));
-            let d = [
-                q[0] - o.translation[0],
-                q[1] - o.translation[1],
-                q[2] - o.translation[2],
-            ];
+            let d = [q[0] - o.translation[0], q[1] - o.translation[1], q[2] - o.translation[2]];
             for a in 0..3 {
                 let p = (0..3).map(|r| o.rotation[r][a] * d[r]).sum::<f64>() / o.nocs_scale;
                 let shown = f64::from(rgb[a]) / 255.0 - 0.5;
@@ -176,13 +142,9 @@ fn objects_outside_the_view_render_as_far_as_visible() {
             r#"{{"mesh": "procedural:can:0", "category": "can", "nocs_scale": 0.2, "rotation": {I}, "translation": {t}}}"#
         )
     };
-    let objects = [
-        obj("[0, 0, 0.7]"),
-        obj("[0.38, 0, 0.7]"),
-        obj("[3, 0, 0.7]"),
-        obj("[0, 0, -0.7]"),
-    ]
-    .join(",");
+    let objects =
+        [obj("[0, 0, 0.7]"), obj("[0.38, 0, 0.7]"), obj("[3, 0, 0.7]"), obj("[0, 0, -0.7]")]
+            .join(",");
     let scene = write_scene(dir.path(), &objects);
     let out = dir.path().join("out");
     render(&scene, &out, &[]);
@@ -211,10 +173,7 @@ fn nearer_objects_occlude_farther_ones() {
     let depth = read_depth_exr(&out.join("depth.exr")).unwrap();
     let mask = read_png(&out.join("mask.png")).unwrap();
     let centre = (240 * 640 + 320) as usize;
-    assert_eq!(
-        mask.samples[centre], 2,
-        "the near bottle covers the image centre"
-    );
+    assert_eq!(mask.samples[centre], 2, "the near bottle covers the image centre");
     let (mut near_px, mut far_px) = (0, 0);
     for (d, m) in depth.depth.iter().zip(&mask.samples) {
         match *m {
@@ -248,13 +207,7 @@ fn bad_scenes_get_clear_errors() {
         r#"{{"mesh": "nowhere/model.obj", "category": "mug", "nocs_scale": 0.2, "rotation": {I}, "translation": [0, 0, 1]}}"#
     );
     let scene = write_scene(dir.path(), &missing);
-    let err = run_err(
-        sarnet()
-            .args(["render", "--scene"])
-            .arg(&scene)
-            .arg("--out")
-            .arg(&out),
-    );
+    let err = run_err(&mut render_cmd(&scene, &out));
     assert!(
         err.contains("scene.json")
             && err.contains("nowhere/model.obj")
@@ -262,37 +215,13 @@ fn bad_scenes_get_clear_errors() {
         "{err}"
     );
     std::fs::write(&scene, "{\"camera\": ").unwrap();
-    let err = run_err(
-        sarnet()
-            .args(["render", "--scene"])
-            .arg(&scene)
-            .arg("--out")
-            .arg(&out),
-    );
-    assert!(
-        err.contains("scene.json") && err.contains("invalid scene JSON"),
-        "{err}"
-    );
+    let err = run_err(&mut render_cmd(&scene, &out));
+    assert!(err.contains("scene.json") && err.contains("invalid scene JSON"), "{err}");
     let bad_rot = r#"{"mesh": "procedural:mug:1", "category": "mug", "nocs_scale": 0.2, "rotation": [[1,0,0],[0,1,0],[0,0,2]], "translation": [0, 0, 1]}"#;
     let scene = write_scene(dir.path(), bad_rot);
-    let err = run_err(
-        sarnet()
-            .args(["render", "--scene"])
-            .arg(&scene)
-            .arg("--out")
-            .arg(&out),
-    );
-    assert!(
-        err.contains("object 0") && err.contains("orthonormal"),
-        "{err}"
-    );
-    let err = run_err(
-        sarnet()
-            .args(["render", "--scene"])
-            .arg(dir.path().join("absent.json"))
-            .arg("--out")
-            .arg(&out),
-    );
+    let err = run_err(&mut render_cmd(&scene, &out));
+    assert!(err.contains("object 0") && err.contains("orthonormal"), "{err}");
+    let err = run_err(&mut render_cmd(&dir.path().join("absent.json"), &out));
     assert!(err.contains("absent.json"), "{err}");
 }
 
@@ -302,15 +231,7 @@ fn procedural_meshes_are_written_as_loadable_obj() {
     let out = dir.path().join("meshes");
     run_ok(
         sarnet()
-            .args([
-                "meshes",
-                "procedural",
-                "--per-category",
-                "2",
-                "--seed",
-                "10",
-                "--out",
-            ])
+            .args(["meshes", "procedural", "--per-category", "2", "--seed", "10", "--out"])
             .arg(&out),
     );
     let index: Vec<serde_json::Value> =
@@ -323,10 +244,7 @@ fn procedural_meshes_are_written_as_loadable_obj() {
         assert_eq!(info["triangles"], entry["triangles"], "{}", path.display());
         assert_eq!(info["dropped_degenerate_faces"], 0);
         // Written in the NOCS frame already: diagonal 1, so normalization scale 1.
-        assert!(
-            (info["normalize_scale"].as_f64().unwrap() - 1.0).abs() < 1e-5,
-            "{info}"
-        );
+        assert!((info["normalize_scale"].as_f64().unwrap() - 1.0).abs() < 1e-5, "{info}");
         assert!(entry["params"].as_object().unwrap().len() >= 5);
     }
 }
@@ -346,12 +264,6 @@ fn model_lists_are_written_from_a_shapenet_root() {
     );
     let bottle = std::fs::read_to_string(out.join("bottle_train.txt")).unwrap();
     assert_eq!(bottle, "ryeoryeon_bottle\n");
-    assert_eq!(
-        std::fs::read_to_string(out.join("bowl_train.txt")).unwrap(),
-        "ryeoryeon_bowl\n"
-    );
-    assert_eq!(
-        std::fs::read_to_string(out.join("bowl_val.txt")).unwrap(),
-        ""
-    );
+    assert_eq!(std::fs::read_to_string(out.join("bowl_train.txt")).unwrap(), "ryeoryeon_bowl\n");
+    assert_eq!(std::fs::read_to_string(out.join("bowl_val.txt")).unwrap(), "");
 }

@@ -5,18 +5,13 @@ use std::path::PathBuf;
 use std::process::Command;
 
 fn fixture(name: &str) -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/fixtures/torch")
-        .join(name);
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/torch").join(name);
     assert!(p.exists(), "fixture missing: {}", p.display());
     p
 }
 
 fn run(args: &[&std::ffi::OsStr]) -> std::process::Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_sarnet"))
-        .args(args)
-        .output()
-        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_sarnet")).args(args).output().unwrap();
     assert!(
         out.status.success(),
         "sarnet {:?} failed:\n{}",
@@ -58,32 +53,16 @@ fn imported_reference_weights_reproduce_the_reference_size_head() {
         ("pred_oc", vec![b, 2 * n, 3]),
         ("pred_os", vec![b, 3]),
     ] {
-        assert_eq!(
-            ours.tensor(name).unwrap().shape(),
-            shape.as_slice(),
-            "{name}"
-        );
+        assert_eq!(ours.tensor(name).unwrap().shape(), shape.as_slice(), "{name}");
     }
     // The size head's output has no layout ambiguity: compare it value by value.
     let f32s = |t: safetensors::tensor::TensorView| -> Vec<f32> {
-        t.data()
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect()
+        t.data().chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
     };
-    let (a, r) = (
-        f32s(ours.tensor("pred_os").unwrap()),
-        f32s(reference.tensor("pred_os").unwrap()),
-    );
-    let worst = a
-        .iter()
-        .zip(&r)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0f32, f32::max);
-    assert!(
-        worst < 1e-4,
-        "pred_os differs from the reference by {worst}"
-    );
+    let (a, r) =
+        (f32s(ours.tensor("pred_os").unwrap()), f32s(reference.tensor("pred_os").unwrap()));
+    let worst = a.iter().zip(&r).map(|(x, y)| (x - y).abs()).fold(0f32, f32::max);
+    assert!(worst < 1e-4, "pred_os differs from the reference by {worst}");
 }
 
 #[test]
@@ -100,10 +79,7 @@ fn import_of_a_bad_checkpoint_names_the_file() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("bad.pth") && !err.contains("panicked"),
-        "{err}"
-    );
+    assert!(err.contains("bad.pth") && !err.contains("panicked"), "{err}");
 }
 
 #[test]
@@ -119,33 +95,13 @@ fn device_lists_the_cpu_backend_cannot_serve_are_refused_before_any_work() {
         String::from_utf8_lossy(&out.stderr).into_owned()
     };
     // The data folder does not exist: the device check comes first and nothing is written.
-    let err = fail(&[
-        "train",
-        "--data",
-        "missing",
-        "--out",
-        "run",
-        "--devices",
-        "0,1",
-    ]);
-    assert!(
-        err.contains("--devices 0,1") && err.contains("cpu backend is one device"),
-        "{err}"
-    );
-    let err = fail(&[
-        "train",
-        "--data",
-        "missing",
-        "--out",
-        "run",
-        "--devices",
-        "1,1",
-    ]);
+    let train =
+        |devices: &str| fail(&["train", "--data", "missing", "--out", "run", "--devices", devices]);
+    let err = train("0,1");
+    assert!(err.contains("--devices 0,1") && err.contains("cpu backend is one device"), "{err}");
+    let err = train("1,1");
     assert!(err.contains("device 1 is listed twice"), "{err}");
     assert!(!dir.path().join("run").exists());
     let err = fail(&["bench", "train", "--devices", "2"]);
-    assert!(
-        err.contains("--devices 2") && err.contains("one device"),
-        "{err}"
-    );
+    assert!(err.contains("--devices 2") && err.contains("one device"), "{err}");
 }

@@ -6,14 +6,12 @@
 //! - every back-projected pixel within 0.2 mm of the surface;
 //! - mask edges within one pixel of the analytic silhouette.
 
-use nalgebra::{Matrix3, Vector3};
-use sarnet_renderer::frame::{Frame, MASK_BACKGROUND};
-use sarnet_renderer::gpu::{DepthRenderer, DrawItem, FrameRequest, Outputs};
-use sarnet_renderer::{Intrinsics, TriMesh};
+mod render_common;
 
-fn renderer() -> DepthRenderer {
-    DepthRenderer::new().unwrap_or_else(|e| panic!("no renderer: {e}"))
-}
+use nalgebra::{Matrix3, Vector3};
+use render_common::{render_one, renderer};
+use sarnet_renderer::frame::{Frame, MASK_BACKGROUND};
+use sarnet_renderer::{Intrinsics, TriMesh};
 
 /// An icosphere of radius 1 subdivided `levels` times.
 fn icosphere(levels: u32) -> TriMesh {
@@ -74,12 +72,7 @@ fn icosphere(levels: u32) -> TriMesh {
         }
         f = nf;
     }
-    TriMesh::new(
-        v.iter()
-            .map(|p| [p.x as f32, p.y as f32, p.z as f32])
-            .collect(),
-        f,
-    )
+    TriMesh::new(v.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect(), f)
 }
 
 /// An axis-aligned box with half-extents `h`, centred at the origin.
@@ -198,10 +191,8 @@ fn check(
                 c.mask_mismatch_far_from_edge += 1;
             }
             let corners = [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)];
-            let interior = centre.is_some()
-                && corners
-                    .iter()
-                    .all(|(du, dv)| hit(uf + du, vf + dv).is_some());
+            let interior =
+                centre.is_some() && corners.iter().all(|(du, dv)| hit(uf + du, vf + dv).is_some());
             if interior && rendered {
                 let z = f64::from(frame.depth_at(u, v));
                 let zt = centre.unwrap();
@@ -222,16 +213,8 @@ fn assert_check(name: &str, c: &Check, min_interior: usize) {
         "{name}: {} interior px, max |dz| {:.4} mm, max surface dist {:.4} mm, {} mask errors off the edge",
         c.interior, c.max_depth_err_mm, c.max_surface_err_mm, c.mask_mismatch_far_from_edge
     );
-    assert!(
-        c.interior >= min_interior,
-        "{name}: only {} interior pixels",
-        c.interior
-    );
-    assert!(
-        c.max_depth_err_mm <= 0.1,
-        "{name}: depth error {} mm > 0.1 mm",
-        c.max_depth_err_mm
-    );
+    assert!(c.interior >= min_interior, "{name}: only {} interior pixels", c.interior);
+    assert!(c.max_depth_err_mm <= 0.1, "{name}: depth error {} mm > 0.1 mm", c.max_depth_err_mm);
     assert!(
         c.max_surface_err_mm <= 0.2,
         "{name}: back-projection {} mm off the surface > 0.2 mm",
@@ -249,27 +232,11 @@ fn sphere_depth_matches_ray_cast() {
     let k = Intrinsics::preset("camera").unwrap();
     // Level 7: 327,680 faces, fine enough that the mesh is within ~2 µm of the sphere.
     let sphere = r.upload(&icosphere(7));
-    for (centre, radius) in [
-        ([0.03, -0.02, 0.3], 0.05),
-        ([-0.1, 0.05, 0.9], 0.12),
-        ([0.2, 0.1, 2.0], 0.2),
-    ] {
+    for (centre, radius) in
+        [([0.03, -0.02, 0.3], 0.05), ([-0.1, 0.05, 0.9], 0.12), ([0.2, 0.1, 2.0], 0.2)]
+    {
         let c = Vector3::from(centre);
-        let item = DrawItem {
-            mesh: &sphere,
-            model: model(Matrix3::identity(), radius, c),
-            mask_id: 1,
-            nocs: true,
-        };
-        let frame = r
-            .render(
-                &FrameRequest {
-                    intrinsics: k,
-                    items: vec![item],
-                },
-                Outputs { nocs: true },
-            )
-            .unwrap();
+        let frame = render_one(&mut r, k, &sphere, model(Matrix3::identity(), radius, c), 1, true);
         let hit = |u: f64, v: f64| hit_sphere(Vector3::from(k.ray(u, v)), c, radius);
         let res = check(&frame, &k, 1, hit, |p| ((p - c).norm() - radius).abs());
         assert_check(&format!("sphere at {} m", centre[2]), &res, 1000);
@@ -286,21 +253,7 @@ fn tilted_plane_depth_matches_ray_cast() {
         let rm = rot([1.0, 0.0, 0.0], 35.0) * rot([0.0, 1.0, 0.0], 20.0);
         let t = Vector3::new(0.02, -0.01, z);
         let s = z * 0.5; // keep the plane larger than the view's centre
-        let item = DrawItem {
-            mesh: &slab,
-            model: model(rm, s, t),
-            mask_id: 3,
-            nocs: false,
-        };
-        let frame = r
-            .render(
-                &FrameRequest {
-                    intrinsics: k,
-                    items: vec![item],
-                },
-                Outputs::default(),
-            )
-            .unwrap();
+        let frame = render_one(&mut r, k, &slab, model(rm, s, t), 3, false);
         let h = [0.5 * s, 0.5 * s, 0.0005 * s];
         let hit = |u: f64, v: f64| hit_box(Vector3::from(k.ray(u, v)), &rm, t, h);
         let n = rm * Vector3::z();
@@ -319,37 +272,17 @@ fn box_depth_and_silhouette_match_ray_cast() {
         let rm = rot([0.3, 1.0, 0.2], 40.0);
         let t = Vector3::new(-0.03, 0.02, z);
         let h = [0.5 * size; 3];
-        let item = DrawItem {
-            mesh: &cube,
-            model: model(rm, size, t),
-            mask_id: 7,
-            nocs: false,
-        };
-        let frame = r
-            .render(
-                &FrameRequest {
-                    intrinsics: k,
-                    items: vec![item],
-                },
-                Outputs::default(),
-            )
-            .unwrap();
+        let frame = render_one(&mut r, k, &cube, model(rm, size, t), 7, false);
         let hit = |u: f64, v: f64| hit_box(Vector3::from(k.ray(u, v)), &rm, t, h);
         let dist = |p: Vector3<f64>| {
             // Distance to the box surface from a point on or near it.
             let l = rm.transpose() * (p - t);
-            (0..3)
-                .map(|a| (l[a].abs() - h[a]).abs())
-                .fold(f64::INFINITY, f64::min)
+            (0..3).map(|a| (l[a].abs() - h[a]).abs()).fold(f64::INFINITY, f64::min)
         };
         let res = check(&frame, &k, 7, hit, dist);
         assert_check(&format!("box at {z} m"), &res, 1000);
         // Background is 255 and depth 0 there.
-        let bg = frame
-            .mask
-            .iter()
-            .zip(&frame.depth)
-            .filter(|(m, _)| **m == MASK_BACKGROUND);
+        let bg = frame.mask.iter().zip(&frame.depth).filter(|(m, _)| **m == MASK_BACKGROUND);
         assert!(bg.clone().count() > 0);
         assert!(bg.into_iter().all(|(_, d)| *d == 0.0));
     }

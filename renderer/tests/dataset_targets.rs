@@ -11,11 +11,13 @@
 //! - the thread count does not change a byte; noise keeps the invariants.
 
 mod dataset_common;
+mod render_common;
 
 use dataset_common::{
     closest_on_triangle, procedural_seed, run, samples, small_build, tree, v3, SurfaceIndex,
 };
 use nalgebra::{Matrix3, Vector3};
+use render_common::{render_one, renderer};
 use sarnet_renderer::bbox::box_corners;
 use sarnet_renderer::dataset::check;
 use sarnet_renderer::dataset::config::DatasetConfig;
@@ -29,7 +31,6 @@ use sarnet_renderer::dataset::template_sampling::{
 };
 use sarnet_renderer::dataset::NoiseKind;
 use sarnet_renderer::frames::flip;
-use sarnet_renderer::gpu::{DepthRenderer, DrawItem, FrameRequest, Outputs};
 use sarnet_renderer::scene::model_matrix;
 use sarnet_renderer::{procedural, Category, Intrinsics};
 use std::collections::HashMap;
@@ -45,11 +46,7 @@ fn shared() -> &'static (PathBuf, Vec<(Sample, SidecarLine)>) {
         run(&small_build(&dir, 12, 11));
         let s = samples(&dir);
         let cats: std::collections::BTreeSet<u8> = s.iter().map(|(x, _)| x.category).collect();
-        assert_eq!(
-            cats.len(),
-            6,
-            "the shared build should show every category: {cats:?}"
-        );
+        assert_eq!(cats.len(), 6, "the shared build should show every category: {cats:?}");
         (dir, s)
     })
 }
@@ -87,15 +84,9 @@ fn sc_points_lie_on_the_mesh_surface() {
         let to_object = |x: [f32; 3]| r.transpose() * (v3(x) - oc) * (radius / scale);
         // D really moves the points (SC is not the observed cloud again).
         let n = s.num_valid as usize;
-        let moved = (0..n)
-            .map(|i| (v3(s.sym_points[i]) - v3(s.points[i])).norm())
-            .sum::<f64>()
-            / n as f64;
-        assert!(
-            moved > 0.05,
-            "{}: SC is only {moved} from the observed points",
-            line.model_id
-        );
+        let moved =
+            (0..n).map(|i| (v3(s.sym_points[i]) - v3(s.points[i])).norm()).sum::<f64>() / n as f64;
+        assert!(moved > 0.05, "{}: SC is only {moved} from the observed points", line.model_id);
         for i in (0..n).step_by(3) {
             let d_sc = index.distance(to_object(s.sym_points[i])) * scale;
             let d_obs = index.distance(to_object(s.points[i])) * scale;
@@ -110,20 +101,9 @@ fn sc_points_lie_on_the_mesh_surface() {
         }
     }
     // Observed points are exact ray hits; SC points inherit that accuracy.
-    assert!(
-        worst_obs < 2e-5,
-        "observed point {:.4} mm off the surface",
-        worst_obs * 1e3
-    );
-    assert!(
-        worst_sc < 2e-5,
-        "SC point {:.4} mm off the surface",
-        worst_sc * 1e3
-    );
-    eprintln!(
-        "worst distance to the surface: observed {:.2e} m, SC {:.2e} m",
-        worst_obs, worst_sc
-    );
+    assert!(worst_obs < 2e-5, "observed point {:.4} mm off the surface", worst_obs * 1e3);
+    assert!(worst_sc < 2e-5, "SC point {:.4} mm off the surface", worst_sc * 1e3);
+    eprintln!("worst distance to the surface: observed {:.2e} m, SC {:.2e} m", worst_obs, worst_sc);
 }
 
 #[test]
@@ -142,16 +122,11 @@ fn rotated_template_equals_the_template_under_the_gt_pose() {
             .into_iter()
             .map(|i| Vector3::from(cloud[i]))
             .collect();
-        for (s, _) in data
-            .iter()
-            .filter(|(s, _)| usize::from(s.category) == cat.index())
-        {
+        for (s, _) in data.iter().filter(|(s, _)| usize::from(s.category) == cat.index()) {
             let (r_cv, t_cv) = pose(s);
             let scale = f64::from(s.nocs_scale);
-            let posed: Vec<[f64; 3]> = fps
-                .iter()
-                .map(|k| (flip() * (r_cv * (k * scale) + t_cv)).into())
-                .collect();
+            let posed: Vec<[f64; 3]> =
+                fps.iter().map(|k| (flip() * (r_cv * (k * scale) + t_cv)).into()).collect();
             let want = normalize_cloud(&posed);
             let r = rotation(s);
             for (k, w) in k_file.iter().zip(&want) {
@@ -170,12 +145,7 @@ fn center_and_size_rebuild_the_gt_box() {
     let (_, data) = shared();
     for (s, line) in data {
         let r = rotation(s);
-        let (oc, os, c, radius) = (
-            v3(s.center),
-            v3(s.size),
-            v3(s.centroid),
-            f64::from(s.radius),
-        );
+        let (oc, os, c, radius) = (v3(s.center), v3(s.size), v3(s.centroid), f64::from(s.radius));
         let (r_cv, t_cv) = pose(s);
         let gt = box_corners(&(v3(s.extents) * f64::from(s.nocs_scale)));
         for (k, corner) in box_corners(&os).iter().enumerate() {
@@ -208,14 +178,9 @@ fn observed_points_go_back_to_pixel_centres_through_gl_and_opencv() {
         let (c, radius) = (v3(s.centroid), f64::from(s.radius));
         for p in &s.points {
             let q_cv = flip() * (c + v3(*p) * radius);
-            let uv = k
-                .project([q_cv.x, q_cv.y, q_cv.z])
-                .expect("in front of the camera");
+            let uv = k.project([q_cv.x, q_cv.y, q_cv.z]).expect("in front of the camera");
             for x in uv {
-                assert!(
-                    (x - x.round()).abs() < 2e-3,
-                    "pixel coordinate {x} is not a pixel centre"
-                );
+                assert!((x - x.round()).abs() < 2e-3, "pixel coordinate {x} is not a pixel centre");
             }
             let (u, v) = (uv[0].round(), uv[1].round());
             assert!(
@@ -236,7 +201,7 @@ fn facing(handle_dir: Vector3<f64>) -> Matrix3<f64> {
 
 #[test]
 fn mug_handle_is_visible_from_its_side_and_hidden_from_the_opposite_side() {
-    let mut renderer = DepthRenderer::new().unwrap_or_else(|e| panic!("no renderer: {e}"));
+    let mut renderer = renderer();
     let k = Intrinsics::preset("camera").unwrap();
     let margin = DatasetConfig::builtin().instance.handle_margin;
     for seed in 0..4 {
@@ -257,24 +222,10 @@ fn mug_handle_is_visible_from_its_side_and_hidden_from_the_opposite_side() {
                 [rot[(1, 0)], rot[(1, 1)], rot[(1, 2)]],
                 [rot[(2, 0)], rot[(2, 1)], rot[(2, 2)]],
             ];
-            let item = DrawItem {
-                mesh: &gpu,
-                model: model_matrix(&rows, 0.15, &[t.x, t.y, t.z]),
-                mask_id: 1,
-                nocs: false,
-            };
-            let frame = renderer
-                .render(
-                    &FrameRequest {
-                        intrinsics: k,
-                        items: vec![item],
-                    },
-                    Outputs::default(),
-                )
-                .unwrap();
-            let pixels: Vec<u32> = (0..frame.mask.len() as u32)
-                .filter(|&i| frame.mask[i as usize] == 1)
-                .collect();
+            let model = model_matrix(&rows, 0.15, &[t.x, t.y, t.z]);
+            let frame = render_one(&mut renderer, k, &gpu, model, 1, false);
+            let pixels: Vec<u32> =
+                (0..frame.mask.len() as u32).filter(|&i| frame.mask[i as usize] == 1).collect();
             assert!(pixels.len() > 1000, "mug {seed} barely visible");
             let spec = InstanceSpec {
                 instance_id: 1,
@@ -299,23 +250,14 @@ fn thread_count_does_not_change_a_byte() {
     let mut trees = Vec::new();
     for threads in [1, 3] {
         let dir = root.path().join(format!("t{threads}"));
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| run(&small_build(&dir, 6, 4)));
         trees.push(tree(&dir));
     }
     assert!(trees[0].keys().any(|k| k.ends_with(".safetensors")));
-    assert_eq!(
-        trees[0].keys().collect::<Vec<_>>(),
-        trees[1].keys().collect::<Vec<_>>()
-    );
+    assert_eq!(trees[0].keys().collect::<Vec<_>>(), trees[1].keys().collect::<Vec<_>>());
     for (name, bytes) in &trees[0] {
-        assert!(
-            bytes == &trees[1][name],
-            "{name} differs between 1 and 3 threads"
-        );
+        assert!(bytes == &trees[1][name], "{name} differs between 1 and 3 threads");
     }
 }
 
@@ -333,21 +275,15 @@ fn kinect_noise_quantizes_depth_and_keeps_every_invariant() {
         let (c, radius) = (v3(s.centroid), f64::from(s.radius));
         for p in &s.points {
             let z_mm = -(c + v3(*p) * radius).z * 1000.0;
-            assert!(
-                (z_mm - z_mm.round()).abs() < 0.02,
-                "depth {z_mm} mm not on the 1 mm grid"
-            );
+            assert!((z_mm - z_mm.round()).abs() < 0.02, "depth {z_mm} mm not on the 1 mm grid");
         }
     }
 }
 
 #[test]
 fn closest_point_on_triangle_covers_every_region() {
-    let (a, b, c) = (
-        Vector3::new(0.0, 0.0, 0.0),
-        Vector3::new(1.0, 0.0, 0.0),
-        Vector3::new(0.0, 1.0, 0.0),
-    );
+    let (a, b, c) =
+        (Vector3::new(0.0, 0.0, 0.0), Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, 1.0, 0.0));
     let cases = [
         (Vector3::new(0.2, 0.2, 0.5), Vector3::new(0.2, 0.2, 0.0)),
         (Vector3::new(-1.0, -1.0, 0.0), a),
@@ -358,9 +294,6 @@ fn closest_point_on_triangle_covers_every_region() {
         (Vector3::new(1.0, 1.0, 0.0), Vector3::new(0.5, 0.5, 0.0)),
     ];
     for (p, want) in cases {
-        assert!(
-            (closest_on_triangle(p, a, b, c) - want).norm() < 1e-12,
-            "{p:?}"
-        );
+        assert!((closest_on_triangle(p, a, b, c) - want).norm() < 1e-12, "{p:?}");
     }
 }

@@ -4,6 +4,9 @@
 //! Fixtures live outside the repository in `shared/fixtures/meshes/`
 //! (beside the clone); see `shared/fixtures/README.md` for each file's frame.
 
+mod mesh_fixtures;
+
+use mesh_fixtures::{fixture, fixtures};
 use sarnet_renderer::mesh::layout::{detect_layout, discover, Layout, LayoutError, ModelEntry};
 use sarnet_renderer::mesh::lists::{list_path, read_list, split_models, write_lists, Split};
 use sarnet_renderer::mesh::load::{load_mesh, load_normalized, LoadOptions, LoadedMesh};
@@ -15,24 +18,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 // ---------------------------------------------------------------- helpers
-
-/// The fixture folder; fails naming the missing path.
-fn fixtures() -> PathBuf {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures/meshes");
-    assert!(
-        dir.is_dir(),
-        "fixture folder {} is missing (shared/ must sit beside the repository clone)",
-        dir.display()
-    );
-    dir
-}
-
-/// One fixture file; fails naming the missing path.
-fn fixture(rel: &str) -> PathBuf {
-    let p = fixtures().join(rel);
-    assert!(p.is_file(), "fixture {} is missing", p.display());
-    p
-}
 
 const BOTTLE: &str = "ShapeNetCore.v2/02876657/ryeoryeon_bottle/models/model_normalized.obj";
 const BOWL: &str = "ShapeNetCore.v2/02880940/ryeoryeon_bowl/models/model_normalized.obj";
@@ -54,10 +39,7 @@ fn extents(m: &TriMesh) -> [f32; 3] {
 }
 
 fn assert_close(what: &str, got: f32, want: f32, tol: f32) {
-    assert!(
-        (got - want).abs() <= tol,
-        "{what}: got {got}, want {want} ± {tol}"
-    );
+    assert!((got - want).abs() <= tol, "{what}: got {got}, want {want} ± {tol}");
 }
 
 fn assert_extents(what: &str, m: &TriMesh, want: [f32; 3], tol: f32) {
@@ -88,14 +70,27 @@ fn load_err(path: &Path, o: &LoadOptions, needles: &[&str]) -> MeshError {
         Err(e) => e,
     };
     let msg = e.to_string();
-    assert!(
-        msg.contains(&path.display().to_string()),
-        "message does not name the file: {msg}"
-    );
+    assert!(msg.contains(&path.display().to_string()), "message does not name the file: {msg}");
     for n in needles {
         assert!(msg.contains(n), "message lacks '{n}': {msg}");
     }
     e
+}
+
+/// Exactly one warning, containing every `needle`.
+fn assert_one_warning(m: &LoadedMesh, needles: &[&str]) {
+    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+    for n in needles {
+        assert!(m.warnings[0].contains(n), "warning lacks '{n}': {:?}", m.warnings);
+    }
+}
+
+/// Loads `path`: `triangles` triangles and exactly one warning, containing
+/// every `needle`.
+fn assert_loads_with_one_warning(path: &Path, triangles: usize, needles: &[&str]) {
+    let m = load(path);
+    assert_eq!(m.mesh.num_triangles(), triangles);
+    assert_one_warning(&m, needles);
 }
 
 fn write(dir: &Path, name: &str, content: impl AsRef<[u8]>) -> PathBuf {
@@ -108,6 +103,19 @@ fn write(dir: &Path, name: &str, content: impl AsRef<[u8]>) -> PathBuf {
 }
 
 const TRI: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+
+/// `content` as file `name` in a new temporary folder, which lives as long
+/// as the returned guard.
+fn temp_file(name: &str, content: impl AsRef<[u8]>) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), name, content);
+    (dir, p)
+}
+
+/// (category, model id) of each discovered model.
+fn ids(found: &[ModelEntry]) -> Vec<(Category, &str)> {
+    found.iter().map(|e| (e.category, e.model_id.as_str())).collect()
+}
 
 // ---------------------------------------------------------------- fixtures
 
@@ -187,65 +195,37 @@ fn glb_laptop_is_low_poly_with_lid_toward_minus_z() {
     assert_close("laptop base y", b.min[1], 0.0, 1e-6);
     // Node scale 1.276 applied: the accessor's max y is 0.3677.
     assert_close("laptop height", b.max[1], 0.3677 * 1.276, 1e-3);
-    let top: Vec<_> = m
-        .mesh
-        .positions
-        .iter()
-        .filter(|p| p[1] > 0.6 * b.max[1])
-        .collect();
+    let top: Vec<_> = m.mesh.positions.iter().filter(|p| p[1] > 0.6 * b.max[1]).collect();
     assert!(!top.is_empty());
-    assert!(
-        top.iter().all(|p| p[2] < -0.25),
-        "the top of the lid leans to -Z: {top:?}"
-    );
+    assert!(top.iter().all(|p| p[2] < -0.25), "the top of the lid leans to -Z: {top:?}");
 }
 
 #[test]
 fn ycb_mug_z_up_base_goes_to_bottom_handle_stays_plus_x() {
     let path = fixture(MUG);
-    let z_up = LoadOptions {
-        up_axis: UpAxis::Z,
-        ..opts()
-    };
+    let z_up = LoadOptions { up_axis: UpAxis::Z, ..opts() };
     let raw = load_mesh(&path, &z_up).unwrap();
     assert_eq!(raw.mesh.num_triangles() + raw.dropped_degenerate, 16384);
-    assert_eq!(
-        raw.dropped_degenerate, 6,
-        "the scan has six zero-area faces"
-    );
+    assert_eq!(raw.dropped_degenerate, 6, "the scan has six zero-area faces");
     assert_eq!(raw.mesh.positions.len(), 8188);
     // Raw metres, +Z up, base at z = 0; as tall as the body is wide.
     let rb = raw.mesh.aabb().unwrap();
     assert_close("mug base z", rb.min[2], 0.0, 1e-3);
     assert_extents("mug raw", &raw.mesh, [0.117, 0.0931, 0.0813], 1e-3);
     // The missing texture is a warning naming the file and the texture.
-    assert_eq!(raw.warnings.len(), 1, "{:?}", raw.warnings);
-    let w = &raw.warnings[0];
-    assert!(
-        w.contains(&path.display().to_string())
-            && w.contains("texture_map.png")
-            && w.contains("not found"),
-        "{w}"
-    );
+    assert_one_warning(&raw, &[&path.display().to_string(), "texture_map.png", "not found"]);
 
     let n = load_normalized(&path, &z_up).unwrap();
     assert_nocs("mug", &n.mesh);
     assert_eq!(n.warnings, raw.warnings);
     // Former Z is now Y: former z = 0 is the bottom.
     let argmin = |v: &[[f32; 3]], a: usize| {
-        (0..v.len())
-            .min_by(|&i, &j| v[i][a].total_cmp(&v[j][a]))
-            .unwrap()
+        (0..v.len()).min_by(|&i, &j| v[i][a].total_cmp(&v[j][a])).unwrap()
     };
     let i = argmin(&raw.mesh.positions, 2);
     assert_eq!(argmin(&n.mesh.positions, 1), i);
     let nb = n.mesh.aabb().unwrap();
-    assert_close(
-        "normalized y of the former base",
-        n.mesh.positions[i][1],
-        nb.min[1],
-        1e-6,
-    );
+    assert_close("normalized y of the former base", n.mesh.positions[i][1], nb.min[1], 1e-6);
     let e = n.info.extents;
     assert_close("height ratio", e[1] / e[0], 0.0813 / 0.117, 0.01);
     assert_close("depth ratio", e[2] / e[0], 0.0931 / 0.117, 0.01);
@@ -265,10 +245,7 @@ fn ycb_mug_z_up_base_goes_to_bottom_handle_stays_plus_x() {
     };
     let (base_min, base_max) = slice(0.0, 0.1);
     let (mid_min, mid_max) = slice(0.3, 0.7);
-    assert!(
-        mid_max - base_max > 0.15,
-        "handle not at +X: mid {mid_max} vs base {base_max}"
-    );
+    assert!(mid_max - base_max > 0.15, "handle not at +X: mid {mid_max} vs base {base_max}");
     assert!(
         (mid_min - base_min).abs() < 0.02,
         "-X side should be the body: {mid_min} vs {base_min}"
@@ -294,10 +271,7 @@ fn every_fixture_normalizes_to_unit_diagonal_centred() {
         (LAPTOP, UpAxis::Y),
         (MUG, UpAxis::Z),
     ] {
-        let o = LoadOptions {
-            up_axis: up,
-            ..opts()
-        };
+        let o = LoadOptions { up_axis: up, ..opts() };
         let n = load_normalized(&fixture(f), &o).unwrap_or_else(|e| panic!("{e}"));
         assert!(n.mesh.num_triangles() > 50, "{f}");
         assert_nocs(f, &n.mesh);
@@ -310,12 +284,7 @@ fn every_fixture_normalizes_to_unit_diagonal_centred() {
     }
     // The bottle keeps its proportions.
     let n = load_normalized(&fixture(BOTTLE), &opts()).unwrap();
-    assert_close(
-        "bottle ratio",
-        n.info.extents[1] / n.info.extents[0],
-        0.951 / 0.219,
-        0.01,
-    );
+    assert_close("bottle ratio", n.info.extents[1] / n.info.extents[0], 0.951 / 0.219, 0.01);
 }
 
 #[test]
@@ -334,21 +303,11 @@ fn shapenet_v2_discovery_on_fixture_root() {
     let root = fixtures().join("ShapeNetCore.v2");
     assert_eq!(detect_layout(&root), Some(Layout::ShapeNetV2));
     let found = discover(&root, &Layout::ShapeNetV2).unwrap();
-    let got: Vec<(Category, &str)> = found
-        .iter()
-        .map(|e| (e.category, e.model_id.as_str()))
-        .collect();
     assert_eq!(
-        got,
-        vec![
-            (Category::Bottle, "ryeoryeon_bottle"),
-            (Category::Bowl, "ryeoryeon_bowl")
-        ]
+        ids(&found),
+        vec![(Category::Bottle, "ryeoryeon_bottle"), (Category::Bowl, "ryeoryeon_bowl")]
     );
-    assert_eq!(
-        found[0].path,
-        root.join("02876657/ryeoryeon_bottle/models/model_normalized.obj")
-    );
+    assert_eq!(found[0].path, root.join("02876657/ryeoryeon_bottle/models/model_normalized.obj"));
     for e in &found {
         load(&e.path);
     }
@@ -369,10 +328,7 @@ fn missing_file_is_not_found() {
         let p = dir.path().join(name);
         let e = load_err(&p, &opts(), &["not found"]);
         assert!(matches!(e, MeshError::NotFound { .. }), "{e:?}");
-        assert!(matches!(
-            load_normalized(&p, &opts()),
-            Err(MeshError::NotFound { .. })
-        ));
+        assert!(matches!(load_normalized(&p, &opts()), Err(MeshError::NotFound { .. })));
     }
     let e = load_err(&dir.path().join("mesh.ply"), &opts(), &["unsupported"]);
     assert!(matches!(e, MeshError::UnsupportedFormat { .. }));
@@ -380,35 +336,17 @@ fn missing_file_is_not_found() {
 
 #[test]
 fn garbage_obj_is_malformed() {
-    let dir = tempfile::tempdir().unwrap();
-    let text = write(
-        dir.path(),
-        "prose.obj",
-        "This is not a mesh.\nJust words.\n",
-    );
+    let (dir, text) = temp_file("prose.obj", "This is not a mesh.\nJust words.\n");
     let e = load_err(&text, &opts(), &["malformed OBJ", "line 1", "'This'"]);
     assert!(matches!(e, MeshError::Malformed { format: "OBJ", .. }));
-    let bytes: Vec<u8> = (0..4096u32)
-        .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
-        .collect();
+    let bytes: Vec<u8> =
+        (0..4096u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
     let binary = write(dir.path(), "binary.obj", &bytes);
     load_err(&binary, &opts(), &["malformed OBJ"]);
-    let bad_v = write(
-        dir.path(),
-        "bad_v.obj",
-        "v 0 0 0\nv 1 banana 0\nv 0 1 0\nf 1 2 3\n",
-    );
-    load_err(
-        &bad_v,
-        &opts(),
-        &["malformed OBJ", "position parse error", "line 2"],
-    );
+    let bad_v = write(dir.path(), "bad_v.obj", "v 0 0 0\nv 1 banana 0\nv 0 1 0\nf 1 2 3\n");
+    load_err(&bad_v, &opts(), &["malformed OBJ", "position parse error", "line 2"]);
     let bad_f = write(dir.path(), "bad_f.obj", format!("{TRI}f 1 2 x\n"));
-    load_err(
-        &bad_f,
-        &opts(),
-        &["malformed OBJ", "line 4", "cannot parse face index 'x'"],
-    );
+    load_err(&bad_f, &opts(), &["malformed OBJ", "line 4", "cannot parse face index 'x'"]);
     let empty_f = write(dir.path(), "empty_f.obj", format!("{TRI}f\n"));
     load_err(&empty_f, &opts(), &["line 4", "face without vertices"]);
 }
@@ -420,26 +358,13 @@ fn obj_face_index_out_of_range() {
     load_err(
         &p,
         &opts(),
-        &[
-            "malformed OBJ",
-            "line 5",
-            "vertex index 9 is out of range",
-            "3 vertices",
-        ],
+        &["malformed OBJ", "line 5", "vertex index 9 is out of range", "3 vertices"],
     );
     let zero = write(dir.path(), "zero.obj", format!("{TRI}f 0 1 2\n"));
     load_err(&zero, &opts(), &["line 4", "index 0"]);
     // Texture and normal indices are checked too (tobj would index with them).
-    let vt = write(
-        dir.path(),
-        "vt.obj",
-        format!("{TRI}vt 0 0\nf 1/1 2/1 3/5\n"),
-    );
-    load_err(
-        &vt,
-        &opts(),
-        &["line 5", "texture coordinate index 5 is out of range"],
-    );
+    let vt = write(dir.path(), "vt.obj", format!("{TRI}vt 0 0\nf 1/1 2/1 3/5\n"));
+    load_err(&vt, &opts(), &["line 5", "texture coordinate index 5 is out of range"]);
 }
 
 #[test]
@@ -451,63 +376,31 @@ fn obj_negative_index_beyond_vertex_count() {
     load_err(
         &p,
         &opts(),
-        &[
-            "malformed OBJ",
-            "line 4",
-            "relative face vertex index -9 is out of range",
-        ],
+        &["malformed OBJ", "line 4", "relative face vertex index -9 is out of range"],
     );
     // A relative texture index before the first vt overflows tobj's index
     // arithmetic (a panic in debug builds) unless caught first.
-    let vt = write(
-        dir.path(),
-        "neg_vt.obj",
-        format!("{TRI}vt 0 0\nf 1/-1 2/-1 3/-7\n"),
-    );
-    load_err(
-        &vt,
-        &opts(),
-        &["line 5", "relative face texture coordinate index -7"],
-    );
-    let vn = write(
-        dir.path(),
-        "neg_vn.obj",
-        format!("{TRI}vn 0 0 1\nf 1//-1 2//-1 3//-2\n"),
-    );
+    let vt = write(dir.path(), "neg_vt.obj", format!("{TRI}vt 0 0\nf 1/-1 2/-1 3/-7\n"));
+    load_err(&vt, &opts(), &["line 5", "relative face texture coordinate index -7"]);
+    let vn = write(dir.path(), "neg_vn.obj", format!("{TRI}vn 0 0 1\nf 1//-1 2//-1 3//-2\n"));
     load_err(&vn, &opts(), &["line 5", "relative face normal index -2"]);
-    let huge = write(
-        dir.path(),
-        "huge.obj",
-        format!("{TRI}vt 0 0\nf 1/9223372036854775807 2/1 3/1\n"),
-    );
+    let huge =
+        write(dir.path(), "huge.obj", format!("{TRI}vt 0 0\nf 1/9223372036854775807 2/1 3/1\n"));
     load_err(&huge, &opts(), &["line 5", "out of range"]);
 }
 
 #[test]
 fn obj_nan_and_inf_vertices() {
     let dir = tempfile::tempdir().unwrap();
-    for (name, bad) in [
-        ("nan.obj", "NaN 0 0"),
-        ("inf.obj", "0 inf 0"),
-        ("overflow.obj", "0 0 1e39"),
-    ] {
-        let p = write(
-            dir.path(),
-            name,
-            format!("v 0 0 0\nv 1 0 0\nv {bad}\nf 1 2 3\n"),
-        );
+    for (name, bad) in
+        [("nan.obj", "NaN 0 0"), ("inf.obj", "0 inf 0"), ("overflow.obj", "0 0 1e39")]
+    {
+        let p = write(dir.path(), name, format!("v 0 0 0\nv 1 0 0\nv {bad}\nf 1 2 3\n"));
         let e = load_err(&p, &opts(), &["vertex 2 is not finite"]);
-        assert!(
-            matches!(e, MeshError::NonFiniteVertex { index: 2, .. }),
-            "{e:?}"
-        );
+        assert!(matches!(e, MeshError::NonFiniteVertex { index: 2, .. }), "{e:?}");
     }
     // An unused non-finite vertex is harmless.
-    let p = write(
-        dir.path(),
-        "unused.obj",
-        format!("v nan nan nan\n{TRI}f 2 3 4\n"),
-    );
+    let p = write(dir.path(), "unused.obj", format!("v nan nan nan\n{TRI}f 2 3 4\n"));
     assert_eq!(load(&p).mesh.num_triangles(), 1);
 }
 
@@ -528,30 +421,20 @@ fn obj_without_faces_has_no_triangles() {
 
 #[test]
 fn obj_with_only_zero_area_faces_has_no_triangles() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
-        "flat.obj",
-        "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\nf 2 2 2\n",
-    );
+    let (_dir, p) = temp_file("flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\nf 2 2 2\n");
     let e = load_err(&p, &opts(), &["no triangles", "3 faces, all of zero area"]);
     assert!(matches!(e, MeshError::NoTriangles { .. }));
 }
 
 #[test]
 fn obj_zero_area_faces_are_dropped_and_counted() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = write(
-        dir.path(),
+    let (_dir, p) = temp_file(
         "some_flat.obj",
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 2 4\nf 3 3 1\nf 1 2\nf 2 3 1\n",
     );
     let m = load(&p);
     assert_eq!(m.mesh.num_triangles(), 2);
-    assert_eq!(
-        m.dropped_degenerate, 3,
-        "two zero-area triangles and one two-vertex face"
-    );
+    assert_eq!(m.dropped_degenerate, 3, "two zero-area triangles and one two-vertex face");
 }
 
 #[test]
@@ -567,12 +450,7 @@ fn obj_quads_and_polygons_are_triangulated_and_groups_merged() {
     assert_eq!(m.parts, 2, "object and group are merged");
     assert_eq!(m.mesh.aabb().unwrap().extents(), [3.0, 2.0, 1.0]);
     // A missing .mtl is a warning naming both files, not an error.
-    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
-    assert!(
-        m.warnings[0].contains("poly.obj")
-            && m.warnings[0].contains("missing.mtl")
-            && m.warnings[0].contains("not found")
-    );
+    assert_one_warning(&m, &["poly.obj", "missing.mtl", "not found"]);
 }
 
 #[test]
@@ -585,19 +463,8 @@ fn obj_material_problems_are_warnings() {
         "newmtl a\nKd 1 1\nmap_Kd -s 1 1 1 tex ture.png\nmap_Bump present.png\n",
     );
     write(dir.path(), "present.png", b"");
-    let p = write(
-        dir.path(),
-        "m.obj",
-        format!("mtllib mat.mtl\nusemtl a\n{TRI}f 1 2 3\n"),
-    );
-    let m = load(&p);
-    assert_eq!(m.mesh.num_triangles(), 1);
-    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
-    assert!(
-        m.warnings[0].contains("tex ture.png") && m.warnings[0].contains("mat.mtl"),
-        "{:?}",
-        m.warnings
-    );
+    let p = write(dir.path(), "m.obj", format!("mtllib mat.mtl\nusemtl a\n{TRI}f 1 2 3\n"));
+    assert_loads_with_one_warning(&p, 1, &["tex ture.png", "mat.mtl"]);
 }
 
 #[test]
@@ -607,34 +474,16 @@ fn obj_with_five_million_triangles_fails_fast() {
     let text = format!("{TRI}{}", "f 1 2 3\n".repeat(5_000_000));
     std::fs::write(&p, text).unwrap();
     let t = Instant::now();
-    let e = load_err(
-        &p,
-        &opts(),
-        &["5000000 triangles exceed the limit of 2000000"],
-    );
+    let e = load_err(&p, &opts(), &["5000000 triangles exceed the limit of 2000000"]);
     assert!(
-        matches!(
-            e,
-            MeshError::TooManyTriangles {
-                triangles: 5_000_000,
-                limit: 2_000_000,
-                ..
-            }
-        ),
+        matches!(e, MeshError::TooManyTriangles { triangles: 5_000_000, limit: 2_000_000, .. }),
         "{e:?}"
     );
     let secs = t.elapsed().as_secs_f64();
     assert!(secs < 5.0, "the limit check took {secs:.2} s");
     // The limit is configurable and counts polygon triangles.
-    let small = write(
-        dir.path(),
-        "small.obj",
-        format!("{TRI}v 1 1 0\nf 1 2 3 4\n"),
-    );
-    let low = LoadOptions {
-        max_triangles: 1,
-        ..opts()
-    };
+    let small = write(dir.path(), "small.obj", format!("{TRI}v 1 1 0\nf 1 2 3 4\n"));
+    let low = LoadOptions { max_triangles: 1, ..opts() };
     load_err(&small, &low, &["2 triangles exceed the limit of 1"]);
 }
 
@@ -720,15 +569,23 @@ impl Asset {
         }
         doc
     }
+    /// An asset with one node showing the unit triangle (an unindexed
+    /// triangle list); returns it and the node.
+    fn unit_triangle() -> (Asset, usize) {
+        let mut a = Asset::default();
+        let pos = a.positions(&UNIT_TRI);
+        let n = a.mesh(pos, None, 4, json!({}));
+        (a, n)
+    }
+    /// The binary buffer as a base64 data URI.
+    fn data_uri(&self) -> String {
+        format!("data:application/octet-stream;base64,{}", base64(&self.bin))
+    }
     /// `name.gltf` + `name.bin` in `dir`.
     fn write_gltf(&self, dir: &Path, name: &str, roots: &[usize]) -> PathBuf {
         write(dir, &format!("{name}.bin"), &self.bin);
         let doc = self.document(Some(format!("{name}.bin")), roots);
-        write(
-            dir,
-            &format!("{name}.gltf"),
-            serde_json::to_vec_pretty(&doc).unwrap(),
-        )
+        write(dir, &format!("{name}.gltf"), serde_json::to_vec_pretty(&doc).unwrap())
     }
     fn glb(&self, roots: &[usize]) -> Vec<u8> {
         let mut js = serde_json::to_vec(&self.document(None, roots)).unwrap();
@@ -755,6 +612,15 @@ impl Asset {
 }
 
 const UNIT_TRI: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+
+/// The member of `doc` at the JSON `pointer`, created (null) if an object
+/// lacks it.
+fn member<'a>(doc: &'a mut serde_json::Value, pointer: &str) -> &'a mut serde_json::Value {
+    pointer.split('/').skip(1).fold(doc, |v, key| match key.parse::<usize>() {
+        Ok(i) if v.is_array() => &mut v[i],
+        _ => &mut v[key],
+    })
+}
 
 fn base64(data: &[u8]) -> String {
     const A: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -784,14 +650,9 @@ fn gltf_node_hierarchy_and_glb_blob() {
     let idx = a.indices(&[0, 1, 2]);
     // child: scale 2; parent: translate +10 in x; a mirrored sibling.
     let child = a.mesh(pos, Some(idx), 4, json!({"scale": [2.0, 2.0, 2.0]}));
-    let mirrored = a.mesh(
-        pos,
-        Some(idx),
-        4,
-        json!({"matrix": [-1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1]}),
-    );
-    a.nodes
-        .push(json!({"translation": [10.0, 0.0, 0.0], "children": [child]}));
+    let mirrored =
+        a.mesh(pos, Some(idx), 4, json!({"matrix": [-1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1]}));
+    a.nodes.push(json!({"translation": [10.0, 0.0, 0.0], "children": [child]}));
     let parent = a.nodes.len() - 1;
     let glb = write(dir.path(), "scene.glb", a.glb(&[parent, mirrored]));
     let m = load(&glb);
@@ -814,32 +675,15 @@ fn gltf_node_hierarchy_and_glb_blob() {
 fn gltf_strips_fans_unindexed_and_lines() {
     let dir = tempfile::tempdir().unwrap();
     let mut a = Asset::default();
-    let quad = a.positions(&[
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [1.0, 1.0, 0.0],
-    ]);
+    let quad = a.positions(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]]);
     let n0 = a.mesh(quad, None, 5, json!({})); // strip: 2 triangles
     let fan_idx = a.indices(&[0, 1, 3, 2]);
-    let n1 = a.mesh(
-        quad,
-        Some(fan_idx),
-        6,
-        json!({"translation": [0.0, 0.0, 1.0]}),
-    ); // fan: 2
+    let n1 = a.mesh(quad, Some(fan_idx), 6, json!({"translation": [0.0, 0.0, 1.0]})); // fan: 2
     let tri = a.positions(&UNIT_TRI);
     let n2 = a.mesh(tri, None, 4, json!({"translation": [0.0, 0.0, 2.0]})); // list, unindexed: 1
     let n3 = a.mesh(tri, None, 1, json!({})); // lines: skipped
     let p = a.write_gltf(dir.path(), "modes", &[n0, n1, n2, n3]);
-    let m = load(&p);
-    assert_eq!(m.mesh.num_triangles(), 5);
-    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
-    assert!(
-        m.warnings[0].contains("modes.gltf") && m.warnings[0].contains("Lines skipped"),
-        "{:?}",
-        m.warnings
-    );
+    assert_loads_with_one_warning(&p, 5, &["modes.gltf", "Lines skipped"]);
     // Only lines: no triangles.
     let mut b = Asset::default();
     let tri = b.positions(&UNIT_TRI);
@@ -851,50 +695,24 @@ fn gltf_strips_fans_unindexed_and_lines() {
 #[test]
 fn gltf_data_uri_buffer_and_missing_image_warning() {
     let dir = tempfile::tempdir().unwrap();
-    let mut a = Asset::default();
-    let pos = a.positions(&UNIT_TRI);
-    let n = a.mesh(pos, None, 4, json!({}));
-    a.extra.insert(
-        "images".into(),
-        json!([{"uri": "textures/missing%20tex.png"}]),
-    );
-    let uri = format!("data:application/octet-stream;base64,{}", base64(&a.bin));
-    let doc = a.document(Some(uri), &[n]);
-    let p = write(
-        dir.path(),
-        "embedded.gltf",
-        serde_json::to_vec(&doc).unwrap(),
-    );
-    let m = load(&p);
-    assert_eq!(m.mesh.num_triangles(), 1);
-    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
-    assert!(
-        m.warnings[0].contains("embedded.gltf") && m.warnings[0].contains("missing tex.png"),
-        "{:?}",
-        m.warnings
-    );
+    let (mut a, n) = Asset::unit_triangle();
+    a.extra.insert("images".into(), json!([{"uri": "textures/missing%20tex.png"}]));
+    let doc = a.document(Some(a.data_uri()), &[n]);
+    let p = write(dir.path(), "embedded.gltf", serde_json::to_vec(&doc).unwrap());
+    assert_loads_with_one_warning(&p, 1, &["embedded.gltf", "missing tex.png"]);
 }
 
 #[test]
 fn gltf_whose_bin_is_missing() {
     let dir = tempfile::tempdir().unwrap();
-    let mut a = Asset::default();
-    let pos = a.positions(&UNIT_TRI);
-    let n = a.mesh(pos, None, 4, json!({}));
+    let (a, n) = Asset::unit_triangle();
     let p = a.write_gltf(dir.path(), "tri", &[n]);
     std::fs::remove_file(dir.path().join("tri.bin")).unwrap();
     let e = load_err(&p, &opts(), &["buffer 0", "tri.bin", "not found"]);
     assert!(matches!(e, MeshError::Io { .. }), "{e:?}");
     // A .bin shorter than its declared byteLength.
     std::fs::write(dir.path().join("tri.bin"), [0u8; 8]).unwrap();
-    load_err(
-        &p,
-        &opts(),
-        &[
-            "malformed glTF",
-            "buffer 0 holds 8 bytes but declares byteLength 36",
-        ],
-    );
+    load_err(&p, &opts(), &["malformed glTF", "buffer 0 holds 8 bytes but declares byteLength 36"]);
 }
 
 #[test]
@@ -906,17 +724,7 @@ fn gltf_with_an_index_out_of_range() {
     let n = a.mesh(pos, Some(idx), 4, json!({}));
     let p = a.write_gltf(dir.path(), "oob", &[n]);
     let e = load_err(&p, &opts(), &["face 1 references vertex 7", "3 vertices"]);
-    assert!(
-        matches!(
-            e,
-            MeshError::IndexOutOfRange {
-                index: 7,
-                count: 3,
-                ..
-            }
-        ),
-        "{e:?}"
-    );
+    assert!(matches!(e, MeshError::IndexOutOfRange { index: 7, count: 3, .. }), "{e:?}");
     // Out of range within the merged mesh is still caught per primitive.
     let mut b = Asset::default();
     let pos = b.positions(&UNIT_TRI);
@@ -935,11 +743,7 @@ fn truncated_and_broken_glb() {
     let e = load_err(
         &half,
         &opts(),
-        &[
-            "malformed glTF",
-            "truncated GLB",
-            &format!("declares {} bytes", full.len()),
-        ],
+        &["malformed glTF", "truncated GLB", &format!("declares {} bytes", full.len())],
     );
     assert!(matches!(e, MeshError::Malformed { format: "glTF", .. }));
     let header = write(dir.path(), "header.glb", &full[..8]);
@@ -963,89 +767,43 @@ fn gltf_malformed_documents_never_panic() {
     load_err(&garbage, &opts(), &["malformed glTF", "invalid JSON"]);
     let no_asset = write(dir.path(), "empty.gltf", "{}");
     load_err(&no_asset, &opts(), &["malformed glTF"]);
-    let no_mesh = write(
-        dir.path(),
-        "nomesh.gltf",
-        r#"{"asset": {"version": "2.0"}}"#,
-    );
+    let no_mesh = write(dir.path(), "nomesh.gltf", r#"{"asset": {"version": "2.0"}}"#);
     load_err(&no_mesh, &opts(), &["no triangles"]);
 
     let base = |f: &dyn Fn(&mut serde_json::Value)| {
-        let mut a = Asset::default();
-        let pos = a.positions(&UNIT_TRI);
-        let n = a.mesh(pos, None, 4, json!({}));
-        let mut doc = a.document(
-            Some(format!(
-                "data:application/octet-stream;base64,{}",
-                base64(&a.bin)
-            )),
-            &[n],
-        );
+        let (a, n) = Asset::unit_triangle();
+        let mut doc = a.document(Some(a.data_uri()), &[n]);
         f(&mut doc);
         serde_json::to_vec(&doc).unwrap()
     };
-    type Edit = Box<dyn Fn(&mut serde_json::Value)>;
-    let cases: Vec<(&str, Edit, &str)> = vec![
-        (
-            "count0",
-            Box::new(|d| d["accessors"][0]["count"] = json!(0)),
-            "no triangles",
-        ),
-        (
-            "count_big",
-            Box::new(|d| d["accessors"][0]["count"] = json!(1_000_000)),
-            "exceed",
-        ),
-        (
-            "view_past_end",
-            Box::new(|d| d["bufferViews"][0]["byteOffset"] = json!(1000)),
-            "buffer view 0",
-        ),
-        (
-            "stride_small",
-            Box::new(|d| d["bufferViews"][0]["byteStride"] = json!(4)),
-            "byteStride",
-        ),
-        (
-            "vec2",
-            Box::new(|d| d["accessors"][0]["type"] = json!("VEC2")),
-            "expected Vec3",
-        ),
-        (
-            "bad_ref",
-            Box::new(|d| d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(9)),
-            "invalid document",
-        ),
-        (
-            "cycle",
-            Box::new(|d| d["nodes"][0]["children"] = json!([0])),
-            "cycle",
-        ),
+    // Each case sets one member of the document (a JSON pointer; missing
+    // object members are created) and names what the error must say.
+    let cases = [
+        ("count0", "/accessors/0/count", json!(0), "no triangles"),
+        ("count_big", "/accessors/0/count", json!(1_000_000), "exceed"),
+        ("view_past_end", "/bufferViews/0/byteOffset", json!(1000), "buffer view 0"),
+        ("stride_small", "/bufferViews/0/byteStride", json!(4), "byteStride"),
+        ("vec2", "/accessors/0/type", json!("VEC2"), "expected Vec3"),
+        ("bad_ref", "/meshes/0/primitives/0/attributes/POSITION", json!(9), "invalid document"),
+        ("cycle", "/nodes/0/children", json!([0]), "cycle"),
         (
             "draco",
-            Box::new(|d| d["extensionsRequired"] = json!(["KHR_draco_mesh_compression"])),
+            "/extensionsRequired",
+            json!(["KHR_draco_mesh_compression"]),
             "KHR_draco_mesh_compression",
         ),
-        (
-            "bad_uri",
-            Box::new(|d| d["buffers"][0]["uri"] = json!("%FF.bin")),
-            "percent-encoding",
-        ),
-        (
-            "http",
-            Box::new(|d| d["buffers"][0]["uri"] = json!("https://example.com/a.bin")),
-            "unsupported URI scheme",
-        ),
+        ("bad_uri", "/buffers/0/uri", json!("%FF.bin"), "percent-encoding"),
+        ("http", "/buffers/0/uri", json!("https://example.com/a.bin"), "unsupported URI scheme"),
         (
             "bad_base64",
-            Box::new(|d| {
-                d["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,@@@")
-            }),
+            "/buffers/0/uri",
+            json!("data:application/octet-stream;base64,@@@"),
             "data URI",
         ),
     ];
-    for (name, edit, needle) in cases {
-        let p = write(dir.path(), &format!("{name}.gltf"), base(&*edit));
+    for (name, pointer, value, needle) in cases {
+        let doc = base(&|d| *member(d, pointer) = value.clone());
+        let p = write(dir.path(), &format!("{name}.gltf"), doc);
         load_err(&p, &opts(), &[needle]);
     }
     // Required extensions that do not change geometry only warn.
@@ -1055,11 +813,7 @@ fn gltf_malformed_documents_never_panic() {
         base(&|d| d["extensionsRequired"] = json!(["KHR_texture_basisu"])),
     );
     let m = load(&p);
-    assert!(
-        m.warnings.iter().any(|w| w.contains("KHR_texture_basisu")),
-        "{:?}",
-        m.warnings
-    );
+    assert!(m.warnings.iter().any(|w| w.contains("KHR_texture_basisu")), "{:?}", m.warnings);
     // POSITION min/max are required by the spec but not needed here.
     let p = write(
         dir.path(),
@@ -1083,14 +837,9 @@ fn gltf_malformed_documents_never_panic() {
 #[test]
 fn gltf_triangle_limit_is_checked_before_reading() {
     let dir = tempfile::tempdir().unwrap();
-    let mut a = Asset::default();
-    let pos = a.positions(&UNIT_TRI);
-    let n = a.mesh(pos, None, 4, json!({}));
+    let (a, n) = Asset::unit_triangle();
     let p = a.write_gltf(dir.path(), "limit", &[n, n]);
-    let low = LoadOptions {
-        max_triangles: 1,
-        ..opts()
-    };
+    let low = LoadOptions { max_triangles: 1, ..opts() };
     // The node is listed twice in the scene but is one instance.
     assert_eq!(load_mesh(&p, &low).unwrap().mesh.num_triangles(), 1);
     let mut b = Asset::default();
@@ -1115,34 +864,20 @@ fn touch_obj(path: &Path) {
 fn layout_shapenet_v1() {
     let dir = tempfile::tempdir().unwrap();
     let root = dir.path();
-    for (synset, model) in [
-        ("03797390", "m2"),
-        ("03797390", "m1"),
-        ("02876657", "b1"),
-        ("04379243", "table"),
-    ] {
+    for (synset, model) in
+        [("03797390", "m2"), ("03797390", "m1"), ("02876657", "b1"), ("04379243", "table")]
+    {
         touch_obj(&root.join(synset).join(model).join("model.obj"));
     }
     std::fs::create_dir_all(root.join("03797390/no_mesh")).unwrap();
     assert_eq!(detect_layout(root), Some(Layout::ShapeNetV1));
     let found = discover(root, &Layout::ShapeNetV1).unwrap();
-    let ids: Vec<(Category, &str)> = found
-        .iter()
-        .map(|e| (e.category, e.model_id.as_str()))
-        .collect();
     assert_eq!(
-        ids,
-        vec![
-            (Category::Bottle, "b1"),
-            (Category::Mug, "m1"),
-            (Category::Mug, "m2")
-        ]
+        ids(&found),
+        vec![(Category::Bottle, "b1"), (Category::Mug, "m1"), (Category::Mug, "m2")]
     );
     assert_eq!(found[1].path, root.join("03797390/m1/model.obj"));
-    assert!(matches!(
-        discover(root, &Layout::ShapeNetV2),
-        Err(LayoutError::NoModels { .. })
-    ));
+    assert!(matches!(discover(root, &Layout::ShapeNetV2), Err(LayoutError::NoModels { .. })));
 }
 
 #[test]
@@ -1161,53 +896,19 @@ fn layout_nocs_obj_models() {
             );
         }
     }
+    assert_eq!(detect_layout(root), Some(Layout::Nocs { split: "train".into() }));
+    let train = discover(root, &Layout::Nocs { split: "train".into() }).unwrap();
     assert_eq!(
-        detect_layout(root),
-        Some(Layout::Nocs {
-            split: "train".into()
-        })
-    );
-    let train = discover(
-        root,
-        &Layout::Nocs {
-            split: "train".into(),
-        },
-    )
-    .unwrap();
-    assert_eq!(
-        train
-            .iter()
-            .map(|e| e.model_id.as_str())
-            .collect::<Vec<_>>(),
+        train.iter().map(|e| e.model_id.as_str()).collect::<Vec<_>>(),
         ["train_a", "train_b"]
     );
     assert!(train.iter().all(|e| e.category == Category::Bowl));
     // The obj_models folder itself as the root.
     let inner = root.join("obj_models");
-    assert_eq!(
-        detect_layout(&inner),
-        Some(Layout::Nocs {
-            split: "train".into()
-        })
-    );
-    let val = discover(
-        &inner,
-        &Layout::Nocs {
-            split: "val".into(),
-        },
-    )
-    .unwrap();
-    assert_eq!(
-        val.iter().map(|e| e.model_id.as_str()).collect::<Vec<_>>(),
-        ["val_a", "val_b"]
-    );
-    let e = discover(
-        root,
-        &Layout::Nocs {
-            split: "test".into(),
-        },
-    )
-    .unwrap_err();
+    assert_eq!(detect_layout(&inner), Some(Layout::Nocs { split: "train".into() }));
+    let val = discover(&inner, &Layout::Nocs { split: "val".into() }).unwrap();
+    assert_eq!(val.iter().map(|e| e.model_id.as_str()).collect::<Vec<_>>(), ["val_a", "val_b"]);
+    let e = discover(root, &Layout::Nocs { split: "test".into() }).unwrap_err();
     assert!(
         e.to_string().contains(&root.display().to_string())
             && e.to_string().contains("obj_models/test"),
@@ -1227,14 +928,10 @@ fn layout_plain_directory() {
     write(root, "notes.txt", "not a mesh");
     write(root, ".hidden.obj", "");
     touch_obj(&root.join("deep/models/model.obj")); // two levels down: ignored
-    let layout = Layout::Dir {
-        category: Category::Mug,
-    };
+    let layout = Layout::Dir { category: Category::Mug };
     let found = discover(root, &layout).unwrap();
-    let got: Vec<(&str, PathBuf)> = found
-        .iter()
-        .map(|e| (e.model_id.as_str(), e.path.clone()))
-        .collect();
+    let got: Vec<(&str, PathBuf)> =
+        found.iter().map(|e| (e.model_id.as_str(), e.path.clone())).collect();
     assert_eq!(
         got,
         vec![
@@ -1244,11 +941,7 @@ fn layout_plain_directory() {
         ]
     );
     assert!(found.iter().all(|e| e.category == Category::Mug));
-    assert_eq!(
-        detect_layout(root),
-        None,
-        "a plain directory needs an explicit category"
-    );
+    assert_eq!(detect_layout(root), None, "a plain directory needs an explicit category");
 }
 
 #[test]
@@ -1265,12 +958,8 @@ fn layout_errors_name_the_root() {
     for layout in [
         Layout::ShapeNetV2,
         Layout::ShapeNetV1,
-        Layout::Nocs {
-            split: "train".into(),
-        },
-        Layout::Dir {
-            category: Category::Can,
-        },
+        Layout::Nocs { split: "train".into() },
+        Layout::Dir { category: Category::Can },
     ] {
         let e = discover(&empty, &layout).unwrap_err();
         assert!(matches!(e, LayoutError::NoModels { .. }), "{e:?}");
@@ -1281,10 +970,7 @@ fn layout_errors_name_the_root() {
         );
     }
     let file = write(dir.path(), "file.txt", "x");
-    assert!(matches!(
-        discover(&file, &Layout::ShapeNetV1),
-        Err(LayoutError::NotADirectory { .. })
-    ));
+    assert!(matches!(discover(&file, &Layout::ShapeNetV1), Err(LayoutError::NotADirectory { .. })));
     assert_eq!(detect_layout(&missing), None);
 }
 
@@ -1318,10 +1004,7 @@ fn split_is_deterministic_sorted_and_near_the_fraction() {
         ]
     );
     let val = a[&(Category::Mug, Split::Val)].len();
-    assert!(
-        (50..=110).contains(&val),
-        "{val} of 400 in val at fraction 0.2"
-    );
+    assert!((50..=110).contains(&val), "{val} of 400 in val at fraction 0.2");
     assert_eq!(val + a[&(Category::Mug, Split::Train)].len(), 400);
     for ids in a.values() {
         assert!(ids.windows(2).all(|w| w[0] < w[1]), "sorted and unique");
@@ -1339,10 +1022,8 @@ fn adding_a_model_moves_no_other_model() {
         let after = split_models(&entries(Category::Bottle, more), 0.25, 42);
         for split in Split::ALL {
             let old = &before[&(Category::Bottle, split)];
-            let new: Vec<&String> = after[&(Category::Bottle, split)]
-                .iter()
-                .filter(|id| *id != extra)
-                .collect();
+            let new: Vec<&String> =
+                after[&(Category::Bottle, split)].iter().filter(|id| *id != extra).collect();
             assert_eq!(
                 old.iter().collect::<Vec<_>>(),
                 new,
@@ -1357,18 +1038,10 @@ fn small_categories_keep_usable_splits() {
     let one = split_models(&entries(Category::Laptop, ["only".to_string()]), 0.9, 1);
     assert_eq!(one[&(Category::Laptop, Split::Train)], ["only"]);
     assert!(one[&(Category::Laptop, Split::Val)].is_empty());
-    let two = split_models(
-        &entries(Category::Laptop, ["a".to_string(), "b".to_string()]),
-        1e-9,
-        1,
-    );
+    let two = split_models(&entries(Category::Laptop, ["a".to_string(), "b".to_string()]), 1e-9, 1);
     assert_eq!(two[&(Category::Laptop, Split::Val)].len(), 1);
     assert_eq!(two[&(Category::Laptop, Split::Train)].len(), 1);
-    let none = split_models(
-        &entries(Category::Laptop, ["a".to_string(), "b".to_string()]),
-        0.0,
-        1,
-    );
+    let none = split_models(&entries(Category::Laptop, ["a".to_string(), "b".to_string()]), 0.0, 1);
     assert!(none[&(Category::Laptop, Split::Val)].is_empty());
 }
 
@@ -1389,41 +1062,26 @@ fn lists_round_trip_through_files() {
         std::fs::read_to_string(list_path(&lists_dir, Category::Mug, Split::Val)).unwrap(),
         ""
     );
-    assert_eq!(
-        read_list(&lists_dir, Category::Mug, Split::Train).unwrap(),
-        ["a", "b", "c"]
-    );
-    assert!(read_list(&lists_dir, Category::Mug, Split::Val)
-        .unwrap()
-        .is_empty());
+    assert_eq!(read_list(&lists_dir, Category::Mug, Split::Train).unwrap(), ["a", "b", "c"]);
+    assert!(read_list(&lists_dir, Category::Mug, Split::Val).unwrap().is_empty());
     // Overwrite in place; no temporary files are left behind.
     lists.insert((Category::Mug, Split::Train), vec!["z".to_string()]);
     write_lists(&lists_dir, &lists).unwrap();
-    assert_eq!(
-        read_list(&lists_dir, Category::Mug, Split::Train).unwrap(),
-        ["z"]
-    );
+    assert_eq!(read_list(&lists_dir, Category::Mug, Split::Train).unwrap(), ["z"]);
     let names: Vec<String> = std::fs::read_dir(&lists_dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
     assert_eq!(names.len(), 2, "{names:?}");
     // A real split survives the round trip.
-    let split = split_models(
-        &entries(Category::Can, (0..30).map(|i| format!("can{i}"))),
-        0.3,
-        3,
-    );
+    let split = split_models(&entries(Category::Can, (0..30).map(|i| format!("can{i}"))), 0.3, 3);
     write_lists(&lists_dir, &split).unwrap();
     for (&(c, s), ids) in &split {
         assert_eq!(&read_list(&lists_dir, c, s).unwrap(), ids);
     }
     // Comments, blank lines and CRLF are tolerated.
     write(&lists_dir, "bowl_val.txt", "# header\r\nx1\r\n\r\n  x2  \n");
-    assert_eq!(
-        read_list(&lists_dir, Category::Bowl, Split::Val).unwrap(),
-        ["x1", "x2"]
-    );
+    assert_eq!(read_list(&lists_dir, Category::Bowl, Split::Val).unwrap(), ["x1", "x2"]);
 }
 
 #[test]
@@ -1431,16 +1089,10 @@ fn list_errors_name_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let e = read_list(dir.path(), Category::Camera, Split::Val).unwrap_err();
     assert!(matches!(e, LayoutError::ListNotFound { .. }));
-    assert!(
-        e.to_string().contains("camera_val.txt") && e.to_string().contains("not found"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("camera_val.txt") && e.to_string().contains("not found"), "{e}");
     write(dir.path(), "camera_train.txt", "ok\ntwo ids\n");
     let e = read_list(dir.path(), Category::Camera, Split::Train).unwrap_err();
-    assert!(
-        e.to_string().contains("camera_train.txt") && e.to_string().contains("line 2"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("camera_train.txt") && e.to_string().contains("line 2"), "{e}");
     assert_eq!("val".parse::<Split>().unwrap(), Split::Val);
     assert_eq!(Split::Train.name(), "train");
 }

@@ -2,7 +2,10 @@
 //! renders, across tiles and passes; a failing sink leaves the renderer
 //! usable.
 
-use sarnet_renderer::gpu::{DepthRenderer, DrawItem, FrameRequest, Outputs, RenderError};
+mod render_common;
+
+use render_common::{render_one, renderer};
+use sarnet_renderer::gpu::{DrawItem, FrameRequest, Outputs, RenderError};
 use sarnet_renderer::scene::model_matrix;
 use sarnet_renderer::{procedural, Category, Intrinsics};
 
@@ -10,15 +13,8 @@ const I: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 #[test]
 fn batches_match_single_renders_in_order_and_survive_sink_errors() {
-    let mut r = DepthRenderer::new().unwrap();
-    let k = Intrinsics {
-        width: 160,
-        height: 120,
-        fx: 150.0,
-        fy: 150.0,
-        cx: 79.5,
-        cy: 59.5,
-    };
+    let mut r = renderer();
+    let k = Intrinsics { width: 160, height: 120, fx: 150.0, fy: 150.0, cx: 79.5, cy: 59.5 };
     let mug = r.upload(&procedural::generate(Category::Mug, 2).mesh);
     // 40 frames: more than one pass of tiles. The mug moves right frame by frame.
     let requests: Vec<FrameRequest> = (0..40)
@@ -40,10 +36,7 @@ fn batches_match_single_renders_in_order_and_survive_sink_errors() {
         })
         .unwrap();
     assert!(stats.batches >= 2, "{stats:?}");
-    assert_eq!(
-        frames.iter().map(|(i, _)| *i).collect::<Vec<_>>(),
-        (0..40).collect::<Vec<_>>()
-    );
+    assert_eq!(frames.iter().map(|(i, _)| *i).collect::<Vec<_>>(), (0..40).collect::<Vec<_>>());
     // Mask centroids move right monotonically.
     let cx: Vec<f64> = frames
         .iter()
@@ -62,15 +55,10 @@ fn batches_match_single_renders_in_order_and_survive_sink_errors() {
     for i in [0usize, 17, 39] {
         // The same frame index gives the same tile, so the same bits.
         let mut single = None;
-        r.render_indexed(
-            i as u64,
-            &requests[i..=i],
-            Outputs { nocs: true },
-            |_, f| {
-                single = Some(f);
-                Ok::<(), RenderError>(())
-            },
-        )
+        r.render_indexed(i as u64, &requests[i..=i], Outputs { nocs: true }, |_, f| {
+            single = Some(f);
+            Ok::<(), RenderError>(())
+        })
         .unwrap();
         assert!(
             single.unwrap() == frames[i].1,
@@ -92,19 +80,21 @@ fn batches_match_single_renders_in_order_and_survive_sink_errors() {
             .filter(|(x, y)| **x > 0.0 && **y > 0.0)
             .map(|(x, y)| (x - y).abs())
             .fold(0f32, f32::max);
-        assert!(
-            worst < 1e-5,
-            "frame {i}: depth differs by {worst} m between tiles"
-        );
+        assert!(worst < 1e-5, "frame {i}: depth differs by {worst} m between tiles");
     }
     // A sink that fails stops the batch with its error ...
-    let err = r.render_batch(&requests, Outputs::default(), |i, _| {
-        if i == 20 {
-            Err(Stop)
-        } else {
-            Ok(())
-        }
-    });
+    let err =
+        r.render_batch(
+            &requests,
+            Outputs::default(),
+            |i, _| {
+                if i == 20 {
+                    Err(Stop)
+                } else {
+                    Ok(())
+                }
+            },
+        );
     assert_eq!(err.unwrap_err(), Stop);
     // ... and the renderer still works afterwards.
     let mut again = Vec::new();
@@ -127,7 +117,7 @@ impl From<RenderError> for Stop {
 
 #[test]
 fn culling_back_faces_of_closed_meshes_changes_nothing_visible() {
-    let mut r = DepthRenderer::new().unwrap();
+    let mut r = renderer();
     let k = Intrinsics::preset("camera").unwrap();
     for c in Category::ALL {
         let mesh = procedural::generate(c, 11).mesh;
@@ -139,30 +129,11 @@ fn culling_back_faces_of_closed_meshes_changes_nothing_visible() {
             [[0.0, 0.0, 1.0], [0.8, 0.6, 0.0], [-0.6, 0.8, 0.0]],
         ] {
             let model = model_matrix(&rot, 0.25, &[0.01, -0.02, 0.5]);
-            let mut frame = |m| {
-                let item = DrawItem {
-                    mesh: m,
-                    model,
-                    mask_id: 1,
-                    nocs: true,
-                };
-                r.render(
-                    &FrameRequest {
-                        intrinsics: k,
-                        items: vec![item],
-                    },
-                    Outputs { nocs: true },
-                )
-                .unwrap()
-            };
+            let mut frame = |m| render_one(&mut r, k, m, model, 1, true);
             let (a, b) = (frame(&open), frame(&closed));
             assert_eq!(a.mask, b.mask, "{c}: masks differ");
-            let worst = a
-                .depth
-                .iter()
-                .zip(&b.depth)
-                .map(|(x, y)| (x - y).abs())
-                .fold(0f32, f32::max);
+            let worst =
+                a.depth.iter().zip(&b.depth).map(|(x, y)| (x - y).abs()).fold(0f32, f32::max);
             assert!(worst < 1e-4, "{c}: depth differs by {worst} m with culling");
         }
     }

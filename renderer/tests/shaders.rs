@@ -32,11 +32,7 @@ fn all_shaders_parse_and_validate() {
 #[test]
 fn render_shader_has_the_entry_points_the_pipelines_use() {
     let module = naga::front::wgsl::parse_str(sarnet_renderer::gpu::RENDER_WGSL).unwrap();
-    let names: Vec<&str> = module
-        .entry_points
-        .iter()
-        .map(|e| e.name.as_str())
-        .collect();
+    let names: Vec<&str> = module.entry_points.iter().map(|e| e.name.as_str()).collect();
     for want in ["vs_depth_mask", "fs_depth_mask", "vs_full", "fs_full"] {
         assert!(names.contains(&want), "render.wgsl lacks {want}: {names:?}");
     }

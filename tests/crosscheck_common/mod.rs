@@ -13,8 +13,20 @@ pub fn sarnet() -> Command {
 
 /// Runs sarnet with `args`; returns the output.
 pub fn run(args: &[&str]) -> Output {
-    sarnet()
-        .args(args)
+    sarnet().args(args).output().expect("cannot start the sarnet binary")
+}
+
+/// `sarnet crosscheck` of the `scenes` into `out`, with `python` as the
+/// Blender Python; returns the output.
+pub fn crosscheck(python: &Path, scenes: &[PathBuf], out: &Path) -> Output {
+    let mut c = sarnet();
+    c.arg("crosscheck");
+    for scene in scenes {
+        c.arg("--scene").arg(scene);
+    }
+    c.arg("--out")
+        .arg(out)
+        .env("SARNET_BLENDER_PYTHON", python)
         .output()
         .expect("cannot start the sarnet binary")
 }
@@ -40,10 +52,7 @@ pub fn blender_python() -> Option<PathBuf> {
         return Some(p);
     }
     if std::env::var("SARNET_SKIP_BLENDER_TESTS").as_deref() == Ok("1") {
-        eprintln!(
-            "skipping: no Blender Python at {} (SARNET_SKIP_BLENDER_TESTS=1)",
-            p.display()
-        );
+        eprintln!("skipping: no Blender Python at {} (SARNET_SKIP_BLENDER_TESTS=1)", p.display());
         return None;
     }
     panic!(
@@ -55,9 +64,7 @@ pub fn blender_python() -> Option<PathBuf> {
 
 /// A fixture mesh under ../shared/fixtures/meshes; panics naming it if absent.
 pub fn fixture(rel: &str) -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/fixtures/meshes")
-        .join(rel);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/meshes").join(rel);
     assert!(
         p.is_file(),
         "fixture mesh missing: {} (expected the shared/ folder beside the repository)",

@@ -25,11 +25,7 @@ fn random_cloud(n: usize, seed: u64) -> Vec<Vector3<f64>> {
 
 fn known() -> (Matrix3<f64>, f64, Vector3<f64>) {
     let axis = Unit::new_normalize(Vector3::new(-0.4, 0.7, 0.2));
-    (
-        Rotation3::from_axis_angle(&axis, 2.3).into_inner(),
-        1.7,
-        Vector3::new(-0.3, 0.05, 1.2),
-    )
+    (Rotation3::from_axis_angle(&axis, 2.3).into_inner(), 1.7, Vector3::new(-0.3, 0.05, 1.2))
 }
 
 #[test]
@@ -131,9 +127,7 @@ fn ransac_degenerate_inputs_give_none() {
     assert!(umeyama(&same, &same).is_none());
     assert!(ransac_similarity_seeded(&same, &same, 0).is_none());
 
-    let line: Vec<_> = (0..36)
-        .map(|i| Vector3::new(1.0, 2.0, 3.0) * (i as f64 / 10.0))
-        .collect();
+    let line: Vec<_> = (0..36).map(|i| Vector3::new(1.0, 2.0, 3.0) * (i as f64 / 10.0)).collect();
     assert!(umeyama(&line, &line).is_none());
     assert!(ransac_similarity_seeded(&line, &line, 0).is_none());
 

@@ -35,11 +35,7 @@ const T: Vector3<f64> = Vector3::new(0.0, 0.0, 1.0);
 
 #[test]
 fn identical_boxes_have_iou_one() {
-    let p = pose(
-        Rotation3::from_euler_angles(0.3, 0.2, 0.1).into_inner(),
-        1.0,
-        T,
-    );
+    let p = pose(Rotation3::from_euler_angles(0.3, 0.2, 0.1).into_inner(), 1.0, T);
     for mode in [IouMode::Fixed, IouMode::NocsBug] {
         let iou = iou_3d(&p, &[1.0, 2.0, 3.0], &p, &[1.0, 2.0, 3.0], mode);
         assert!((iou - 1.0).abs() < 1e-12, "{mode:?}: {iou}");
@@ -55,10 +51,7 @@ fn half_width_shift_gives_one_third() {
     assert!((iou - 1.0 / 3.0).abs() < 1e-12, "{iou}");
     // Disjoint boxes: 0.
     let c = pose(Matrix3::identity(), 1.0, T + Vector3::new(1.5, 0.0, 0.0));
-    assert_eq!(
-        iou_3d(&a, &[1.0, 2.0, 3.0], &c, &[1.0, 2.0, 3.0], IouMode::Fixed),
-        0.0
-    );
+    assert_eq!(iou_3d(&a, &[1.0, 2.0, 3.0], &c, &[1.0, 2.0, 3.0], IouMode::Fixed), 0.0);
 }
 
 #[test]
@@ -127,10 +120,7 @@ fn y_axis_error_for_symmetric_tilt_and_translation_in_cm() {
     let r = Rotation3::from_axis_angle(&Vector3::x_axis(), 30f64.to_radians()).into_inner();
     let pred = pose(r * ry(70.0), 1.0, T + Vector3::new(0.0, 0.03, 0.0));
     let e = pose_error(&pred, &gt, true).unwrap();
-    assert!(
-        (e.degrees - 30.0).abs() < 1e-9 && (e.cm - 3.0).abs() < 1e-9,
-        "{e:?}"
-    );
+    assert!((e.degrees - 30.0).abs() < 1e-9 && (e.cm - 3.0).abs() < 1e-9, "{e:?}");
 }
 
 #[test]
@@ -149,10 +139,7 @@ fn iou_matching_is_strict_and_stops_at_first_below() {
     assert_eq!(iou_matches(&[vec![0.5]], 1, &[0.5])[0].pred, vec![None]);
     assert_eq!(iou_matches(&[vec![0.5]], 1, &[0.49])[0].pred, vec![Some(0)]);
     // Equal to τ moves on to the next GT, which is below τ: stop, no match.
-    assert_eq!(
-        iou_matches(&[vec![0.5, 0.4]], 2, &[0.5])[0].pred,
-        vec![None]
-    );
+    assert_eq!(iou_matches(&[vec![0.5, 0.4]], 2, &[0.5])[0].pred, vec![None]);
     // p0 takes g0; p1's best g0 is taken, its next g1 is below τ: unmatched.
     let m = &iou_matches(&[vec![0.9, 0.8], vec![0.85, 0.1]], 2, &[0.5])[0];
     assert_eq!(m.pred, vec![Some(0), None]);
@@ -225,10 +212,7 @@ fn small_dataset() -> Vec<ImageRecord> {
     };
     vec![
         record(
-            &[
-                (Category::Bottle, gt, gs, true),
-                (Category::Laptop, shift(gt), gs, true),
-            ],
+            &[(Category::Bottle, gt, gs, true), (Category::Laptop, shift(gt), gs, true)],
             &[
                 (Category::Bottle, pred, ps, 0.9),
                 (Category::Laptop, shift(pred), ps, 0.8),
@@ -249,53 +233,27 @@ fn evaluation_end_to_end() {
     // Bottle: 2 GTs; by score: FP (0.95), TP (0.9). AP = 1/2 · 1/2 = 0.25, acc 1/2.
     assert!((v(Statistic::Ap, SummaryMetric::Iou50, Category::Bottle) - 0.25).abs() < 1e-12);
     assert!((v(Statistic::Acc, SummaryMetric::Iou75, Category::Bottle) - 0.5).abs() < 1e-12);
+    let exact = |s: Statistic, m: SummaryMetric, c: Category, want: f64| {
+        assert_eq!(v(s, m, c), want, "{s:?} {m:?} {c:?}");
+    };
     // Pose: only the IoU-matched bottle pair enters (1 GT, 1 prediction), error 0°, 0 cm.
     assert_eq!(res.class(Category::Bottle).num_pose_gt, 1);
-    assert_eq!(
-        v(Statistic::Ap, SummaryMetric::Deg5Cm2, Category::Bottle),
-        1.0
-    );
-    assert_eq!(
-        v(Statistic::Acc, SummaryMetric::Deg5Cm2, Category::Bottle),
-        1.0
-    );
+    exact(Statistic::Ap, SummaryMetric::Deg5Cm2, Category::Bottle, 1.0);
+    exact(Statistic::Acc, SummaryMetric::Deg5Cm2, Category::Bottle, 1.0);
     // Laptop: IoU 3/7 ≈ 0.43 matches at 0.25, not at 0.50; the zero pose never matches.
-    assert_eq!(
-        v(Statistic::Ap, SummaryMetric::Iou25, Category::Laptop),
-        1.0
-    );
-    assert_eq!(
-        v(Statistic::Acc, SummaryMetric::Iou25, Category::Laptop),
-        0.5
-    );
-    assert_eq!(
-        v(Statistic::Ap, SummaryMetric::Iou50, Category::Laptop),
-        0.0
-    );
+    exact(Statistic::Ap, SummaryMetric::Iou25, Category::Laptop, 1.0);
+    exact(Statistic::Acc, SummaryMetric::Iou25, Category::Laptop, 0.5);
+    exact(Statistic::Ap, SummaryMetric::Iou50, Category::Laptop, 0.0);
     // Laptop pose: 90° off, so nothing up to 10°; accuracy over the 1 IoU-matched prediction.
-    assert_eq!(
-        v(Statistic::Ap, SummaryMetric::Deg10Cm10, Category::Laptop),
-        0.0
-    );
-    assert_eq!(
-        v(Statistic::Acc, SummaryMetric::Deg10Cm5, Category::Laptop),
-        0.0
-    );
+    exact(Statistic::Ap, SummaryMetric::Deg10Cm10, Category::Laptop, 0.0);
+    exact(Statistic::Acc, SummaryMetric::Deg10Cm5, Category::Laptop, 0.0);
     let c = res.class(Category::Laptop).curves.as_ref().unwrap();
-    let (d360, cm100) = (
-        res.thresholds.degrees.len() - 1,
-        res.thresholds.cm.len() - 1,
-    );
+    let (d360, cm100) = (res.thresholds.degrees.len() - 1, res.thresholds.cm.len() - 1);
     assert_eq!(c.pose_ap[d360][0], 1.0, "any rotation, 0 cm");
-    assert_eq!(
-        c.pose_ap[60][cm100], 0.0,
-        "60° is not enough for a 90° error"
-    );
+    assert_eq!(c.pose_ap[60][cm100], 0.0, "60° is not enough for a 90° error");
     // Classes without GT: no curves, out of the mean.
     assert!(res.class(Category::Mug).curves.is_none());
-    let mean = res
-        .value(Statistic::Ap, SummaryMetric::Iou25, None)
-        .unwrap();
+    let mean = res.value(Statistic::Ap, SummaryMetric::Iou25, None).unwrap();
     let bottle = v(Statistic::Ap, SummaryMetric::Iou25, Category::Bottle);
     assert!((mean - (bottle + 1.0) / 2.0).abs() < 1e-12);
 
@@ -307,16 +265,9 @@ fn evaluation_end_to_end() {
     assert_eq!(map.len(), 8);
     assert_eq!(acc.len(), 7);
     assert!(acc.get("10deg10cm").is_none());
-    for key in [
-        "iou25",
-        "iou50",
-        "iou75",
-        "5deg2cm",
-        "5deg5cm",
-        "10deg2cm",
-        "10deg5cm",
-        "10deg10cm",
-    ] {
+    for key in
+        ["iou25", "iou50", "iou75", "5deg2cm", "5deg5cm", "10deg2cm", "10deg5cm", "10deg10cm"]
+    {
         let row = map[key].as_object().unwrap();
         let names: Vec<&str> = row.keys().map(|k| k.as_str()).collect();
         for n in ["bottle", "bowl", "camera", "can", "laptop", "mug", "mean"] {
@@ -339,16 +290,10 @@ fn evaluation_end_to_end() {
 
 #[test]
 fn nocs_iou_option_changes_results() {
-    let opts = EvalOptions {
-        iou_mode: IouMode::NocsBug,
-        ..EvalOptions::default()
-    };
+    let opts = EvalOptions { iou_mode: IouMode::NocsBug, ..EvalOptions::default() };
     let fixed = evaluate(&small_dataset(), &EvalOptions::default()).unwrap();
     let bug = evaluate(&small_dataset(), &opts).unwrap();
-    assert_ne!(
-        fixed.class(Category::Laptop).curves,
-        bug.class(Category::Laptop).curves
-    );
+    assert_ne!(fixed.class(Category::Laptop).curves, bug.class(Category::Laptop).curves);
 }
 
 #[test]
@@ -367,18 +312,7 @@ fn pose_with_bad_bottom_row_fails_evaluation_with_context() {
         }
     }
     let err = evaluate(&data, &EvalOptions::default()).unwrap_err();
-    assert!(
-        matches!(
-            err,
-            Error::Pose {
-                record: 1,
-                pred: 0,
-                gt: 0,
-                ..
-            }
-        ),
-        "{err}"
-    );
+    assert!(matches!(err, Error::Pose { record: 1, pred: 0, gt: 0, .. }), "{err}");
 }
 
 #[test]
@@ -387,26 +321,15 @@ fn evaluate_file_reads_json_and_reports_parse_errors() {
     let path = dir.path().join("results.json");
     std::fs::write(&path, serde_json::to_string(&small_dataset()).unwrap()).unwrap();
     let from_file = evaluate_file(&path, &EvalOptions::default()).unwrap();
-    assert_eq!(
-        from_file,
-        evaluate(&small_dataset(), &EvalOptions::default()).unwrap()
-    );
-    assert_eq!(
-        parse_records(&std::fs::read_to_string(&path).unwrap()).unwrap(),
-        small_dataset()
-    );
+    assert_eq!(from_file, evaluate(&small_dataset(), &EvalOptions::default()).unwrap());
+    assert_eq!(parse_records(&std::fs::read_to_string(&path).unwrap()).unwrap(), small_dataset());
 
     let mut bad: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     bad[1]["pred_scales"][0] = serde_json::json!("big");
     std::fs::write(&path, bad.to_string()).unwrap();
-    let msg = evaluate_file(&path, &EvalOptions::default())
-        .unwrap_err()
-        .to_string();
-    assert!(
-        msg.contains("record 1") && msg.contains("pred_scales[0]"),
-        "{msg}"
-    );
+    let msg = evaluate_file(&path, &EvalOptions::default()).unwrap_err().to_string();
+    assert!(msg.contains("record 1") && msg.contains("pred_scales[0]"), "{msg}");
     assert!(evaluate_file(&dir.path().join("missing.json"), &EvalOptions::default()).is_err());
 }
 
@@ -424,28 +347,13 @@ fn plots_and_metrics_json_are_written() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let files = write_plots(&out, &res).unwrap();
-    let names: Vec<String> = files
-        .iter()
-        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
-        .collect();
-    assert_eq!(
-        names,
-        [
-            "mAP.png",
-            "ap_iou.png",
-            "ap_rotation.png",
-            "ap_translation.png"
-        ]
-    );
+    let names: Vec<String> =
+        files.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, ["mAP.png", "ap_iou.png", "ap_rotation.png", "ap_translation.png"]);
     for f in &files {
         let bytes = std::fs::read(f).unwrap();
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
-        assert!(
-            bytes.len() > 5000,
-            "{} is only {} bytes",
-            f.display(),
-            bytes.len()
-        );
+        assert!(bytes.len() > 5000, "{} is only {} bytes", f.display(), bytes.len());
     }
     let json_path = out.join("metrics.json");
     res.write_metrics_json(&json_path).unwrap();
@@ -453,10 +361,7 @@ fn plots_and_metrics_json_are_written() {
         serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
     assert_eq!(back, res.to_metrics_json());
     // No temporary files left behind.
-    let left: Vec<_> = std::fs::read_dir(&out)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let left: Vec<_> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left.len(), 5, "{left:?}");
     if let Ok(keep) = std::env::var("SARNET_KEEP_PLOTS") {
         for f in &files {

@@ -28,10 +28,7 @@ fn parameter_count_matches_the_reference_network() {
     assert_eq!(net.num_params(), 4_620_872);
     // Trainable on an autodiff device.
     let trainable = HostWeights::reference_init(0).to_model(&Device::flex().autodiff());
-    assert!(trainable
-        .layers()
-        .iter()
-        .all(|l| l.weight.val().is_require_grad()));
+    assert!(trainable.layers().iter().all(|l| l.weight.val().is_require_grad()));
 }
 
 fn random_input(batch: usize, n: usize, seed: u64) -> HostInput {
@@ -40,12 +37,8 @@ fn random_input(batch: usize, n: usize, seed: u64) -> HostInput {
     HostInput {
         batch,
         points_per_sample: n,
-        points: (0..batch * n * 3)
-            .map(|_| rng.random_range(-1.0..1.0))
-            .collect(),
-        template: (0..batch * 36 * 3)
-            .map(|_| rng.random_range(-1.0..1.0))
-            .collect(),
+        points: (0..batch * n * 3).map(|_| rng.random_range(-1.0..1.0)).collect(),
+        template: (0..batch * 36 * 3).map(|_| rng.random_range(-1.0..1.0)).collect(),
         categories: (0..batch).map(|b| b % 6).collect(),
     }
 }
@@ -84,10 +77,7 @@ fn samples_are_independent_of_their_batch() {
 fn model_files_round_trip_and_are_deterministic() {
     let tmp = tempfile::tempdir().unwrap();
     let w = HostWeights::reference_init(3);
-    let (p1, p2) = (
-        tmp.path().join("a.safetensors"),
-        tmp.path().join("b.safetensors"),
-    );
+    let (p1, p2) = (tmp.path().join("a.safetensors"), tmp.path().join("b.safetensors"));
     save_model(&p1, &w).unwrap();
     save_model(&p2, &HostWeights::reference_init(3)).unwrap();
     assert_eq!(std::fs::read(&p1).unwrap(), std::fs::read(&p2).unwrap());
@@ -107,10 +97,7 @@ fn bad_model_files_are_reported_with_their_name() {
     let bytes = std::fs::read(&truncated).unwrap();
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
     let err = load_model(&truncated).unwrap_err().to_string();
-    assert!(
-        err.contains("truncated.safetensors") && err.contains("safetensors"),
-        "{err}"
-    );
+    assert!(err.contains("truncated.safetensors") && err.contains("safetensors"), "{err}");
 
     let mut w = HostWeights::reference_init(4);
     w.layers[3].bias[5] = f32::NAN;
@@ -132,10 +119,7 @@ fn the_halving_max_equals_max_dim_for_every_point_count() {
     let device = Device::flex();
     for n in (1..=40).chain([1023, 1024, 2048]) {
         let x: Tensor<3> = Tensor::random([2, n, 5], Distribution::Uniform(-1.0, 1.0), &device);
-        let tree: Vec<f32> = max_over_points(x.clone())
-            .into_data()
-            .try_to_vec::<f32>()
-            .unwrap();
+        let tree: Vec<f32> = max_over_points(x.clone()).into_data().try_to_vec::<f32>().unwrap();
         let reference: Vec<f32> = x.max_dim(1).into_data().try_to_vec::<f32>().unwrap();
         assert_eq!(tree, reference, "n = {n}");
     }

@@ -37,10 +37,7 @@ fn compare(backend: Backend) {
 #[test]
 fn cpu_backend_is_deterministic() {
     let input = HostInput::read(&torch_fixture_dir().join("inputs.safetensors")).unwrap();
-    assert_eq!(
-        outputs_on(Backend::Cpu, &input),
-        outputs_on(Backend::Cpu, &input)
-    );
+    assert_eq!(outputs_on(Backend::Cpu, &input), outputs_on(Backend::Cpu, &input));
 }
 
 #[cfg(feature = "wgpu")]

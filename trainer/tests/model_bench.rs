@@ -63,10 +63,7 @@ fn torch_comparison_puts_ratios_above_one_where_ours_is_faster() {
 #[ignore = "measurement: batch 32, N = 1024; run with --release --ignored"]
 fn bench_train_cpu_full_size() {
     let backend = std::env::var("SARNET_BENCH_BACKEND").unwrap_or_else(|_| "cpu".into());
-    let steps = std::env::var("SARNET_BENCH_STEPS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(3);
+    let steps = std::env::var("SARNET_BENCH_STEPS").ok().and_then(|s| s.parse().ok()).unwrap_or(3);
     let micro = std::env::var("SARNET_BENCH_MICRO")
         .ok()
         .and_then(|s| s.parse().ok())

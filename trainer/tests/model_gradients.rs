@@ -29,13 +29,8 @@ const TORCH_GRAD_NORMS: [(&str, f64); 10] = [
 ];
 
 /// `[total, sa, sc, oc, os]` after one Adam step (lr 1e-3) in PyTorch.
-const TORCH_LOSSES_AFTER_STEP: [f64; 5] = [
-    4.060116768,
-    0.5546557307,
-    0.2028260529,
-    0.6211533546,
-    2.681481361,
-];
+const TORCH_LOSSES_AFTER_STEP: [f64; 5] =
+    [4.060116768, 0.5546557307, 0.2028260529, 0.6211533546, 2.681481361];
 
 #[test]
 fn gradients_and_an_adam_step_match_pytorch() {
@@ -60,10 +55,8 @@ fn gradients_and_an_adam_step_match_pytorch() {
     };
     let run = |model: &sarnet_trainer::model::SarNet| {
         let tg = targets();
-        let out = model.forward(
-            &input.to_device(0, 3, &device),
-            CoarseShape::GroundTruth(tg.sc.clone()),
-        );
+        let out =
+            model.forward(&input.to_device(0, 3, &device), CoarseShape::GroundTruth(tg.sc.clone()));
         losses(&out, &tg)
     };
 
@@ -74,30 +67,13 @@ fn gradients_and_an_adam_step_match_pytorch() {
         let index = LAYERS.iter().position(|s| s.key == layer).unwrap();
         let linear = model.layers()[index];
         let grad = match part {
-            "weight" => linear
-                .weight
-                .val()
-                .grad(&grads)
-                .unwrap()
-                .powi_scalar(2)
-                .sum(),
-            _ => linear
-                .bias
-                .as_ref()
-                .unwrap()
-                .val()
-                .grad(&grads)
-                .unwrap()
-                .powi_scalar(2)
-                .sum(),
+            "weight" => linear.weight.val().grad(&grads).unwrap().powi_scalar(2).sum(),
+            _ => linear.bias.as_ref().unwrap().val().grad(&grads).unwrap().powi_scalar(2).sum(),
         };
         let norm = (grad.into_scalar::<f32>() as f64).sqrt();
         let rel = (norm - expected).abs() / expected;
         eprintln!("{name}: {norm:.6e} vs {expected:.6e} (rel {rel:.1e})");
-        assert!(
-            rel < 1e-3,
-            "{name}: gradient norm {norm} vs PyTorch {expected}"
-        );
+        assert!(rel < 1e-3, "{name}: gradient norm {norm} vs PyTorch {expected}");
     }
 
     let mut adam = Adam::new(AdamConfig::default(), &device);
@@ -105,15 +81,8 @@ fn gradients_and_an_adam_step_match_pytorch() {
     let after = run(&stepped).values();
     for (i, expected) in TORCH_LOSSES_AFTER_STEP.iter().enumerate() {
         let rel = (after[i] as f64 - expected).abs() / expected;
-        eprintln!(
-            "loss {i} after one step: {} vs {expected} (rel {rel:.1e})",
-            after[i]
-        );
-        assert!(
-            rel < 5e-4,
-            "loss {i} after one Adam step: {} vs PyTorch {expected}",
-            after[i]
-        );
+        eprintln!("loss {i} after one step: {} vs {expected} (rel {rel:.1e})", after[i]);
+        assert!(rel < 5e-4, "loss {i} after one Adam step: {} vs PyTorch {expected}", after[i]);
     }
     assert_eq!(adam.steps(), 1);
 }

@@ -9,6 +9,7 @@ use model_common::{f32_tensor, i64_tensor, max_abs_diff, torch_fixture_dir};
 use safetensors::SafeTensors;
 use sarnet_trainer::model::{load_model, losses, sa_targets, CoarseShape, HostInput, Targets};
 use sarnet_trainer::torch_import::{import_torch, read_torch_checkpoint};
+use std::path::{Path, PathBuf};
 
 struct Fixture {
     input: HostInput,
@@ -18,6 +19,15 @@ struct Fixture {
     size: Vec<f32>,
     sa_targets: Vec<f32>,
     outputs: Vec<u8>,
+}
+
+/// The reference checkpoint imported as `name` in a new temporary folder, which lives as
+/// long as the returned guard.
+fn imported_model(name: &str) -> (tempfile::TempDir, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = tmp.path().join(name);
+    import_torch(&torch_fixture_dir().join("checkpoint.pth"), &model).unwrap();
+    (tmp, model)
 }
 
 fn fixture() -> Fixture {
@@ -62,10 +72,7 @@ fn reference_checkpoint_imports_with_all_parameters() {
 
 #[test]
 fn imported_network_matches_reference_outputs_and_losses() {
-    let dir = torch_fixture_dir();
-    let tmp = tempfile::tempdir().unwrap();
-    let model_path = tmp.path().join("reference.safetensors");
-    import_torch(&dir.join("checkpoint.pth"), &model_path).unwrap();
+    let (_tmp, model_path) = imported_model("reference.safetensors");
     let device = Device::flex();
     let net = load_model(&model_path).unwrap().to_model(&device);
     let fx = fixture();
@@ -83,11 +90,7 @@ fn imported_network_matches_reference_outputs_and_losses() {
         ("pred_os", &pred.os, 1),
     ] {
         let (shape, theirs) = f32_tensor(&out_st, name);
-        assert_eq!(
-            shape.iter().product::<usize>(),
-            b * m * 3,
-            "{name} shape {shape:?}"
-        );
+        assert_eq!(shape.iter().product::<usize>(), b * m * 3, "{name} shape {shape:?}");
         // The fixture's header says [B, M, 3], but its per-point outputs hold the reference
         // network's channels-first [B, 3, M] buffer (reshaped, not transposed). Accept the
         // documented layout or that one, and say which matched.
@@ -98,9 +101,7 @@ fn imported_network_matches_reference_outputs_and_losses() {
         } else {
             (channels_first, "[B, 3, M] buffer")
         };
-        report.push(format!(
-            "{name}: max |diff| = {diff:.3e} (fixture layout {layout})"
-        ));
+        report.push(format!("{name}: max |diff| = {diff:.3e} (fixture layout {layout})"));
         assert!(diff <= 1e-4, "{name}: max |diff| {diff} > 1e-4");
     }
     eprintln!("{}", report.join("\n"));
@@ -122,16 +123,8 @@ fn imported_network_matches_reference_outputs_and_losses() {
     let (_, theirs) = f32_tensor(&out_st, "loss");
     for (i, name) in ["total", "sa", "sc", "oc", "os"].iter().enumerate() {
         let rel = ((ours[i] - theirs[i]) / theirs[i]).abs();
-        eprintln!(
-            "loss {name}: ours {} reference {} rel {rel:.3e}",
-            ours[i], theirs[i]
-        );
-        assert!(
-            rel <= 1e-5,
-            "loss {name}: ours {} vs {} (rel {rel})",
-            ours[i],
-            theirs[i]
-        );
+        eprintln!("loss {name}: ours {} reference {} rel {rel:.3e}", ours[i], theirs[i]);
+        assert!(rel <= 1e-5, "loss {name}: ours {} vs {} (rel {rel})", ours[i], theirs[i]);
     }
 }
 
@@ -152,21 +145,14 @@ fn shape_alignment_targets_follow_the_spec() {
         let ours = sa_targets(&rot, &template, category);
         let theirs = &fx.sa_targets[b * per_sample..(b + 1) * per_sample];
         let diff = max_abs_diff(&ours[..108], &theirs[..108]);
-        assert!(
-            diff <= 1e-5,
-            "sample {b}: SA target k = 0 differs by {diff}"
-        );
+        assert!(diff <= 1e-5, "sample {b}: SA target k = 0 differs by {diff}");
         for k in 1..12 {
             let slot = &ours[k * 108..(k + 1) * 108];
             let theta = k as f64 * std::f64::consts::PI / 6.0;
             for (i, p) in template.iter().enumerate() {
                 // Undo R (orthonormal): Rᵀ·SA_k must be Ry(kθ)·K, or K for the others.
                 let q: Vec<f64> = (0..3)
-                    .map(|c| {
-                        (0..3)
-                            .map(|r| rot[r * 3 + c] as f64 * slot[i * 3 + r] as f64)
-                            .sum()
-                    })
+                    .map(|c| (0..3).map(|r| rot[r * 3 + c] as f64 * slot[i * 3 + r] as f64).sum())
                     .collect();
                 let want = if matches!(category, 0 | 1 | 3) {
                     let (s, c) = theta.sin_cos();
@@ -192,26 +178,21 @@ fn shape_alignment_targets_follow_the_spec() {
 #[test]
 fn import_errors_name_the_file_and_the_problem() {
     let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out.safetensors");
+    let import_err = |checkpoint: &Path| import_torch(checkpoint, &out).unwrap_err().to_string();
     let bogus = tmp.path().join("bogus.pth");
     std::fs::write(&bogus, b"this is not a checkpoint").unwrap();
-    let err = import_torch(&bogus, &tmp.path().join("out.safetensors"))
-        .unwrap_err()
-        .to_string();
+    let err = import_err(&bogus);
     assert!(err.contains("bogus.pth"), "{err}");
-    let missing = tmp.path().join("missing.pth");
-    let err = import_torch(&missing, &tmp.path().join("out.safetensors"))
-        .unwrap_err()
-        .to_string();
+    let err = import_err(&tmp.path().join("missing.pth"));
     assert!(err.contains("missing.pth"), "{err}");
-    assert!(!tmp.path().join("out.safetensors").exists());
+    assert!(!out.exists());
 }
 
 #[test]
 fn forward_file_writes_the_reference_outputs() {
     let dir = torch_fixture_dir();
-    let tmp = tempfile::tempdir().unwrap();
-    let model = tmp.path().join("model.safetensors");
-    import_torch(&dir.join("checkpoint.pth"), &model).unwrap();
+    let (tmp, model) = imported_model("model.safetensors");
     let out = tmp.path().join("out.safetensors");
     let summary = sarnet_trainer::model::forward_file(
         &model,
@@ -235,11 +216,8 @@ fn forward_file_writes_the_reference_outputs() {
         assert_eq!(s, shape, "{name}");
         let (_, theirs) = f32_tensor(&ref_st, name);
         let m = shape[1];
-        let theirs = if name == "pred_os" {
-            theirs
-        } else {
-            channels_first_to_points_major(&theirs, 3, m)
-        };
+        let theirs =
+            if name == "pred_os" { theirs } else { channels_first_to_points_major(&theirs, 3, m) };
         let diff = max_abs_diff(&ours, &theirs);
         assert!(diff <= 1e-4, "{name}: {diff}");
     }
@@ -248,51 +226,30 @@ fn forward_file_writes_the_reference_outputs() {
 #[test]
 fn forward_file_rejects_bad_inputs_with_the_file_name() {
     use safetensors::tensor::TensorView;
-    let dir = torch_fixture_dir();
-    let tmp = tempfile::tempdir().unwrap();
-    let model = tmp.path().join("model.safetensors");
-    import_torch(&dir.join("checkpoint.pth"), &model).unwrap();
+    let (tmp, model) = imported_model("model.safetensors");
     let write = |name: &str, n: usize, category: i64| {
         let pts: Vec<u8> = vec![0u8; n * 3 * 4];
         let tpl: Vec<u8> = vec![0u8; 36 * 3 * 4];
         let cat = category.to_le_bytes().to_vec();
         let views = vec![
-            (
-                "points",
-                TensorView::new(safetensors::Dtype::F32, vec![1, n, 3], &pts).unwrap(),
-            ),
-            (
-                "template",
-                TensorView::new(safetensors::Dtype::F32, vec![1, 36, 3], &tpl).unwrap(),
-            ),
-            (
-                "category",
-                TensorView::new(safetensors::Dtype::I64, vec![1], &cat).unwrap(),
-            ),
+            ("points", TensorView::new(safetensors::Dtype::F32, vec![1, n, 3], &pts).unwrap()),
+            ("template", TensorView::new(safetensors::Dtype::F32, vec![1, 36, 3], &tpl).unwrap()),
+            ("category", TensorView::new(safetensors::Dtype::I64, vec![1], &cat).unwrap()),
         ];
         let path = tmp.path().join(name);
         std::fs::write(&path, safetensors::serialize(views, None).unwrap()).unwrap();
         path
     };
     let out = tmp.path().join("out.safetensors");
-    let few = write("few.safetensors", 31, 0);
-    let err = sarnet_trainer::model::forward_file(&model, &few, &out, &Device::flex())
-        .unwrap_err()
-        .to_string();
-    assert!(
-        err.contains("few.safetensors") && err.contains("at least 32"),
-        "{err}"
-    );
-    let cat = write("cat.safetensors", 40, 6);
-    let err = sarnet_trainer::model::forward_file(&model, &cat, &out, &Device::flex())
-        .unwrap_err()
-        .to_string();
-    assert!(
-        err.contains("cat.safetensors") && err.contains("category"),
-        "{err}"
-    );
+    let forward =
+        |input: &Path| sarnet_trainer::model::forward_file(&model, input, &out, &Device::flex());
+    for (name, n, category, needle) in
+        [("few.safetensors", 31, 0, "at least 32"), ("cat.safetensors", 40, 6, "category")]
+    {
+        let err = forward(&write(name, n, category)).unwrap_err().to_string();
+        assert!(err.contains(name) && err.contains(needle), "{err}");
+    }
     assert!(!out.exists());
-    let ok = write("ok.safetensors", 32, 5);
-    sarnet_trainer::model::forward_file(&model, &ok, &out, &Device::flex()).unwrap();
+    forward(&write("ok.safetensors", 32, 5)).unwrap();
     assert!(out.exists());
 }

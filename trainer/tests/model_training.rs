@@ -3,7 +3,7 @@
 
 mod model_common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use burn::tensor::Device;
@@ -13,6 +13,15 @@ use sarnet_trainer::train::checkpoint::{latest_checkpoint, Checkpoint};
 use sarnet_trainer::train::curves::CURVES_SIZE;
 use sarnet_trainer::train::log::read_log;
 use sarnet_trainer::train::{dataset_losses, train, Init, TrainOptions};
+use tempfile::TempDir;
+
+/// A temporary folder with a synthetic dataset (`write_dataset`) in its `data`.
+fn temp_dataset(shards: usize, per_shard: usize, stored: usize, seed: u64) -> (TempDir, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    write_dataset(&data, shards, per_shard, stored, seed);
+    (tmp, data)
+}
 
 fn options(data: &Path, out: &Path, epochs: u64, batch: usize, points: usize) -> TrainOptions {
     let mut o = TrainOptions::new(data, Some(data.to_path_buf()), out);
@@ -40,9 +49,7 @@ fn options(data: &Path, out: &Path, epochs: u64, batch: usize, points: usize) ->
 #[test]
 fn overfits_64_samples() {
     const EPOCHS: u64 = 220;
-    let tmp = tempfile::tempdir().unwrap();
-    let data = tmp.path().join("data");
-    write_dataset(&data, 2, 32, 128, 11);
+    let (tmp, data) = temp_dataset(2, 32, 128, 11);
     let points = 32;
     let mut opts = options(&data, &tmp.path().join("run"), EPOCHS, 16, points);
     opts.val = None;
@@ -85,9 +92,7 @@ fn overfits_64_samples() {
         }
     })
     .unwrap();
-    let trained = sarnet_trainer::model::load_model(&summary.model)
-        .unwrap()
-        .to_model(&device);
+    let trained = sarnet_trainer::model::load_model(&summary.model).unwrap().to_model(&device);
     let last = dataset_losses(&trained, &set, points, 16, 0, 2, &device).unwrap();
     eprintln!(
         "initial   {initial:?}\nreference {reference:?}\nfinal     {last:?}\n\
@@ -121,17 +126,12 @@ fn overfits_64_samples() {
     ] {
         assert!(after < before, "{name} did not fall: {before} -> {after}");
     }
-    assert_eq!(
-        read_log(&opts.out.join("log.jsonl")).unwrap().len() as u64,
-        EPOCHS
-    );
+    assert_eq!(read_log(&opts.out.join("log.jsonl")).unwrap().len() as u64, EPOCHS);
 }
 
 #[test]
 fn resume_reproduces_the_uninterrupted_run_bit_for_bit() {
-    let tmp = tempfile::tempdir().unwrap();
-    let data = tmp.path().join("data");
-    write_dataset(&data, 2, 8, 64, 3);
+    let (tmp, data) = temp_dataset(2, 8, 64, 3);
     let full = tmp.path().join("full");
     let again = tmp.path().join("again");
     let split = tmp.path().join("split");
@@ -151,11 +151,7 @@ fn resume_reproduces_the_uninterrupted_run_bit_for_bit() {
     resumed.resume = true;
     let summary = train(&resumed, |_| {}).unwrap();
     assert_eq!(summary.start_epoch, 2);
-    assert_eq!(
-        png_size(&curves),
-        CURVES_SIZE,
-        "curves.png not redrawn on resume"
-    );
+    assert_eq!(png_size(&curves), CURVES_SIZE, "curves.png not redrawn on resume");
     assert_eq!(png_size(&full.join("curves.png")), CURVES_SIZE);
 
     let losses = |run: &Path| -> Vec<(f64, f64, Option<f64>)> {
@@ -169,10 +165,7 @@ fn resume_reproduces_the_uninterrupted_run_bit_for_bit() {
     assert_eq!(reference.len(), 4);
     assert_eq!(losses(&again), reference, "same seed, same losses");
     assert_eq!(losses(&split), reference, "resumed run differs");
-    assert!(
-        (reference[0].0 - 1e-4 * 6.0 / 8.0).abs() < 1e-12,
-        "lr0 = 1e-4 * batch / 8"
-    );
+    assert!((reference[0].0 - 1e-4 * 6.0 / 8.0).abs() < 1e-12, "lr0 = 1e-4 * batch / 8");
     for run in [&again, &split] {
         assert_eq!(
             std::fs::read(full.join("model.safetensors")).unwrap(),
@@ -189,37 +182,25 @@ fn resume_reproduces_the_uninterrupted_run_bit_for_bit() {
     assert_eq!(epochs, 4);
     let ck = Checkpoint::load(&path).unwrap();
     assert_eq!(ck.meta.epochs_done, 4);
-    assert_eq!(
-        ck.meta.adam_step, 12,
-        "3 batches (6, 6, 4 of 16 samples) per epoch"
-    );
+    assert_eq!(ck.meta.adam_step, 12, "3 batches (6, 6, 4 of 16 samples) per epoch");
     assert_eq!(ck.meta.rng.next_epoch, 4);
 }
 
 #[test]
 fn a_run_folder_with_checkpoints_needs_resume() {
-    let tmp = tempfile::tempdir().unwrap();
-    let data = tmp.path().join("data");
-    write_dataset(&data, 1, 4, 40, 5);
+    let (tmp, data) = temp_dataset(1, 4, 40, 5);
     let run = tmp.path().join("run");
     train(&options(&data, &run, 1, 4, 32), |_| {}).unwrap();
-    let err = train(&options(&data, &run, 2, 4, 32), |_| {})
-        .unwrap_err()
-        .to_string();
+    let err = train(&options(&data, &run, 2, 4, 32), |_| {}).unwrap_err().to_string();
     assert!(err.contains("--resume"), "{err}");
     let mut other = options(&data, &run, 2, 2, 32);
     other.resume = true;
     let err = train(&other, |_| {}).unwrap_err().to_string();
-    assert!(
-        err.contains("epoch-0001.safetensors") && err.contains("same options"),
-        "{err}"
-    );
+    assert!(err.contains("epoch-0001.safetensors") && err.contains("same options"), "{err}");
 }
 
 fn expect_error(data: &Path, out: &Path, needles: &[&str]) {
-    let err = train(&options(data, out, 1, 4, 32), |_| {})
-        .unwrap_err()
-        .to_string();
+    let err = train(&options(data, out, 1, 4, 32), |_| {}).unwrap_err().to_string();
     for n in needles {
         assert!(err.contains(n), "`{n}` not in: {err}");
     }
@@ -227,9 +208,7 @@ fn expect_error(data: &Path, out: &Path, needles: &[&str]) {
 
 #[test]
 fn data_errors_name_the_shard_and_the_sample() {
-    let tmp = tempfile::tempdir().unwrap();
-    let data = tmp.path().join("data");
-    write_dataset(&data, 2, 4, 40, 7);
+    let (tmp, data) = temp_dataset(2, 4, 40, 7);
     let shard = data.join("shard-00001.safetensors");
     let original = std::fs::read(&shard).unwrap();
 
@@ -238,11 +217,7 @@ fn data_errors_name_the_shard_and_the_sample() {
     let last = flipped.len() - 1;
     flipped[last] ^= 1;
     std::fs::write(&shard, &flipped).unwrap();
-    expect_error(
-        &data,
-        &tmp.path().join("r1"),
-        &["shard-00001.safetensors", "SHA-256"],
-    );
+    expect_error(&data, &tmp.path().join("r1"), &["shard-00001.safetensors", "SHA-256"]);
 
     // A NaN in sample 2 of the second shard (checksum updated so only the NaN is wrong).
     let st = safetensors::SafeTensors::deserialize(&original).unwrap();
@@ -255,29 +230,16 @@ fn data_errors_name_the_shard_and_the_sample() {
     let manifest = std::fs::read_to_string(data.join("manifest.json")).unwrap();
     let old_sha = sarnet_renderer::dataset::format::hash::hex(&sha2_digest(&original));
     let new_sha = sarnet_renderer::dataset::format::hash::sha256_file(&shard).unwrap();
-    std::fs::write(
-        data.join("manifest.json"),
-        manifest.replace(&old_sha, &new_sha),
-    )
-    .unwrap();
+    std::fs::write(data.join("manifest.json"), manifest.replace(&old_sha, &new_sha)).unwrap();
     expect_error(
         &data,
         &tmp.path().join("r2"),
-        &[
-            "shard-00001.safetensors",
-            "sample 2",
-            "points",
-            "non-finite",
-        ],
+        &["shard-00001.safetensors", "sample 2", "points", "non-finite"],
     );
 
     // A missing shard.
     std::fs::remove_file(&shard).unwrap();
-    expect_error(
-        &data,
-        &tmp.path().join("r3"),
-        &["shard-00001.safetensors", "cannot open shard"],
-    );
+    expect_error(&data, &tmp.path().join("r3"), &["shard-00001.safetensors", "cannot open shard"]);
 }
 
 /// Width and height of a PNG file; panics unless it decodes.

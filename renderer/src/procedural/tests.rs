@@ -7,6 +7,9 @@ use std::path::Path;
 
 const SEEDS: std::ops::Range<u64> = 0..6;
 
+/// The coarsest detail the generator accepts.
+const COARSE: Detail = Detail { segments: 8, profile: 4, tube: 8 };
+
 /// Number of closed parts each category is built from.
 fn parts(c: Category) -> usize {
     match c {
@@ -18,14 +21,9 @@ fn parts(c: Category) -> usize {
 
 #[test]
 fn every_part_is_closed_outward_and_nondegenerate() {
-    let coarse = Detail {
-        segments: 8,
-        profile: 4,
-        tube: 8,
-    };
     for c in Category::ALL {
         for seed in SEEDS {
-            for detail in [Detail::default(), coarse] {
+            for detail in [Detail::default(), COARSE] {
                 let mut m = generate_with(c, seed, detail).mesh;
                 assert_eq!(assert_watertight(&m), parts(c), "{c} seed {seed}");
                 let n = m.num_triangles();
@@ -80,12 +78,8 @@ fn same_seed_gives_a_bit_identical_mesh() {
         let (a, b) = (generate(c, 42), generate(c, 42));
         assert_eq!(a, b);
         assert_eq!(a.name, format!("proc_{}_0000002a", c.name()));
-        let bits = |m: &TriMesh| {
-            m.positions
-                .iter()
-                .flat_map(|p| p.map(f32::to_bits))
-                .collect::<Vec<_>>()
-        };
+        let bits =
+            |m: &TriMesh| m.positions.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
         assert_eq!(bits(&a.mesh), bits(&b.mesh));
     }
 }
@@ -109,10 +103,7 @@ fn output_is_pinned_across_platforms() {
         }
         h
     };
-    let got: Vec<u64> = Category::ALL
-        .iter()
-        .map(|&c| hash(&generate(c, 7).mesh))
-        .collect();
+    let got: Vec<u64> = Category::ALL.iter().map(|&c| hash(&generate(c, 7).mesh)).collect();
     assert_eq!(got, PINNED, "{got:#x?}");
 }
 
@@ -131,27 +122,11 @@ fn seeds_vary_the_parameters_and_the_mesh() {
         let (a, b) = (generate(c, 1), generate(c, 2));
         assert_ne!(a.params, b.params, "{c}");
         assert_ne!(a.mesh, b.mesh, "{c}");
-        let all: Vec<_> = (0..20)
-            .map(|s| {
-                generate_with(
-                    c,
-                    s,
-                    Detail {
-                        segments: 8,
-                        profile: 4,
-                        tube: 8,
-                    },
-                )
-                .params
-            })
-            .collect();
+        let all: Vec<_> = (0..20).map(|s| generate_with(c, s, COARSE).params).collect();
         let names: Vec<String> = all[0].as_object().unwrap().keys().cloned().collect();
         assert!(names.len() >= 5, "{c}: only {} parameters", names.len());
         for name in &names {
-            let mut v: Vec<f64> = all
-                .iter()
-                .map(|p| p[name.as_str()].as_f64().unwrap())
-                .collect();
+            let mut v: Vec<f64> = all.iter().map(|p| p[name.as_str()].as_f64().unwrap()).collect();
             v.sort_by(f64::total_cmp);
             v.dedup();
             assert!(
@@ -166,15 +141,7 @@ fn seeds_vary_the_parameters_and_the_mesh() {
 #[test]
 fn params_do_not_depend_on_detail() {
     for c in Category::ALL {
-        let coarse = generate_with(
-            c,
-            3,
-            Detail {
-                segments: 8,
-                profile: 4,
-                tube: 8,
-            },
-        );
+        let coarse = generate_with(c, 3, COARSE);
         let fine = generate(c, 3);
         assert_eq!(coarse.params, fine.params);
         assert!(coarse.mesh.num_triangles() < fine.mesh.num_triangles());
@@ -186,11 +153,7 @@ fn triangle_counts_at_default_detail() {
     for c in Category::ALL {
         for seed in SEEDS {
             let n = generate(c, seed).mesh.num_triangles();
-            let (lo, hi) = if c == Category::Mug {
-                (15_000, 25_000)
-            } else {
-                (5_000, 30_000)
-            };
+            let (lo, hi) = if c == Category::Mug { (15_000, 25_000) } else { (5_000, 30_000) };
             assert!((lo..=hi).contains(&n), "{c} seed {seed}: {n} triangles");
         }
     }
@@ -214,11 +177,7 @@ fn axis_conventions_follow_the_spec() {
     for seed in SEEDS {
         let radius = |p: &[f32; 3]| (p[0] * p[0] + p[2] * p[2]).sqrt();
         let widest = |m: &TriMesh, sel: &dyn Fn(&[f32; 3]) -> bool| {
-            m.positions
-                .iter()
-                .filter(|p| sel(p))
-                .map(radius)
-                .fold(0.0, f32::max)
+            m.positions.iter().filter(|p| sel(p)).map(radius).fold(0.0, f32::max)
         };
         // Bottle: narrow neck at +y.
         let m = generate(Category::Bottle, seed).mesh;
@@ -240,24 +199,14 @@ fn axis_conventions_follow_the_spec() {
             hhi[2] < 0.2 * (hi[2] - lo[2]) && (hhi[2] + hlo[2]).abs() < 1e-6,
             "mug handle tip off z = 0"
         );
-        let widest_z = m
-            .positions
-            .iter()
-            .max_by(|a, b| a[2].total_cmp(&b[2]))
-            .unwrap();
-        assert!(
-            widest_z[0] < 0.0 && hi[2] - lo[2] < hi[0] - lo[0],
-            "mug body not on the −x side"
-        );
+        let widest_z = m.positions.iter().max_by(|a, b| a[2].total_cmp(&b[2])).unwrap();
+        assert!(widest_z[0] < 0.0 && hi[2] - lo[2] < hi[0] - lo[0], "mug body not on the −x side");
         // Laptop: base low toward +x, screen top toward −x, width along z.
         let m = generate(Category::Laptop, seed).mesh;
         let (lo, hi) = extent(&m, |_| true);
         let (blo, _) = extent(&m, |p| p[1] < lo[1] + 0.01);
         let (_, thi) = extent(&m, |p| p[1] > hi[1] - 0.01);
-        assert!(
-            blo[0] > lo[0] + 0.05 && thi[0] < 0.0,
-            "laptop base/screen placement"
-        );
+        assert!(blo[0] > lo[0] + 0.05 && thi[0] < 0.0, "laptop base/screen placement");
         // Camera: widest along z, lens (the +x extreme) round about a line
         // parallel to x through z = 0.
         let m = generate(Category::Camera, seed).mesh;
@@ -272,21 +221,12 @@ fn axis_conventions_follow_the_spec() {
 #[test]
 #[ignore]
 fn stress_many_seeds() {
-    let coarse = Detail {
-        segments: 8,
-        profile: 4,
-        tube: 8,
-    };
     for c in Category::ALL {
         for seed in 0..400 {
             let mut m = generate_with(
                 c,
                 seed * 7919 + 13,
-                if seed % 20 == 0 {
-                    Detail::default()
-                } else {
-                    coarse
-                },
+                if seed % 20 == 0 { Detail::default() } else { COARSE },
             )
             .mesh;
             assert_eq!(assert_watertight(&m), parts(c), "{c} seed {seed}");

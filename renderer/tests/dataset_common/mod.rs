@@ -3,6 +3,11 @@
 
 #![allow(dead_code)]
 
+mod file_tree;
+
+#[allow(unused_imports)]
+pub use file_tree::{files, tree};
+
 use nalgebra::Vector3;
 use sarnet_renderer::dataset::format::manifest::read_manifest;
 use sarnet_renderer::dataset::format::shard::{read_sidecar, SidecarLine};
@@ -16,13 +21,8 @@ use std::path::Path;
 
 /// Options of a small procedural train build into `out`.
 pub fn small_build(out: &Path, images: u64, seed: u64) -> BuildOptions {
-    let mut o = BuildOptions::new(
-        SourceSpec::Procedural,
-        Split::Train,
-        out.to_path_buf(),
-        images,
-        seed,
-    );
+    let mut o =
+        BuildOptions::new(SourceSpec::Procedural, Split::Train, out.to_path_buf(), images, seed);
     o.objects_per_image = (2, 4);
     o.images_per_file = Some(4);
     o.command_line = vec!["test".into()];
@@ -39,10 +39,7 @@ pub fn samples(dir: &Path) -> Vec<(Sample, SidecarLine)> {
     let m = read_manifest(dir).unwrap();
     let mut out = Vec::new();
     for e in &m.shards {
-        let c = ShardFile::open(&dir.join(&e.file))
-            .unwrap()
-            .columns()
-            .unwrap();
+        let c = ShardFile::open(&dir.join(&e.file)).unwrap().columns().unwrap();
         let lines = read_sidecar(&dir.join(&e.sidecar)).unwrap();
         assert_eq!(c.len(), lines.len());
         for (i, l) in lines.into_iter().enumerate() {
@@ -109,11 +106,8 @@ pub struct SurfaceIndex {
 
 impl SurfaceIndex {
     pub fn new(mesh: &TriMesh, cell: f64) -> SurfaceIndex {
-        let tris: Vec<[Vector3<f64>; 3]> = mesh
-            .indices
-            .iter()
-            .map(|t| t.map(|i| v3(mesh.positions[i as usize])))
-            .collect();
+        let tris: Vec<[Vector3<f64>; 3]> =
+            mesh.indices.iter().map(|t| t.map(|i| v3(mesh.positions[i as usize]))).collect();
         let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
         for (k, t) in tris.iter().enumerate() {
             let lo: [i64; 3] = std::array::from_fn(|a| {
@@ -144,11 +138,8 @@ impl SurfaceIndex {
                         if x.abs().max(y.abs()).max(z.abs()) != ring {
                             continue;
                         }
-                        for &k in self
-                            .grid
-                            .get(&[c[0] + x, c[1] + y, c[2] + z])
-                            .into_iter()
-                            .flatten()
+                        for &k in
+                            self.grid.get(&[c[0] + x, c[1] + y, c[2] + z]).into_iter().flatten()
                         {
                             let t = &self.tris[k];
                             best = best.min((closest_on_triangle(p, t[0], t[1], t[2]) - p).norm());
@@ -163,24 +154,4 @@ impl SurfaceIndex {
         }
         best
     }
-}
-
-/// Every file under `dir` (relative path → bytes), for byte comparisons.
-pub fn tree(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
-    let mut out = std::collections::BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.insert(
-                    p.strip_prefix(dir).unwrap().to_string_lossy().into_owned(),
-                    std::fs::read(&p).unwrap(),
-                );
-            }
-        }
-    }
-    out
 }

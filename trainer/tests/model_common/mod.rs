@@ -8,11 +8,7 @@ use safetensors::SafeTensors;
 /// The folder of the PyTorch parity fixture; panics with the missing path if absent.
 pub fn torch_fixture_dir() -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures/torch");
-    for file in [
-        "checkpoint.pth",
-        "inputs.safetensors",
-        "outputs.safetensors",
-    ] {
+    for file in ["checkpoint.pth", "inputs.safetensors", "outputs.safetensors"] {
         let path = dir.join(file);
         assert!(
             path.is_file(),
@@ -25,37 +21,24 @@ pub fn torch_fixture_dir() -> PathBuf {
 
 /// Reads an f32 tensor from parsed safetensors.
 pub fn f32_tensor(st: &SafeTensors<'_>, name: &str) -> (Vec<usize>, Vec<f32>) {
-    let view = st
-        .tensor(name)
-        .unwrap_or_else(|_| panic!("fixture tensor `{name}` missing"));
+    let view = st.tensor(name).unwrap_or_else(|_| panic!("fixture tensor `{name}` missing"));
     assert_eq!(view.dtype(), safetensors::Dtype::F32, "{name}");
-    let values = view
-        .data()
-        .chunks_exact(4)
-        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect();
+    let values =
+        view.data().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
     (view.shape().to_vec(), values)
 }
 
 /// Reads an i64 tensor.
 pub fn i64_tensor(st: &SafeTensors<'_>, name: &str) -> Vec<i64> {
-    let view = st
-        .tensor(name)
-        .unwrap_or_else(|_| panic!("fixture tensor `{name}` missing"));
+    let view = st.tensor(name).unwrap_or_else(|_| panic!("fixture tensor `{name}` missing"));
     assert_eq!(view.dtype(), safetensors::Dtype::I64, "{name}");
-    view.data()
-        .chunks_exact(8)
-        .map(|b| i64::from_le_bytes(b.try_into().unwrap()))
-        .collect()
+    view.data().chunks_exact(8).map(|b| i64::from_le_bytes(b.try_into().unwrap())).collect()
 }
 
 /// Largest absolute difference between two equally long slices.
 pub fn max_abs_diff(a: &[f32], b: &[f32]) -> f32 {
     assert_eq!(a.len(), b.len());
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f32::max)
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
 }
 
 /// Writes a synthetic dataset in the dataset format (`write_sample_set`): `shards` shards of
@@ -76,12 +59,7 @@ pub fn write_dataset(
     let reference =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/template_FPS");
     let by_category = read_template_folder(&reference, 36).unwrap();
-    assert_eq!(
-        by_category.len(),
-        6,
-        "reference templates in {}",
-        reference.display()
-    );
+    assert_eq!(by_category.len(), 6, "reference templates in {}", reference.display());
     let templates: Vec<&Vec<[f32; 3]>> = Category::ALL.iter().map(|c| &by_category[c]).collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut samples = Vec::new();
@@ -119,9 +97,7 @@ pub fn write_dataset(
             let cloud: Vec<[f64; 3]> = (0..stored)
                 .map(|_| {
                     let k = tpl[rng.random_range(0..36)];
-                    apply(std::array::from_fn(|i| {
-                        k[i] as f64 + rng.random_range(-0.05..0.05)
-                    }))
+                    apply(std::array::from_fn(|i| k[i] as f64 + rng.random_range(-0.05..0.05)))
                 })
                 .collect();
             let mean: [f64; 3] =
@@ -131,11 +107,7 @@ pub fn write_dataset(
                 .map(|p| (0..3).map(|i| (p[i] - mean[i]).powi(2)).sum::<f64>().sqrt())
                 .fold(0.0, f64::max);
             let oc: [f64; 3] = std::array::from_fn(|i| (t[i] - mean[i]) / radius);
-            let d = if matches!(c, 0 | 1 | 3) {
-                [-1.0, 1.0, -1.0]
-            } else {
-                [1.0, 1.0, -1.0]
-            };
+            let d = if matches!(c, 0 | 1 | 3) { [-1.0, 1.0, -1.0] } else { [1.0, 1.0, -1.0] };
             for p in &cloud {
                 let pn: [f64; 3] = std::array::from_fn(|i| (p[i] - mean[i]) / radius);
                 pts.push(pn.map(|v| v as f32));

@@ -1,0 +1,63 @@
+//! Helpers shared by the CLI integration tests: the sarnet binary, running it,
+//! the arguments of a small procedural `dataset build`, and every file of a folder.
+#![allow(dead_code)]
+
+#[path = "../../renderer/tests/dataset_common/file_tree.rs"]
+mod file_tree;
+
+#[allow(unused_imports)]
+pub use file_tree::{files, tree};
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// The sarnet binary built for these tests, without an inherited WGPU_BACKEND.
+pub fn command() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_sarnet"));
+    c.env_remove("WGPU_BACKEND");
+    c
+}
+
+/// [`command`] run in `cwd`.
+pub fn sarnet(cwd: &Path) -> Command {
+    let mut c = command();
+    c.current_dir(cwd);
+    c
+}
+
+/// Runs `cmd`; panics unless it starts.
+pub fn run(cmd: &mut Command) -> Output {
+    cmd.output().expect("sarnet runs")
+}
+
+/// Runs `cmd`; panics with its stderr unless it succeeds.
+pub fn run_ok(cmd: &mut Command) -> Output {
+    let out = run(cmd);
+    assert!(
+        out.status.success(),
+        "sarnet failed: {}\ncommand: {cmd:?}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// `dataset build` of `images` procedural images of `split` into `ds` with `seed`,
+/// then `rest`.
+pub fn procedural_build(split: &str, images: &str, seed: &str, rest: &[&str]) -> Vec<String> {
+    let head = [
+        "dataset",
+        "build",
+        "--source",
+        "procedural",
+        "--split",
+        split,
+        "--out",
+        "ds",
+        "--images",
+        images,
+        "--seed",
+        seed,
+    ];
+    head.iter().chain(rest).map(|s| s.to_string()).collect()
+}
