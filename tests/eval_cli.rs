@@ -2,6 +2,9 @@
 //! `sarnet predict` sees the cloud the dataset builder saw, and `sarnet eval` writes its
 //! files; bad input to `predict` gets a clear message.
 
+mod common;
+
+use common::{procedural_build, run_ok, sarnet};
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use rand::SeedableRng;
 use sarnet_renderer::normalisation::Normalisation;
@@ -9,25 +12,8 @@ use sarnet_renderer::Category;
 use sarnet_trainer::data;
 use sarnet_trainer::pose::{estimate_pose, InstanceOutputs, RotationSource};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::sync::OnceLock;
-
-fn sarnet(cwd: &Path) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sarnet"));
-    c.current_dir(cwd).env_remove("WGPU_BACKEND");
-    c
-}
-
-fn run_ok(cmd: &mut Command) -> Output {
-    let out = cmd.output().expect("sarnet runs");
-    assert!(
-        out.status.success(),
-        "sarnet failed: {}\nstderr:\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
 
 /// A small validation set with its images kept (built once for all tests), and an untrained
 /// model file beside it.
@@ -35,26 +21,12 @@ fn fixture() -> &'static (tempfile::TempDir, PathBuf, PathBuf) {
     static F: OnceLock<(tempfile::TempDir, PathBuf, PathBuf)> = OnceLock::new();
     F.get_or_init(|| {
         let tmp = tempfile::tempdir().unwrap();
-        run_ok(sarnet(tmp.path()).args([
-            "dataset",
-            "build",
-            "--source",
-            "procedural",
-            "--split",
+        run_ok(sarnet(tmp.path()).args(procedural_build(
             "val",
-            "--out",
-            "ds",
-            "--images",
             "6",
-            "--seed",
             "3",
-            "--objects-per-image",
-            "2..4",
-            "--images-per-file",
-            "6",
-            "--keep-images",
-            "--quiet",
-        ]));
+            &["--objects-per-image", "2..4", "--images-per-file", "6", "--keep-images", "--quiet"],
+        )));
         let model = tmp.path().join("untrained.safetensors");
         sarnet_trainer::model::save_model(
             &model,
@@ -64,6 +36,19 @@ fn fixture() -> &'static (tempfile::TempDir, PathBuf, PathBuf) {
         let ds = tmp.path().join("ds");
         (tmp, ds, model)
     })
+}
+
+/// `sarnet predict` in `cwd` with `model`, one image's `depth` and `mask` files and the
+/// templates of the dataset `ds`.
+fn predict(cwd: &Path, model: &Path, depth: &str, mask: &str, ds: &Path) -> Command {
+    let mut c = sarnet(cwd);
+    c.arg("predict")
+        .arg("--model")
+        .arg(model)
+        .args(["--depth", depth, "--mask", mask])
+        .arg("--templates")
+        .arg(ds);
+    c
 }
 
 fn v3(p: &[f32]) -> Vector3<f64> {
@@ -85,16 +70,9 @@ fn ground_truth_outputs_recover_the_stored_pose() {
         // The outputs a perfect network gives: SA = R·K, every vote on OC, size OS.
         let sa: Vec<Vector3<f64>> = template.iter().map(|k| r_gl * k).collect();
         let votes = vec![v3(&sample.center); 2 * 1024];
-        let outputs = InstanceOutputs {
-            template: &template,
-            sa: &sa,
-            votes: &votes,
-            size: v3(&sample.size),
-        };
-        let obs = Normalisation {
-            centre: v3(&truth.centroid),
-            scale: truth.radius as f64,
-        };
+        let outputs =
+            InstanceOutputs { template: &template, sa: &sa, votes: &votes, size: v3(&sample.size) };
+        let obs = Normalisation { centre: v3(&truth.centroid), scale: truth.radius as f64 };
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(index as u64);
         let est = estimate_pose(&outputs, &obs, &Normalisation::IDENTITY, &mut rng).unwrap();
         assert_eq!(est.rotation_source, RotationSource::Ransac);
@@ -104,12 +82,8 @@ fn ground_truth_outputs_recover_the_stored_pose() {
         // Geodesic angle by atan2 of the skew and symmetric parts: well conditioned near 0,
         // unlike acos of the trace (which turns f32 rounding of R into 0.01°).
         let m = est.rotation_cv * r_gt.transpose();
-        let sin = Vector3::new(
-            m[(2, 1)] - m[(1, 2)],
-            m[(0, 2)] - m[(2, 0)],
-            m[(1, 0)] - m[(0, 1)],
-        )
-        .norm()
+        let sin = Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)])
+            .norm()
             / 2.0;
         let angle = sin.atan2((m.trace() - 1.0) / 2.0).to_degrees();
         worst_deg = worst_deg.max(angle);
@@ -144,51 +118,30 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
         bits.dedup();
         bits.len()
     };
-    let index = (0..set.len())
-        .find(|&i| distinct(i) < set.stored_points())
-        .expect("a small instance");
+    let index =
+        (0..set.len()).find(|&i| distinct(i) < set.stored_points()).expect("a small instance");
     let sample = set.sample(index).unwrap();
     let truth = &sample;
-    let stored: Vec<Vector3<f64>> = sample
-        .points
-        .iter()
-        .map(|p| v3(&truth.centroid) + v3(p) * truth.radius as f64)
-        .collect();
-    let category = Category::from_index(usize::from(sample.category))
-        .unwrap()
-        .name();
+    let stored: Vec<Vector3<f64>> =
+        sample.points.iter().map(|p| v3(&truth.centroid) + v3(p) * truth.radius as f64).collect();
+    let category = Category::from_index(usize::from(sample.category)).unwrap().name();
     let out = tmp.path().join("pose.json");
     let overlay = tmp.path().join("overlay.png");
     let img = ds.join(format!("images/00000/{:04}", truth.image_index));
     let depth = format!("{}_depth.png", img.display());
     let mask = format!("{}_mask.png", img.display());
-    let stdout = run_ok(sarnet(tmp.path()).args([
-        "predict",
-        "--model",
-        model.to_str().unwrap(),
-        "--depth",
-        &depth,
-        "--mask",
-        &mask,
-        "--instance",
-        &truth.instance_id.to_string(),
-        "--category",
-        category,
-        "--intrinsics",
-        "camera",
-        "--templates",
-        ds.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--overlay",
-        overlay.to_str().unwrap(),
-    ]))
+    let stdout = run_ok(
+        predict(tmp.path(), model, &depth, &mask, ds)
+            .args(["--instance", &truth.instance_id.to_string()])
+            .args(["--category", category, "--intrinsics", "camera"])
+            .arg("--out")
+            .arg(&out)
+            .arg("--overlay")
+            .arg(&overlay),
+    )
     .stdout;
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
-    assert_eq!(
-        json,
-        serde_json::from_slice::<serde_json::Value>(&stdout).unwrap()
-    );
+    assert_eq!(json, serde_json::from_slice::<serde_json::Value>(&stdout).unwrap());
     assert_eq!(json["category"], category);
     let pose = json["pose_cv"].as_array().unwrap();
     assert_eq!(pose[3], serde_json::json!([0.0, 0.0, 0.0, 1.0]));
@@ -205,20 +158,11 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
             .collect();
         (d.width as usize, d.height as usize, m)
     };
-    let ids: Vec<u16> = sarnet_renderer::image_io::read_png(Path::new(&mask))
-        .unwrap()
-        .samples;
-    let image = sarnet_trainer::eval::DepthAndMask {
-        width: w,
-        height: h,
-        depth_m: &depth_m,
-        mask: &ids,
-    };
+    let ids: Vec<u16> = sarnet_renderer::image_io::read_png(Path::new(&mask)).unwrap().samples;
+    let image =
+        sarnet_trainer::eval::DepthAndMask { width: w, height: h, depth_m: &depth_m, mask: &ids };
     let camera = set.intrinsics();
-    assert_eq!(
-        camera,
-        sarnet_renderer::Intrinsics::preset("camera").unwrap()
-    );
+    assert_eq!(camera, sarnet_renderer::Intrinsics::preset("camera").unwrap());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     let cloud = sarnet_trainer::eval::observation::observe_instance(
         &image,
@@ -231,10 +175,7 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
     let mut worst = 0.0f64;
     for p in &cloud.points {
         let q = cloud.seg.denormalise(&cloud.obs.denormalise(p));
-        let nearest = stored
-            .iter()
-            .map(|s| (s - q).norm())
-            .fold(f64::INFINITY, f64::min);
+        let nearest = stored.iter().map(|s| (s - q).norm()).fold(f64::INFINITY, f64::min);
         worst = worst.max(nearest);
     }
     eprintln!(
@@ -242,11 +183,7 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
         cloud.valid_pixels,
         worst * 1000.0
     );
-    assert!(
-        worst < 0.0015,
-        "predict's cloud is {:.3} mm away from the stored one",
-        worst * 1000.0
-    );
+    assert!(worst < 0.0015, "predict's cloud is {:.3} mm away from the stored one", worst * 1000.0);
 }
 
 #[test]
@@ -255,81 +192,65 @@ fn predict_names_the_problem_with_bad_input() {
     let img = ds.join("images/00000/0000");
     let depth = format!("{}_depth.png", img.display());
     let mask = format!("{}_mask.png", img.display());
-    let base = |extra: &[&str]| {
-        let mut c = sarnet(tmp.path());
-        c.args([
-            "predict",
-            "--model",
-            model.to_str().unwrap(),
-            "--depth",
-            &depth,
-            "--mask",
-            &mask,
-        ])
-        .args(["--templates", ds.to_str().unwrap(), "--out", "p.json"])
-        .args(extra);
-        let out = c.output().unwrap();
+    // `sarnet predict` with `mask` and `extra`, which must fail; its stderr.
+    let fails = |mask: &str, extra: &[&str]| {
+        let out = predict(tmp.path(), model, &depth, mask, ds)
+            .args(["--out", "p.json"])
+            .args(extra)
+            .output()
+            .unwrap();
         assert!(!out.status.success());
         String::from_utf8_lossy(&out.stderr).into_owned()
     };
-    let err = base(&["--instance", "77", "--category", "mug"]);
+    let err = fails(&mask, &["--instance", "77", "--category", "mug"]);
     assert!(err.contains("no pixel with instance id 77"), "{err}");
-    let err = base(&[
-        "--instance",
-        "1",
-        "--category",
-        "mug",
-        "--intrinsics",
-        "320,240,300,300,160,120",
-    ]);
-    assert!(err.contains("640x480") && err.contains("320x240"), "{err}");
-    let err = base(&["--instance", "1", "--category", "teapot"]);
-    assert!(err.contains("unknown category 'teapot'"), "{err}");
-    let meta = format!("{}_meta.txt", img.display());
-    let mut c = sarnet(tmp.path());
-    c.args([
-        "predict",
-        "--model",
-        model.to_str().unwrap(),
-        "--depth",
-        &depth,
-        "--mask",
-        &meta,
-        "--category",
-        "mug",
-    ])
-    .args([
-        "--instance",
-        "1",
-        "--templates",
-        ds.to_str().unwrap(),
-        "--out",
-        "p.json",
-    ]);
-    let err = String::from_utf8_lossy(&c.output().unwrap().stderr).into_owned();
-    assert!(
-        err.contains("_meta.txt") && err.contains("not a PNG"),
-        "{err}"
+    let err = fails(
+        &mask,
+        &["--instance", "1", "--category", "mug", "--intrinsics", "320,240,300,300,160,120"],
     );
+    assert!(err.contains("640x480") && err.contains("320x240"), "{err}");
+    let err = fails(&mask, &["--instance", "1", "--category", "teapot"]);
+    assert!(err.contains("unknown category 'teapot'"), "{err}");
+    // Point counts are bounded before any work (10 million points once took 10 GB).
+    for points in ["10000000", "8"] {
+        let err = fails(&mask, &["--instance", "1", "--category", "mug", "--points", points]);
+        assert!(err.contains("--points must be between 32 and 65536"), "{points}: {err}");
+    }
+    let meta = format!("{}_meta.txt", img.display());
+    let err = fails(&meta, &["--category", "mug", "--instance", "1"]);
+    assert!(err.contains("_meta.txt") && err.contains("not a PNG"), "{err}");
 }
 
 #[test]
 fn eval_writes_results_metrics_and_errors() {
     let (tmp, ds, _) = fixture();
+    // `sarnet eval` of the untrained model into `out`; its stdout.
+    let eval = |out: &Path| {
+        run_ok(sarnet(tmp.path()).args([
+            "eval",
+            "--untrained",
+            "0",
+            "--data",
+            ds.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--points",
+            "128",
+            "--quiet",
+        ]))
+        .stdout
+    };
+    // Too few points is refused before any work (train and predict need 32).
+    let out = sarnet(tmp.path())
+        .args(["eval", "--untrained", "0", "--data", ds.to_str().unwrap(), "--out", "few"])
+        .args(["--points", "1", "--quiet"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("--points 1 is too few"), "{err}");
+    assert!(!tmp.path().join("few").exists());
     let out = tmp.path().join("eval");
-    let stdout = run_ok(sarnet(tmp.path()).args([
-        "eval",
-        "--untrained",
-        "0",
-        "--data",
-        ds.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--points",
-        "128",
-        "--quiet",
-    ]))
-    .stdout;
+    let stdout = eval(&out);
     let text = String::from_utf8_lossy(&stdout);
     assert!(text.contains("rot° med"), "{text}");
     let set = data::open(ds).unwrap();
@@ -345,10 +266,7 @@ fn eval_writes_results_metrics_and_errors() {
     );
     let errors: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("errors.json")).unwrap()).unwrap();
-    assert_eq!(
-        errors["all"]["instances"].as_u64().unwrap() as usize,
-        set.len()
-    );
+    assert_eq!(errors["all"]["instances"].as_u64().unwrap() as usize, set.len());
     // The results file scores the same through `sarnet metrics`.
     let again = tmp.path().join("again");
     run_ok(sarnet(tmp.path()).args([
@@ -364,18 +282,7 @@ fn eval_writes_results_metrics_and_errors() {
     );
     // Same seed, same bytes.
     let out2 = tmp.path().join("eval2");
-    run_ok(sarnet(tmp.path()).args([
-        "eval",
-        "--untrained",
-        "0",
-        "--data",
-        ds.to_str().unwrap(),
-        "--out",
-        out2.to_str().unwrap(),
-        "--points",
-        "128",
-        "--quiet",
-    ]));
+    eval(&out2);
     assert_eq!(
         std::fs::read(out.join("instances.jsonl")).unwrap(),
         std::fs::read(out2.join("instances.jsonl")).unwrap()

@@ -11,6 +11,7 @@ use super::instance::InstanceResult;
 use crate::data::sampling::point_subset;
 use crate::data::{self, DatasetReader};
 use crate::metrics::ImageRecord;
+use crate::model::architecture::MIN_POINTS;
 use crate::model::error::{Error, Result};
 use crate::model::{predict, HostInput, SarNet};
 use crate::pose::{estimate_pose, InstanceOutputs};
@@ -32,12 +33,7 @@ pub struct EvalSetOptions {
 
 impl Default for EvalSetOptions {
     fn default() -> Self {
-        EvalSetOptions {
-            points: 1024,
-            seed: 0,
-            limit: None,
-            batch: 16,
-        }
+        EvalSetOptions { points: 1024, seed: 0, limit: None, batch: 16 }
     }
 }
 
@@ -60,17 +56,16 @@ pub fn evaluate_set(
 ) -> Result<SetEvaluation> {
     let total = opts.limit.map_or(set.len(), |l| l.min(set.len()));
     if total == 0 {
+        return Err(Error::Invalid(format!("{}: no samples to evaluate", set.dir().display())));
+    }
+    if opts.points != 0 && opts.points < MIN_POINTS {
         return Err(Error::Invalid(format!(
-            "{}: no samples to evaluate",
-            set.dir().display()
+            "--points {} is too few: give 0 (every stored point) or at least {MIN_POINTS}",
+            opts.points
         )));
     }
     let stored = set.stored_points();
-    let n = if opts.points == 0 || opts.points >= stored {
-        stored
-    } else {
-        opts.points
-    };
+    let n = if opts.points == 0 || opts.points >= stored { stored } else { opts.points };
     let batch = opts.batch.max(1);
     let mut instances = Vec::with_capacity(total);
     let mut start = 0;
@@ -115,12 +110,7 @@ pub fn evaluate_set(
             let mut rng = ChaCha8Rng::seed_from_u64(
                 opts.seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
             );
-            let outputs = InstanceOutputs {
-                template: &template,
-                sa: &sa,
-                votes: &votes,
-                size,
-            };
+            let outputs = InstanceOutputs { template: &template, sa: &sa, votes: &votes, size };
             let (shard, in_shard) = set.locate(index);
             let estimate = estimate_pose(&outputs, &obs, &Normalisation::IDENTITY, &mut rng)
                 .ok_or_else(|| Error::Sample {
@@ -133,17 +123,11 @@ pub fn evaluate_set(
         progress(end, total);
         start = end;
     }
-    Ok(SetEvaluation {
-        records: image_records(&instances),
-        instances,
-    })
+    Ok(SetEvaluation { records: image_records(&instances), instances })
 }
 
 fn points3(values: &[f32]) -> Vec<Vector3<f64>> {
-    values
-        .chunks_exact(3)
-        .map(|p| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64))
-        .collect()
+    values.chunks_exact(3).map(|p| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
 }
 
 /// Groups instances by image into NOCS-style records (score 1 for every prediction: the
