@@ -43,11 +43,9 @@ pub fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
-            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
-                l.split_whitespace()
-                    .nth(1)
-                    .and_then(|v| v.parse::<f64>().ok())
-            })
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse::<f64>().ok()))
         })
         .map_or(0.0, |kb| kb / 1024.0)
 }
@@ -82,9 +80,8 @@ fn run_case(
 ) -> Result<BenchCase, RenderError> {
     let outputs = Outputs::default();
     // Warm up: the first frames compile shaders and fault in memory.
-    renderer.render_batch(&frames[..frames.len().min(32)], outputs, |_, _| {
-        Ok::<(), RenderError>(())
-    })?;
+    renderer
+        .render_batch(&frames[..frames.len().min(32)], outputs, |_, _| Ok::<(), RenderError>(()))?;
     let draw = renderer.draw_only(frames, outputs)?;
     let mut checksum = 0usize;
     let stats = renderer.render_batch(frames, outputs, |_, f| {
@@ -92,9 +89,7 @@ fn run_case(
         Ok::<(), RenderError>(())
     })?;
     if checksum == 0 {
-        return Err(RenderError::Gpu(format!(
-            "{name}: no object pixel rendered"
-        )));
+        return Err(RenderError::Gpu(format!("{name}: no object pixel rendered")));
     }
     let n = frames.len() as f64;
     let secs = stats.total.as_secs_f64();
@@ -105,16 +100,8 @@ fn run_case(
         ms_per_image_draw: 1000.0 * draw.as_secs_f64() / n,
         ms_per_image_readback: 1000.0 * stats.readback.as_secs_f64() / n,
         frames: frames.len(),
-        objects: frames[0]
-            .items
-            .iter()
-            .filter(|i| i.mask_id != MASK_BACKGROUND)
-            .count(),
-        triangles_per_image: frames[0]
-            .items
-            .iter()
-            .map(|i| u64::from(i.mesh.triangles()))
-            .sum(),
+        objects: frames[0].items.iter().filter(|i| i.mask_id != MASK_BACKGROUND).count(),
+        triangles_per_image: frames[0].items.iter().map(|i| u64::from(i.mesh.triangles())).sum(),
         width: frames[0].intrinsics.width,
         height: frames[0].intrinsics.height,
         peak_rss_mb: peak_rss_mb(),
@@ -142,16 +129,9 @@ pub fn bench_render(frames: usize) -> Result<RenderBench, RenderError> {
         .collect();
     let mut cases = vec![run_case(&mut renderer, "mug_single", &single)?];
 
-    let cats = [
-        Category::Mug,
-        Category::Bottle,
-        Category::Bowl,
-        Category::Laptop,
-    ];
-    let meshes: Vec<GpuMesh> = cats
-        .iter()
-        .map(|c| renderer.upload_closed(&procedural::generate(*c, 1).mesh))
-        .collect();
+    let cats = [Category::Mug, Category::Bottle, Category::Bowl, Category::Laptop];
+    let meshes: Vec<GpuMesh> =
+        cats.iter().map(|c| renderer.upload_closed(&procedural::generate(*c, 1).mesh)).collect();
     let plane = renderer.upload(&plane_mesh([0.0, 0.12, 0.7], [0.0, -1.0, 0.0], 20.0));
     let offsets = [[-0.12, -0.05], [0.12, -0.05], [-0.12, 0.07], [0.12, 0.07]];
     let scenes: Vec<FrameRequest> = (0..frames)
@@ -177,10 +157,7 @@ pub fn bench_render(frames: usize) -> Result<RenderBench, RenderError> {
                 mask_id: MASK_BACKGROUND,
                 nocs: false,
             });
-            FrameRequest {
-                intrinsics: k,
-                items,
-            }
+            FrameRequest { intrinsics: k, items }
         })
         .collect();
     cases.push(run_case(&mut renderer, "scene_4_objects", &scenes)?);

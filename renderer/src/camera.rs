@@ -18,17 +18,7 @@ pub struct Intrinsics {
 
 /// Named intrinsics presets, all 640x480.
 pub const PRESETS: [(&str, Intrinsics); 3] = [
-    (
-        "camera",
-        Intrinsics {
-            width: 640,
-            height: 480,
-            fx: 577.5,
-            fy: 577.5,
-            cx: 319.5,
-            cy: 239.5,
-        },
-    ),
+    ("camera", Intrinsics { width: 640, height: 480, fx: 577.5, fy: 577.5, cx: 319.5, cy: 239.5 }),
     (
         "real",
         Intrinsics {
@@ -56,10 +46,7 @@ pub const PRESETS: [(&str, Intrinsics); 3] = [
 impl Intrinsics {
     /// A preset by name: `camera`, `real` or `d435`.
     pub fn preset(name: &str) -> Option<Intrinsics> {
-        PRESETS
-            .iter()
-            .find(|(n, _)| n.eq_ignore_ascii_case(name.trim()))
-            .map(|(_, k)| *k)
+        PRESETS.iter().find(|(n, _)| n.eq_ignore_ascii_case(name.trim())).map(|(_, k)| *k)
     }
 
     /// Parses a preset name or `fx,fy,cx,cy` (640x480) or
@@ -97,9 +84,7 @@ impl Intrinsics {
         }
         let all = [self.fx, self.fy, self.cx, self.cy];
         if !all.iter().all(|v| v.is_finite()) || self.fx <= 0.0 || self.fy <= 0.0 {
-            return Err(format!(
-                "intrinsics must be finite with fx, fy > 0 (got {all:?})"
-            ));
+            return Err(format!("intrinsics must be finite with fx, fy > 0 (got {all:?})"));
         }
         let (w, h) = (f64::from(self.width), f64::from(self.height));
         for (name, f, side) in [("fx", self.fx, w), ("fy", self.fy, h)] {
@@ -123,12 +108,7 @@ impl Intrinsics {
 
     /// Projects a camera-frame point to (u, v); None behind the camera.
     pub fn project(&self, p: [f64; 3]) -> Option<[f64; 2]> {
-        (p[2] > 0.0).then(|| {
-            [
-                self.fx * p[0] / p[2] + self.cx,
-                self.fy * p[1] / p[2] + self.cy,
-            ]
-        })
+        (p[2] > 0.0).then(|| [self.fx * p[0] / p[2] + self.cx, self.fy * p[1] / p[2] + self.cy])
     }
 
     /// Back-projects pixel (u, v) at depth z (metres along the optical axis).
@@ -168,9 +148,7 @@ mod tests {
         assert!(Intrinsics::parse("0,600,320,240").is_err());
         let e = Intrinsics::parse("1e30,600,320,240").unwrap_err();
         assert!(e.contains("fx = 1000000000000000000000000000000"), "{e}");
-        assert!(Intrinsics::parse("600,600,5000,240")
-            .unwrap_err()
-            .contains("cx = 5000"));
+        assert!(Intrinsics::parse("600,600,5000,240").unwrap_err().contains("cx = 5000"));
     }
 
     #[test]

@@ -16,10 +16,8 @@ pub struct Normalisation {
 
 impl Normalisation {
     /// The identity frame (centre 0, scale 1): for a cloud that was not normalised first.
-    pub const IDENTITY: Normalisation = Normalisation {
-        centre: Vector3::new(0.0, 0.0, 0.0),
-        scale: 1.0,
-    };
+    pub const IDENTITY: Normalisation =
+        Normalisation { centre: Vector3::new(0.0, 0.0, 0.0), scale: 1.0 };
 
     /// Computes the frame of `points`. `None` for an empty cloud, a cloud whose points are
     /// all equal (`s = 0`) or non-finite values.
@@ -28,10 +26,7 @@ impl Normalisation {
             return None;
         }
         let centre = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
-        let scale = points
-            .iter()
-            .map(|p| (p - centre).norm())
-            .fold(0.0, f64::max);
+        let scale = points.iter().map(|p| (p - centre).norm()).fold(0.0, f64::max);
         (scale > 0.0 && scale.is_finite() && centre.iter().all(|v| v.is_finite()))
             .then_some(Self { centre, scale })
     }
@@ -58,9 +53,8 @@ mod tests {
 
     #[test]
     fn normalised_cloud_has_zero_mean_and_unit_radius() {
-        let pts: Vec<_> = (0..9)
-            .map(|i| Vector3::new(i as f64, (i * i) as f64 * 0.1, -2.0))
-            .collect();
+        let pts: Vec<_> =
+            (0..9).map(|i| Vector3::new(i as f64, (i * i) as f64 * 0.1, -2.0)).collect();
         let n = Normalisation::fit(&pts).unwrap();
         let p = n.normalise_all(&pts);
         let mean = p.iter().sum::<Vector3<f64>>() / p.len() as f64;

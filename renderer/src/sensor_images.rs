@@ -18,32 +18,18 @@ pub struct Plane<T> {
 }
 
 fn invalid(path: &Path, message: String) -> io::Error {
-    io::Error::new(
-        io::ErrorKind::InvalidData,
-        format!("{}: {message}", path.display()),
-    )
+    io::Error::new(io::ErrorKind::InvalidData, format!("{}: {message}", path.display()))
 }
 
 /// Depth in metres (0 = no depth) from an EXR or PNG file.
 pub fn read_depth_m(path: &Path) -> io::Result<Plane<f32>> {
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
-    {
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
         let d = read_depth_exr(path)?;
-        return Ok(Plane {
-            width: d.width,
-            height: d.height,
-            values: d.depth,
-        });
+        return Ok(Plane { width: d.width, height: d.height, values: d.depth });
     }
     let img = read_png(path)?;
     let values = match (img.channels, img.bit_depth) {
-        (1, 16) => img
-            .samples
-            .iter()
-            .map(|&mm| f32::from(mm) / 1000.0)
-            .collect(),
+        (1, 16) => img.samples.iter().map(|&mm| f32::from(mm) / 1000.0).collect(),
         (3 | 4, 8) => decode_depth_rgb(&img.samples, img.channels as usize),
         (c, bits) => {
             return Err(invalid(
@@ -55,26 +41,14 @@ pub fn read_depth_m(path: &Path) -> io::Result<Plane<f32>> {
             ))
         }
     };
-    Ok(Plane {
-        width: img.width,
-        height: img.height,
-        values,
-    })
+    Ok(Plane { width: img.width, height: img.height, values })
 }
 
 /// Instance ids from a mask PNG: the gray value, or the red channel of RGB(A).
 pub fn read_mask(path: &Path) -> io::Result<Plane<u16>> {
     let img = read_png(path)?;
-    let values = img
-        .samples
-        .chunks_exact(img.channels as usize)
-        .map(|p| p[0])
-        .collect();
-    Ok(Plane {
-        width: img.width,
-        height: img.height,
-        values,
-    })
+    let values = img.samples.chunks_exact(img.channels as usize).map(|p| p[0]).collect();
+    Ok(Plane { width: img.width, height: img.height, values })
 }
 
 /// RGB8 of a colour PNG (gray expanded, 16-bit reduced to the high byte).
@@ -88,22 +62,18 @@ pub fn read_color(path: &Path) -> io::Result<Plane<u8>> {
             v as u8
         }
     };
-    let values = img
-        .samples
-        .chunks_exact(c)
-        .flat_map(|p| {
-            if c >= 3 {
-                [scale(p[0]), scale(p[1]), scale(p[2])]
-            } else {
-                [scale(p[0]); 3]
-            }
-        })
-        .collect();
-    Ok(Plane {
-        width: img.width,
-        height: img.height,
-        values,
-    })
+    let values =
+        img.samples
+            .chunks_exact(c)
+            .flat_map(|p| {
+                if c >= 3 {
+                    [scale(p[0]), scale(p[1]), scale(p[2])]
+                } else {
+                    [scale(p[0]); 3]
+                }
+            })
+            .collect();
+    Ok(Plane { width: img.width, height: img.height, values })
 }
 
 #[cfg(test)]
@@ -124,10 +94,7 @@ mod tests {
         let p8 = dir.path().join("d8.png");
         write_png_gray8(&p8, 2, 1, &[1, 2]).unwrap();
         let e = read_depth_m(&p8).unwrap_err().to_string();
-        assert!(
-            e.contains("d8.png") && e.contains("not 1-channel 8-bit"),
-            "{e}"
-        );
+        assert!(e.contains("d8.png") && e.contains("not 1-channel 8-bit"), "{e}");
         assert_eq!(read_mask(&p8).unwrap().values, vec![1, 2]);
         assert_eq!(read_color(&p8).unwrap().values, vec![1, 1, 1, 2, 2, 2]);
     }

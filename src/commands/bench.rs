@@ -64,11 +64,7 @@ const TORCH_VENV_PYTHON: &str = ".cache/sarnet-torch-venv/bin/python";
 /// the folder this crate was built from.
 fn repo_root() -> PathBuf {
     if let Ok(exe) = std::env::current_exe() {
-        if let Some(root) = exe
-            .ancestors()
-            .skip(1)
-            .find(|d| d.join(TORCH_SCRIPT).is_file())
-        {
+        if let Some(root) = exe.ancestors().skip(1).find(|d| d.join(TORCH_SCRIPT).is_file()) {
             return root.to_path_buf();
         }
     }
@@ -82,9 +78,7 @@ fn torch_python(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
         }
         return Ok(python);
     }
-    let home = std::env::var_os("HOME")
-        .filter(|h| !h.is_empty())
-        .map(PathBuf::from);
+    let home = std::env::var_os("HOME").filter(|h| !h.is_empty()).map(PathBuf::from);
     let python = home
         .map(|h| h.join(TORCH_VENV_PYTHON))
         .unwrap_or_else(|| PathBuf::from("~").join(TORCH_VENV_PYTHON));
@@ -110,11 +104,7 @@ fn run_torch(
     if !script.is_file() {
         bail!("{} not found", script.display());
     }
-    let device = if opts.backend == sarnet_trainer::model::Backend::Cpu {
-        "cpu"
-    } else {
-        "cuda"
-    };
+    let device = if opts.backend == sarnet_trainer::model::Backend::Cpu { "cpu" } else { "cuda" };
     let mut cmd = Command::new(python);
     cmd.arg(&script)
         .args(["--device", device])
@@ -126,23 +116,12 @@ fn run_torch(
         .args(split_heads.then_some("--split-heads"))
         .stdin(Stdio::null())
         .stderr(Stdio::inherit());
-    let out = cmd
-        .output()
-        .with_context(|| format!("cannot run {}", python.display()))?;
+    let out = cmd.output().with_context(|| format!("cannot run {}", python.display()))?;
     let stdout = String::from_utf8_lossy(&out.stdout);
     if !out.status.success() {
-        bail!(
-            "{} {} failed ({}): {stdout}",
-            python.display(),
-            script.display(),
-            out.status
-        );
+        bail!("{} {} failed ({}): {stdout}", python.display(), script.display(), out.status);
     }
-    let line = stdout
-        .lines()
-        .rev()
-        .find(|l| !l.trim().is_empty())
-        .unwrap_or("");
+    let line = stdout.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
     serde_json::from_str(line)
         .with_context(|| format!("{} printed no JSON object: {stdout}", script.display()))
 }
@@ -181,11 +160,7 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
                 ..Default::default()
             };
             // Before our run, so a missing venv fails at once.
-            let python = if a.vs_torch {
-                Some(torch_python(a.torch_python)?)
-            } else {
-                None
-            };
+            let python = if a.vs_torch { Some(torch_python(a.torch_python)?) } else { None };
             let report = sarnet_trainer::train::bench_train(&opts)?;
             let json = match python {
                 Some(python) => {

@@ -135,25 +135,16 @@ pub fn run_compare_depth(a: CompareDepthArgs) -> anyhow::Result<()> {
     let name = |p: &Path| p.display().to_string();
     let json = match &a.out {
         Some(dir) => {
-            let file = report::write(
-                dir,
-                &name(&a.a),
-                &name(&a.b),
-                inputs,
-                &c,
-                a.limits.diff_scale_mm,
-            )
-            .with_context(|| format!("writing the report into {}", dir.display()))?;
+            let file =
+                report::write(dir, &name(&a.a), &name(&a.b), inputs, &c, a.limits.diff_scale_mm)
+                    .with_context(|| format!("writing the report into {}", dir.display()))?;
             serde_json::to_string_pretty(&file)?
         }
         None => serde_json::to_string_pretty(&c.report)?,
     };
     println!("{json}");
     if !c.report.pass {
-        bail!(
-            "the depth maps differ beyond the limits: {}",
-            c.report.failures.join("; ")
-        );
+        bail!("the depth maps differ beyond the limits: {}", c.report.failures.join("; "));
     }
     Ok(())
 }

@@ -135,10 +135,9 @@ pub struct PreviewArgs {
 fn parse_range(s: &str) -> Result<(u32, u32), String> {
     let bad = || format!("'{s}': expected N or MIN..MAX (e.g. 1..5)");
     let (lo, hi) = match s.split_once("..") {
-        Some((a, b)) => (
-            a.trim().parse().map_err(|_| bad())?,
-            b.trim().parse().map_err(|_| bad())?,
-        ),
+        Some((a, b)) => {
+            (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?)
+        }
         None => {
             let n = s.trim().parse().map_err(|_| bad())?;
             (n, n)
@@ -154,10 +153,8 @@ fn parse_range(s: &str) -> Result<(u32, u32), String> {
 fn parse_shard(s: &str) -> Result<(u32, u32), String> {
     let bad = || format!("'{s}': expected I/N with 0 <= I < N (e.g. 0/8)");
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (i, n): (u32, u32) = (
-        i.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
+    let (i, n): (u32, u32) =
+        (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
     if n == 0 || i >= n {
         return Err(bad());
     }
@@ -278,13 +275,8 @@ pub struct DatasetBenchArgs {
 
 /// `sarnet bench dataset`: prints the figures as JSON.
 pub fn bench(a: DatasetBenchArgs) -> anyhow::Result<()> {
-    let mut opts = BuildOptions::new(
-        SourceSpec::Procedural,
-        Split::Train,
-        PathBuf::new(),
-        a.images,
-        0,
-    );
+    let mut opts =
+        BuildOptions::new(SourceSpec::Procedural, Split::Train, PathBuf::new(), a.images, 0);
     opts.objects_per_image = a.objects_per_image;
     opts.noise = a.noise;
     opts.command_line = vec!["sarnet".into(), "bench".into(), "dataset".into()];

@@ -12,11 +12,7 @@ use std::path::PathBuf;
 #[derive(Args)]
 pub struct EvalArgs {
     /// Model file (from `sarnet train` or `sarnet import-torch`).
-    #[arg(
-        long,
-        required_unless_present = "untrained",
-        conflicts_with = "untrained"
-    )]
+    #[arg(long, required_unless_present = "untrained", conflicts_with = "untrained")]
     model: Option<PathBuf>,
     /// Evaluate the untrained network instead (reference initialisation with this seed):
     /// the baseline a trained model must beat.
@@ -62,17 +58,8 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     };
     let model = weights.to_model(&device);
     let set = data::open(&a.data)?;
-    let opts = EvalSetOptions {
-        points: a.points,
-        seed: a.seed,
-        limit: a.limit,
-        batch: a.batch,
-    };
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(0)
-    };
+    let opts = EvalSetOptions { points: a.points, seed: a.seed, limit: a.limit, batch: a.batch };
+    let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(0) };
     bar.set_style(
         ProgressStyle::with_template("eval {bar:40} {pos}/{len} instances {per_sec} eta {eta}")
             .expect("valid template"),
@@ -83,11 +70,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     })
     .with_context(|| format!("evaluating {}", a.data.display()))?;
     bar.finish_and_clear();
-    let mode = if a.nocs_iou {
-        IouMode::NocsBug
-    } else {
-        IouMode::Fixed
-    };
+    let mode = if a.nocs_iou { IouMode::NocsBug } else { IouMode::Fixed };
     let (metrics, errors) = write_evaluation(&a.out, &evaluation, mode)?;
     println!("{}", metrics.table());
     println!("{}", errors.table());

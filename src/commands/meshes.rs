@@ -79,11 +79,7 @@ pub fn run(c: MeshesCommand) -> anyhow::Result<()> {
 }
 
 fn procedural_meshes(a: ProceduralArgs) -> anyhow::Result<()> {
-    let cats = if a.categories.is_empty() {
-        Category::ALL.to_vec()
-    } else {
-        a.categories.clone()
-    };
+    let cats = if a.categories.is_empty() { Category::ALL.to_vec() } else { a.categories.clone() };
     let mut index = Vec::new();
     for c in cats {
         let dir = a.out.join(c.name());
@@ -92,11 +88,7 @@ fn procedural_meshes(a: ProceduralArgs) -> anyhow::Result<()> {
             let seed = a.seed + i;
             let m = procedural::generate(c, seed);
             let path = dir.join(format!("{}.obj", m.name));
-            write_obj(
-                &path,
-                &m.mesh,
-                &format!("sarnet procedural {} seed {seed}", c.name()),
-            )?;
+            write_obj(&path, &m.mesh, &format!("sarnet procedural {} seed {seed}", c.name()))?;
             index.push(serde_json::json!({
                 "category": c, "seed": seed, "name": m.name, "path": path.strip_prefix(&a.out).unwrap_or(&path),
                 "triangles": m.mesh.num_triangles(), "params": m.params,
@@ -108,18 +100,12 @@ fn procedural_meshes(a: ProceduralArgs) -> anyhow::Result<()> {
         &a.out.join("procedural.json"),
         json.as_bytes(),
     )?;
-    println!(
-        "{}",
-        serde_json::json!({"out": a.out, "meshes": index.len()})
-    );
+    println!("{}", serde_json::json!({"out": a.out, "meshes": index.len()}));
     Ok(())
 }
 
 fn info(a: InfoArgs) -> anyhow::Result<()> {
-    let opts = LoadOptions {
-        up_axis: a.up_axis,
-        max_triangles: a.max_triangles,
-    };
+    let opts = LoadOptions { up_axis: a.up_axis, max_triangles: a.max_triangles };
     let n = load_normalized(&a.file, &opts)?;
     let src = n.info.source_aabb;
     let out = serde_json::json!({
@@ -140,16 +126,11 @@ fn info(a: InfoArgs) -> anyhow::Result<()> {
 fn write_lists(a: ListsArgs) -> anyhow::Result<()> {
     let layout = match a.layout.as_str() {
         "auto" => layout::detect_layout(&a.root).with_context(|| {
-            format!(
-                "{}: cannot tell the layout; pass --layout",
-                a.root.display()
-            )
+            format!("{}: cannot tell the layout; pass --layout", a.root.display())
         })?,
         "shapenet-v2" => Layout::ShapeNetV2,
         "shapenet-v1" => Layout::ShapeNetV1,
-        s if s.starts_with("nocs:") => Layout::Nocs {
-            split: s["nocs:".len()..].to_string(),
-        },
+        s if s.starts_with("nocs:") => Layout::Nocs { split: s["nocs:".len()..].to_string() },
         s => bail!("unknown layout '{s}' (shapenet-v2, shapenet-v1, nocs:<split>, auto)"),
     };
     if !(0.0..=1.0).contains(&a.val_fraction) {
@@ -163,9 +144,6 @@ fn write_lists(a: ListsArgs) -> anyhow::Result<()> {
         .iter()
         .map(|((c, s), ids)| (format!("{}_{}", c.name(), s.name()), ids.len().into()))
         .collect();
-    println!(
-        "{}",
-        serde_json::json!({"out": a.out, "models": entries.len(), "lists": counts})
-    );
+    println!("{}", serde_json::json!({"out": a.out, "models": entries.len(), "lists": counts}));
     Ok(())
 }

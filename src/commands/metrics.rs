@@ -26,11 +26,7 @@ pub struct MetricsArgs {
 
 pub fn run(a: MetricsArgs) -> anyhow::Result<()> {
     let opts = EvalOptions {
-        iou_mode: if a.nocs_iou {
-            IouMode::NocsBug
-        } else {
-            IouMode::Fixed
-        },
+        iou_mode: if a.nocs_iou { IouMode::NocsBug } else { IouMode::Fixed },
         ..Default::default()
     };
     let result =
@@ -40,11 +36,7 @@ pub fn run(a: MetricsArgs) -> anyhow::Result<()> {
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         result.write_metrics_json(&out.join("metrics.json"))?;
         let plots = metrics::write_plots(out, &result)?;
-        eprintln!(
-            "wrote {} and {} plots",
-            out.join("metrics.json").display(),
-            plots.len()
-        );
+        eprintln!("wrote {} and {} plots", out.join("metrics.json").display(), plots.len());
     }
     Ok(())
 }

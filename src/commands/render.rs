@@ -31,15 +31,10 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     }
     let mut renderer = DepthRenderer::new()?;
     let rendered = loaded.render(&mut renderer, Outputs { nocs: !a.no_coord })?;
-    rendered
-        .write(&a.out)
-        .with_context(|| format!("writing {}", a.out.display()))?;
+    rendered.write(&a.out).with_context(|| format!("writing {}", a.out.display()))?;
     for o in &rendered.meta.objects {
         if o.visible_pixels == 0 {
-            eprintln!(
-                "note: object {} ({}) is not visible in the image",
-                o.id, o.category
-            );
+            eprintln!("note: object {} ({}) is not visible in the image", o.id, o.category);
         }
     }
     let summary = serde_json::json!({

@@ -59,26 +59,25 @@ pub struct TrainArgs {
 }
 
 pub fn train(a: TrainArgs) -> anyhow::Result<()> {
-    let mut opts = TrainOptions::new(a.data, a.val, a.out);
-    opts.epochs = a.epochs;
-    opts.batch = a.batch;
-    opts.lr = a.lr;
-    opts.lr_step_epochs = a.lr_step_epochs;
-    opts.points = a.points;
-    opts.resample = a.resample;
-    opts.backend = a.compute.backend;
-    opts.devices = a.compute.devices.unwrap_or_default();
-    opts.micro_batch = a.compute.micro_batch;
-    opts.resume = a.resume;
-    opts.seed = a.seed;
-    opts.init = a.init.parse::<train::Init>()?;
-    opts.checkpoint_every = a.checkpoint_every;
-    opts.workers = a.workers;
+    let opts = TrainOptions {
+        epochs: a.epochs,
+        batch: a.batch,
+        lr: a.lr,
+        lr_step_epochs: a.lr_step_epochs,
+        points: a.points,
+        resample: a.resample,
+        backend: a.compute.backend,
+        devices: a.compute.devices.unwrap_or_default(),
+        micro_batch: a.compute.micro_batch,
+        resume: a.resume,
+        seed: a.seed,
+        init: a.init.parse::<train::Init>()?,
+        checkpoint_every: a.checkpoint_every,
+        workers: a.workers,
+        ..TrainOptions::new(a.data, a.val, a.out)
+    };
     let summary = train::train(&opts, |e| {
-        let mut val = e
-            .val
-            .as_ref()
-            .map_or(String::new(), |v| format!(", val {:.4}", v.total));
+        let mut val = e.val.as_ref().map_or(String::new(), |v| format!(", val {:.4}", v.total));
         if let Some(p) = &e.val_pose {
             val += &format!(
                 " ({:.1}°, {:.2} cm median)",

@@ -92,13 +92,8 @@ fn build_set(
         Split::Val => a.seed + 1,
         _ => a.seed,
     };
-    let mut opts = BuildOptions::new(
-        SourceSpec::Procedural,
-        split,
-        dir.to_path_buf(),
-        images,
-        seed,
-    );
+    let mut opts =
+        BuildOptions::new(SourceSpec::Procedural, split, dir.to_path_buf(), images, seed);
     opts.keep_images = keep_images;
     opts.images_per_file = Some(images_per_file(images));
     opts.progress = !a.quiet;
@@ -126,17 +121,8 @@ fn evaluate(
 ) -> anyhow::Result<(EvalResult, ErrorSummary, Vec<InstanceResult>)> {
     let device = a.backend.device()?;
     let model = weights.to_model(&device);
-    let opts = EvalSetOptions {
-        points: a.points,
-        seed: a.seed,
-        limit: None,
-        batch: 16,
-    };
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(set.len() as u64)
-    };
+    let opts = EvalSetOptions { points: a.points, seed: a.seed, limit: None, batch: 16 };
+    let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(set.len() as u64) };
     bar.set_style(
         ProgressStyle::with_template(&format!(
             "eval {label} {{bar:30}} {{pos}}/{{len}} eta {{eta}}"
@@ -159,10 +145,7 @@ pub fn run(a: &DemoOptions) -> anyhow::Result<()> {
     let run_dir = a.out.join("run");
 
     let s = Instant::now();
-    eprintln!(
-        "[1/5] training set: {} procedural images (train split)",
-        a.train_images
-    );
+    eprintln!("[1/5] training set: {} procedural images (train split)", a.train_images);
     let train_samples = build_set(a, Split::Train, a.train_images, &train_dir, false)?;
     t.train_set = s.elapsed().as_secs_f64();
     let s = Instant::now();
@@ -200,9 +183,7 @@ pub fn run(a: &DemoOptions) -> anyhow::Result<()> {
             e.train.sc,
             e.train.oc,
             e.train.os,
-            e.val
-                .as_ref()
-                .map_or(String::new(), |v| format!(", val {:.4}", v.total))
+            e.val.as_ref().map_or(String::new(), |v| format!(", val {:.4}", v.total))
                 + &e.val_pose.map_or(String::new(), |p| {
                     format!(
                         " ({:.1}°, {:.2} cm median)",
@@ -217,13 +198,8 @@ pub fn run(a: &DemoOptions) -> anyhow::Result<()> {
     let val = sarnet_trainer::data::open(&val_dir)?;
     let s = Instant::now();
     eprintln!("[4/5] evaluating the untrained network on {val_samples} validation instances");
-    let (m0, e0, _) = evaluate(
-        a,
-        &opts.init.weights(a.seed),
-        &val,
-        &a.out.join("eval-untrained"),
-        "untrained",
-    )?;
+    let (m0, e0, _) =
+        evaluate(a, &opts.init.weights(a.seed), &val, &a.out.join("eval-untrained"), "untrained")?;
     t.eval_untrained = s.elapsed().as_secs_f64();
     let s = Instant::now();
     eprintln!("[5/5] evaluating the trained network");

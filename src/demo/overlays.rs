@@ -35,17 +35,11 @@ pub(super) fn draw_overlays(
         let mask = read_mask(&mask_path)?.values;
         let mut picture =
             Picture::from_depth_masked(depth.width, depth.height, &depth.values, |i| {
-                mask.get(i)
-                    .is_some_and(|&m| m != u16::from(MASK_BACKGROUND))
+                mask.get(i).is_some_and(|&m| m != u16::from(MASK_BACKGROUND))
             });
         for inst in instances.iter().filter(|i| i.image_index == image as u32) {
             let size = Vector3::from(inst.gt_extents) * inst.gt_nocs_scale;
-            picture.draw_pose(
-                &camera,
-                &rows(&inst.gt_pose_cv),
-                &size,
-                BoxStyle::GroundTruth,
-            );
+            picture.draw_pose(&camera, &rows(&inst.gt_pose_cv), &size, BoxStyle::GroundTruth);
             picture.draw_pose(
                 &camera,
                 &rows(&inst.pred_pose_cv),

@@ -16,26 +16,16 @@ pub(super) fn side_by_side(m: [&EvalResult; 2], e: [&ErrorSummary; 2]) -> String
     type Row = (&'static str, fn(&ErrorSummary) -> f64);
     let rows: [Row; 4] = [
         ("median rotation error (°)", |e| e.all.rotation_deg_median),
-        ("median translation error (cm)", |e| {
-            e.all.translation_cm_median
-        }),
+        ("median translation error (cm)", |e| e.all.translation_cm_median),
         ("median size error (%)", |e| e.all.size_percent_median),
-        ("within 10° and 5 cm (%)", |e| {
-            e.all.within_10deg_5cm_percent
-        }),
+        ("within 10° and 5 cm (%)", |e| e.all.within_10deg_5cm_percent),
     ];
     for (name, f) in rows {
         let _ = writeln!(s, "| {name} | {:.2} | {:.2} |", f(e[0]), f(e[1]));
     }
     for metric in SummaryMetric::AP {
         let v = |r: &EvalResult| fmt(r.value(Statistic::Ap, metric, None).map(|x| x * 100.0));
-        let _ = writeln!(
-            s,
-            "| mAP {} (%) | {} | {} |",
-            metric.key(),
-            v(m[0]),
-            v(m[1])
-        );
+        let _ = writeln!(s, "| mAP {} (%) | {} | {} |", metric.key(), v(m[0]), v(m[1]));
     }
     s
 }

@@ -17,9 +17,8 @@ use super::prepare::MeshWriter;
 use super::run::CrosscheckError;
 use crate::bench::{peak_rss_mb, random_rotation};
 use crate::camera::Intrinsics;
-use crate::frame::MASK_BACKGROUND;
-use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, Outputs, RenderError};
-use crate::scene::{model_matrix, plane_mesh, CameraSpec, LoadedScene, Plane, Scene, SceneObject};
+use crate::gpu::{DepthRenderer, FrameRequest, Outputs, RenderError};
+use crate::scene::{plane_mesh, CameraSpec, LoadedScene, Plane, Scene, SceneObject};
 use crate::Category;
 
 use rand::{Rng, SeedableRng};
@@ -79,9 +78,7 @@ pub fn bench_scenes(n: usize, seed: u64) -> Vec<Scene> {
                 })
                 .collect();
             Scene {
-                camera: CameraSpec::Preset {
-                    preset: "real".into(),
-                },
+                camera: CameraSpec::Preset { preset: "real".into() },
                 objects,
                 plane: Some(Plane {
                     point: [0.0, 0.15, 0.8],
@@ -116,60 +113,29 @@ pub fn bench_vs_blender(
             l.meshes
                 .iter()
                 .zip(&l.closed)
-                .map(|(m, &closed)| {
-                    if closed {
-                        renderer.upload_closed(m)
-                    } else {
-                        renderer.upload(m)
-                    }
-                })
+                .map(
+                    |(m, &closed)| {
+                        if closed {
+                            renderer.upload_closed(m)
+                        } else {
+                            renderer.upload(m)
+                        }
+                    },
+                )
                 .collect()
         })
         .collect();
     let planes: Vec<_> = scenes
         .iter()
-        .map(|s| {
-            s.plane
-                .as_ref()
-                .map(|p| renderer.upload(&plane_mesh(p.point, p.normal, p.size)))
-        })
+        .map(|s| s.plane.as_ref().map(|p| renderer.upload(&plane_mesh(p.point, p.normal, p.size))))
         .collect();
-    let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     let requests: Vec<FrameRequest> = loaded
         .iter()
         .enumerate()
-        .map(|(i, l)| {
-            let mut items: Vec<DrawItem> = l
-                .scene
-                .objects
-                .iter()
-                .zip(&l.objects)
-                .enumerate()
-                .map(|(j, (o, lo))| DrawItem {
-                    mesh: &gpu[i][lo.mesh_index],
-                    model: model_matrix(&o.rotation, o.nocs_scale, &o.translation),
-                    mask_id: j as u8 + 1,
-                    nocs: false,
-                })
-                .collect();
-            if let Some(p) = &planes[i] {
-                items.push(DrawItem {
-                    mesh: p,
-                    model: model_matrix(&identity, 1.0, &[0.0; 3]),
-                    mask_id: MASK_BACKGROUND,
-                    nocs: false,
-                });
-            }
-            FrameRequest {
-                intrinsics: l.intrinsics,
-                items,
-            }
-        })
+        .map(|(i, l)| l.frame_request(&gpu[i], planes[i].as_ref(), false))
         .collect();
-    let triangles: u64 = requests
-        .iter()
-        .flat_map(|r| r.items.iter().map(|i| u64::from(i.mesh.triangles())))
-        .sum();
+    let triangles: u64 =
+        requests.iter().flat_map(|r| r.items.iter().map(|i| u64::from(i.mesh.triangles()))).sum();
     let mut ours = Vec::with_capacity(requests.len());
     renderer.render_batch(&requests, Outputs::default(), |_, f| {
         ours.push(f);
@@ -178,9 +144,7 @@ pub fn bench_vs_blender(
     let repeats = repeats.max(1);
     let start = Instant::now();
     for _ in 0..repeats {
-        renderer.render_batch(&requests, Outputs::default(), |_, _| {
-            Ok::<(), RenderError>(())
-        })?;
+        renderer.render_batch(&requests, Outputs::default(), |_, _| Ok::<(), RenderError>(()))?;
     }
     let sarnet_s = start.elapsed().as_secs_f64();
 
@@ -190,10 +154,7 @@ pub fn bench_vs_blender(
     for (i, s) in scenes.iter().enumerate() {
         let rewritten = writer
             .rewrite(s, work)
-            .map_err(|message| CrosscheckError::Invalid {
-                path: work.to_path_buf(),
-                message,
-            })?;
+            .map_err(|message| CrosscheckError::Invalid { path: work.to_path_buf(), message })?;
         let path = work.join(format!("scene_{i:02}.json"));
         let json = serde_json::to_string_pretty(&rewritten).map_err(std::io::Error::other)?;
         crate::atomic_file::write_bytes_atomic(&path, json.as_bytes())?;
@@ -214,11 +175,8 @@ pub fn bench_vs_blender(
             mask: Some(f.mask.clone()),
         };
         let b = DepthMap::read(&job.out.join("depth.exr"), Some(&job.out.join("mask.png")))?;
-        let c =
-            compare(&a, &b, Thresholds::default()).map_err(|message| CrosscheckError::Invalid {
-                path: job.out.clone(),
-                message,
-            })?;
+        let c = compare(&a, &b, Thresholds::default())
+            .map_err(|message| CrosscheckError::Invalid { path: job.out.clone(), message })?;
         min_iou = min_iou.min(c.report.mask_iou);
     }
     let sarnet_ips = (requests.len() * repeats) as f64 / sarnet_s;

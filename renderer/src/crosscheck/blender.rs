@@ -41,11 +41,7 @@ pub enum BlenderError {
     #[error("{python}: cannot start it: {message}")]
     Spawn { python: PathBuf, message: String },
     #[error("Blender failed (exit status {status}): {message}\n(full output in {log})")]
-    Failed {
-        status: String,
-        message: String,
-        log: PathBuf,
-    },
+    Failed { status: String, message: String, log: PathBuf },
     #[error("{path}: {message}")]
     Output { path: PathBuf, message: String },
     #[error(transparent)]
@@ -108,11 +104,7 @@ pub struct Blender {
 /// holds the Blender script, else the source tree of this crate.
 pub fn repo_root() -> PathBuf {
     if let Ok(exe) = std::env::current_exe() {
-        if let Some(root) = exe
-            .ancestors()
-            .skip(1)
-            .find(|d| d.join(SCRIPT_IN_REPO).is_file())
-        {
+        if let Some(root) = exe.ancestors().skip(1).find(|d| d.join(SCRIPT_IN_REPO).is_file()) {
             return root.to_path_buf();
         }
     }
@@ -134,10 +126,7 @@ impl Blender {
             ),
         };
         if !python.is_file() {
-            return Err(BlenderError::NoPython {
-                path: python,
-                source_of,
-            });
+            return Err(BlenderError::NoPython { path: python, source_of });
         }
         let script = match std::env::var_os(SCRIPT_ENV) {
             Some(s) if !s.is_empty() => PathBuf::from(s),
@@ -236,10 +225,7 @@ mod tests {
 
     #[test]
     fn failure_message_prefers_error_lines() {
-        assert_eq!(
-            failure_message("noise\nerror: a.json: bad\nmore"),
-            "error: a.json: bad"
-        );
+        assert_eq!(failure_message("noise\nerror: a.json: bad\nmore"), "error: a.json: bad");
         let many: String = (0..30).map(|i| format!("line {i}\n")).collect();
         let m = failure_message(&many);
         assert!(m.starts_with("line 15") && m.ends_with("line 29"), "{m}");
@@ -247,9 +233,7 @@ mod tests {
 
     #[test]
     fn a_missing_python_is_a_clear_error() {
-        let e = Blender::locate(Some(Path::new("/nonexistent/python")))
-            .unwrap_err()
-            .to_string();
+        let e = Blender::locate(Some(Path::new("/nonexistent/python"))).unwrap_err().to_string();
         assert!(
             e.contains("/nonexistent/python")
                 && e.contains("setup_blender.sh")

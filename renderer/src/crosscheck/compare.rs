@@ -62,12 +62,7 @@ impl DepthMap {
                 Some(png.samples.iter().map(|&s| s as u8).collect())
             }
         };
-        Ok(DepthMap {
-            width: d.width,
-            height: d.height,
-            depth: d.depth,
-            mask,
-        })
+        Ok(DepthMap { width: d.width, height: d.height, depth: d.depth, mask })
     }
 
     fn valid(&self, i: usize) -> bool {
@@ -113,11 +108,7 @@ pub struct Thresholds {
 impl Default for Thresholds {
     /// The cross-check's CI limits: IoU ≥ 0.995, median ≤ 0.05 mm, p99 ≤ 1 mm.
     fn default() -> Self {
-        Thresholds {
-            min_iou: 0.995,
-            max_median_mm: 0.05,
-            max_p99_mm: 1.0,
-        }
+        Thresholds { min_iou: 0.995, max_median_mm: 0.05, max_p99_mm: 1.0 }
     }
 }
 
@@ -263,10 +254,7 @@ pub fn compare(a: &DepthMap, b: &DepthMap, thresholds: Thresholds) -> Result<Com
                 ));
             }
             if s.p99 > thresholds.max_p99_mm {
-                failures.push(format!(
-                    "p99 |Δ| {:.4} mm > {} mm",
-                    s.p99, thresholds.max_p99_mm
-                ));
+                failures.push(format!("p99 |Δ| {:.4} mm > {} mm", s.p99, thresholds.max_p99_mm));
             }
         }
     }
@@ -344,10 +332,7 @@ mod tests {
         mask: Option<&dyn Fn(u32, u32) -> u8>,
     ) -> DepthMap {
         let px = |f: &dyn Fn(u32, u32) -> f32| {
-            (0..h)
-                .flat_map(|y| (0..w).map(move |x| (x, y)))
-                .map(|(x, y)| f(x, y))
-                .collect()
+            (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| f(x, y)).collect()
         };
         DepthMap {
             width: w,
@@ -378,12 +363,7 @@ mod tests {
         assert!(r.pass);
         assert_eq!(
             r.objects,
-            vec![ObjectAgreement {
-                id: 1,
-                pixels_a: 80,
-                pixels_b: 80,
-                iou: 1.0
-            }]
+            vec![ObjectAgreement { id: 1, pixels_a: 80, pixels_b: 80, iou: 1.0 }]
         );
     }
 
@@ -422,14 +402,8 @@ mod tests {
         assert!((r.signed_mean_mm.unwrap() - s.mean).abs() < 1e-9);
         // All valid: plus 6 pixels at 2 mm and 30 at 0.
         let s = r.abs_diff_mm_all_valid.unwrap();
-        assert!(
-            (s.max - 2.0).abs() < 1e-4 && (s.p99 - 2.0).abs() < 1e-4,
-            "{s:?}"
-        );
-        assert!(
-            (s.mean - (6.0 * 0.1 + 6.0 * 2.0) / 60.0).abs() < 1e-4,
-            "{s:?}"
-        );
+        assert!((s.max - 2.0).abs() < 1e-4 && (s.p99 - 2.0).abs() < 1e-4, "{s:?}");
+        assert!((s.mean - (6.0 * 0.1 + 6.0 * 2.0) / 60.0).abs() < 1e-4, "{s:?}");
         // Only the IoU fails: the 2 mm are on the background.
         assert!(!r.pass);
         assert_eq!(r.failures.len(), 1);
@@ -446,21 +420,11 @@ mod tests {
     fn mismatched_inputs_are_refused() {
         let a = map(4, 4, |_, _| 1.0, None);
         let b = map(5, 4, |_, _| 1.0, None);
-        assert!(compare(&a, &b, Thresholds::default())
-            .unwrap_err()
-            .contains("sizes differ"));
+        assert!(compare(&a, &b, Thresholds::default()).unwrap_err().contains("sizes differ"));
         let c = map(4, 4, |_, _| 1.0, Some(&|_, _| 1));
-        assert!(compare(&a, &c, Thresholds::default())
-            .unwrap_err()
-            .contains("mask"));
+        assert!(compare(&a, &c, Thresholds::default()).unwrap_err().contains("mask"));
         // Without masks IoU is that of the valid sets.
         let d = map(4, 4, |x, _| if x == 0 { 0.0 } else { 1.0 }, None);
-        assert_eq!(
-            compare(&a, &d, Thresholds::default())
-                .unwrap()
-                .report
-                .mask_iou,
-            0.75
-        );
+        assert_eq!(compare(&a, &d, Thresholds::default()).unwrap().report.mask_iou, 0.75);
     }
 }

@@ -24,11 +24,7 @@ pub fn colour(class: PixelClass, scale_mm: f32) -> [u8; 3] {
         PixelClass::OnlyB => ONLY_B,
         PixelClass::Boundary => BOUNDARY,
         PixelClass::Compared(d) => {
-            let t = if scale_mm > 0.0 {
-                (d.abs() / scale_mm).min(1.0)
-            } else {
-                1.0
-            };
+            let t = if scale_mm > 0.0 { (d.abs() / scale_mm).min(1.0) } else { 1.0 };
             let fade = (255.0 * (1.0 - t)).round() as u8;
             if d >= 0.0 {
                 [255, fade, fade]

@@ -8,11 +8,7 @@ pub const INVALID: u16 = u16::MAX;
 /// exist (pixels on the image border never survive) and carry the same
 /// label. `labels` is row-major, `INVALID` where depth is missing.
 pub fn erode(labels: &[u16], width: usize, height: usize) -> Vec<bool> {
-    debug_assert_eq!(
-        labels.len(),
-        width * height,
-        "labels do not match the image size"
-    );
+    debug_assert_eq!(labels.len(), width * height, "labels do not match the image size");
     let mut out = vec![false; labels.len()];
     if width < 3 || height < 3 {
         return out;
@@ -24,11 +20,8 @@ pub fn erode(labels: &[u16], width: usize, height: usize) -> Vec<bool> {
             if l == INVALID {
                 continue;
             }
-            out[i] = (y - 1..=y + 1).all(|yy| {
-                labels[yy * width + x - 1..=yy * width + x + 1]
-                    .iter()
-                    .all(|&n| n == l)
-            });
+            out[i] = (y - 1..=y + 1)
+                .all(|yy| labels[yy * width + x - 1..=yy * width + x + 1].iter().all(|&n| n == l));
         }
     }
     out
@@ -46,10 +39,8 @@ mod tests {
         let mut labels: Vec<u16> = (0..w * h).map(|i| if i % w < 4 { 1 } else { 2 }).collect();
         labels[w + 1] = INVALID;
         let e = erode(&labels, w, h);
-        let kept: Vec<(usize, usize)> = (0..w * h)
-            .filter(|&i| e[i])
-            .map(|i| (i % w, i / w))
-            .collect();
+        let kept: Vec<(usize, usize)> =
+            (0..w * h).filter(|&i| e[i]).map(|i| (i % w, i / w)).collect();
         // Interior candidates are columns 1..=4, rows 1..=3. Columns 3 and 4
         // touch the other label; rows 1 and 2 of columns 1 and 2 touch the
         // invalid pixel.

@@ -23,10 +23,7 @@ pub struct MeshWriter {
 impl MeshWriter {
     /// Meshes go into `dir` (created on first use).
     pub fn new(dir: &Path) -> MeshWriter {
-        MeshWriter {
-            dir: dir.to_path_buf(),
-            written: HashSet::new(),
-        }
+        MeshWriter { dir: dir.to_path_buf(), written: HashSet::new() }
     }
 
     /// The OBJ file of a procedural mesh, written on first request.
@@ -40,10 +37,7 @@ impl MeshWriter {
             write_obj(
                 &path,
                 &mesh,
-                &format!(
-                    "procedural:{}:{seed}, written by sarnet crosscheck",
-                    category.name()
-                ),
+                &format!("procedural:{}:{seed}, written by sarnet crosscheck", category.name()),
             )?;
         }
         Ok(path)
@@ -65,11 +59,7 @@ impl MeshWriter {
                 Some(Err(message)) => return Err(format!("object {i}: {message}")),
                 None => {
                     let p = Path::new(&o.mesh);
-                    let p = if p.is_absolute() {
-                        p.to_path_buf()
-                    } else {
-                        base.join(p)
-                    };
+                    let p = if p.is_absolute() { p.to_path_buf() } else { base.join(p) };
                     o.mesh = absolute(&p).display().to_string();
                 }
             }
@@ -83,9 +73,7 @@ pub fn absolute(p: &Path) -> PathBuf {
     if p.is_absolute() {
         p.to_path_buf()
     } else {
-        std::env::current_dir()
-            .map(|d| d.join(p))
-            .unwrap_or_else(|_| p.to_path_buf())
+        std::env::current_dir().map(|d| d.join(p)).unwrap_or_else(|_| p.to_path_buf())
     }
 }
 
@@ -106,10 +94,10 @@ mod tests {
         let scene: Scene = serde_json::from_str(text).unwrap();
         let mut w = MeshWriter::new(&dir.path().join("meshes"));
         let out = w.rewrite(&scene, Path::new("/data/scenes")).unwrap();
-        let obj = dir.path().join("meshes").join(format!(
-            "{}.obj",
-            procedural::mesh_name(crate::Category::Can, 4)
-        ));
+        let obj = dir
+            .path()
+            .join("meshes")
+            .join(format!("{}.obj", procedural::mesh_name(crate::Category::Can, 4)));
         assert_eq!(out.objects[0].mesh, obj.display().to_string());
         assert_eq!(out.objects[2].mesh, out.objects[0].mesh);
         assert_eq!(out.objects[1].mesh, "/data/scenes/models/a.obj");
@@ -118,22 +106,11 @@ mod tests {
         let loaded = crate::mesh::load::load_mesh(&obj, &Default::default()).unwrap();
         assert_eq!(
             loaded.mesh.positions.len(),
-            procedural::generate(crate::Category::Can, 4)
-                .mesh
-                .positions
-                .len()
+            procedural::generate(crate::Category::Can, 4).mesh.positions.len()
         );
-        assert_eq!(
-            std::fs::read_dir(dir.path().join("meshes"))
-                .unwrap()
-                .count(),
-            1
-        );
+        assert_eq!(std::fs::read_dir(dir.path().join("meshes")).unwrap().count(), 1);
         let bad: Scene =
             serde_json::from_str(&text.replace("procedural:can:4", "procedural:can:x")).unwrap();
-        assert!(w
-            .rewrite(&bad, Path::new("/"))
-            .unwrap_err()
-            .contains("procedural:can:x"));
+        assert!(w.rewrite(&bad, Path::new("/")).unwrap_err().contains("procedural:can:x"));
     }
 }

@@ -32,11 +32,11 @@ pub const SIDE_BLENDER: &str = "blender cycles";
 #[derive(Debug, thiserror::Error)]
 pub enum CrosscheckError {
     #[error(transparent)]
+    Blender(#[from] BlenderError),
+    #[error(transparent)]
     Scene(#[from] SceneError),
     #[error(transparent)]
     Render(#[from] RenderError),
-    #[error(transparent)]
-    Blender(#[from] BlenderError),
     #[error(transparent)]
     Compare(#[from] CompareError),
     #[error(transparent)]
@@ -147,31 +147,22 @@ pub fn crosscheck(
         .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", out.display())))?;
     let out = absolute(out);
     let dirs = scene_dirs(scenes, &out);
-    let loaded: Vec<LoadedScene> = scenes
-        .iter()
-        .map(|s| LoadedScene::read(s))
-        .collect::<Result<_, _>>()?;
+    let loaded: Vec<LoadedScene> =
+        scenes.iter().map(|s| LoadedScene::read(s)).collect::<Result<_, _>>()?;
 
     // Blender's copies of the scenes first: a bad mesh fails before any render.
     let mut writer = MeshWriter::new(&out.join("meshes"));
     let mut jobs = Vec::new();
     for ((path, l), dir) in scenes.iter().zip(&loaded).zip(&dirs) {
         let base = path.parent().unwrap_or(Path::new("."));
-        let rewritten =
-            writer
-                .rewrite(&l.scene, base)
-                .map_err(|message| CrosscheckError::Invalid {
-                    path: path.clone(),
-                    message,
-                })?;
+        let rewritten = writer
+            .rewrite(&l.scene, base)
+            .map_err(|message| CrosscheckError::Invalid { path: path.clone(), message })?;
         std::fs::create_dir_all(dir)
             .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", dir.display())))?;
         let scene_file = dir.join("blender_scene.json");
         write_json(&scene_file, &rewritten)?;
-        jobs.push(BlenderJob {
-            scene: scene_file,
-            out: dir.join("blender"),
-        });
+        jobs.push(BlenderJob { scene: scene_file, out: dir.join("blender") });
     }
 
     let mut renderer = DepthRenderer::new()?;
@@ -196,18 +187,10 @@ pub fn crosscheck(
         ];
         let a = DepthMap::read(&inputs[0], Some(&inputs[1]))?;
         let b = DepthMap::read(&inputs[2], Some(&inputs[3]))?;
-        let c = compare(&a, &b, opts.thresholds).map_err(|message| CrosscheckError::Invalid {
-            path: inputs[2].clone(),
-            message,
-        })?;
-        let file = report::write(
-            dir,
-            SIDE_SARNET,
-            SIDE_BLENDER,
-            inputs.to_vec(),
-            &c,
-            opts.diff_scale_mm,
-        )?;
+        let c = compare(&a, &b, opts.thresholds)
+            .map_err(|message| CrosscheckError::Invalid { path: inputs[2].clone(), message })?;
+        let file =
+            report::write(dir, SIDE_SARNET, SIDE_BLENDER, inputs.to_vec(), &c, opts.diff_scale_mm)?;
         let r = &file.report;
         rows.push(SceneRow {
             scene: path.clone(),
@@ -243,25 +226,11 @@ mod tests {
     #[test]
     fn scene_directories_are_unique() {
         let out = Path::new("/o");
-        assert_eq!(
-            scene_dirs(&[PathBuf::from("a/s.json")], out),
-            vec![PathBuf::from("/o")]
-        );
+        assert_eq!(scene_dirs(&[PathBuf::from("a/s.json")], out), vec![PathBuf::from("/o")]);
         let d = scene_dirs(
-            &[
-                PathBuf::from("a/s.json"),
-                PathBuf::from("b/s.json"),
-                PathBuf::from("t.json"),
-            ],
+            &[PathBuf::from("a/s.json"), PathBuf::from("b/s.json"), PathBuf::from("t.json")],
             out,
         );
-        assert_eq!(
-            d,
-            vec![
-                PathBuf::from("/o/s"),
-                PathBuf::from("/o/s_2"),
-                PathBuf::from("/o/t")
-            ]
-        );
+        assert_eq!(d, vec![PathBuf::from("/o/s"), PathBuf::from("/o/s_2"), PathBuf::from("/o/t")]);
     }
 }

@@ -35,11 +35,8 @@ pub struct CheckReport {
 /// read; everything else is reported in [`CheckReport::problems`].
 pub fn check(dir: &Path) -> Result<CheckReport, DatasetError> {
     let manifest = read_manifest(dir)?;
-    let per_shard: Vec<(u64, Vec<String>)> = manifest
-        .shards
-        .par_iter()
-        .map(|e| check_shard(dir, &manifest, e))
-        .collect();
+    let per_shard: Vec<(u64, Vec<String>)> =
+        manifest.shards.par_iter().map(|e| check_shard(dir, &manifest, e)).collect();
     let mut problems = Vec::new();
     let mut samples = 0;
     for (n, p) in per_shard {
@@ -54,11 +51,7 @@ pub fn check(dir: &Path) -> Result<CheckReport, DatasetError> {
             manifest.samples
         ));
     }
-    Ok(CheckReport {
-        shards: manifest.shards.len(),
-        samples,
-        problems,
-    })
+    Ok(CheckReport { shards: manifest.shards.len(), samples, problems })
 }
 
 fn check_shard(dir: &Path, manifest: &Manifest, entry: &ShardEntry) -> (u64, Vec<String>) {
@@ -76,10 +69,8 @@ fn check_shard(dir: &Path, manifest: &Manifest, entry: &ShardEntry) -> (u64, Vec
     }
     let sidecar_path = dir.join(&entry.sidecar);
     match sha256_file(&sidecar_path) {
-        Ok(sha) if sha != entry.sidecar_sha256 => problems.push(format!(
-            "{}: SHA-256 differs from the manifest's",
-            sidecar_path.display()
-        )),
+        Ok(sha) if sha != entry.sidecar_sha256 => problems
+            .push(format!("{}: SHA-256 differs from the manifest's", sidecar_path.display())),
         Ok(_) => {}
         Err(e) => return fail(e),
     }
@@ -164,12 +155,7 @@ fn check_shard(dir: &Path, manifest: &Manifest, entry: &ShardEntry) -> (u64, Vec
 }
 
 fn sample_problem(path: &Path, sample: usize, message: String) -> String {
-    DatasetError::Sample {
-        path: path.to_path_buf(),
-        sample,
-        message,
-    }
-    .to_string()
+    DatasetError::Sample { path: path.to_path_buf(), sample, message }.to_string()
 }
 
 /// The invariants of one sample.
@@ -234,15 +220,12 @@ pub fn check_sample(c: &Columns, i: usize, manifest: &Manifest) -> Result<(), St
     let t_gl = flip() * t_cv;
     if (centroid + oc * radius - t_gl).norm() > TOL * (1.0 + t_gl.norm()) {
         return Err(
-            "center OC does not give back the pose's translation (c + s·OC ≠ F·t_cv)".into(),
+            "center OC does not give back the pose's translation (c + s·OC ≠ F·t_cv)".into()
         );
     }
     let os = ext * (f64::from(s.nocs_scale) / radius);
     if (v(s.size) - os).norm() > TOL * (1.0 + os.norm()) {
-        return Err(format!(
-            "size {:?} differs from nocs_scale·extents/radius {os:?}",
-            s.size
-        ));
+        return Err(format!("size {:?} differs from nocs_scale·extents/radius {os:?}", s.size));
     }
     let p = c.points_per_sample;
     let nv = s.num_valid;
@@ -252,9 +235,7 @@ pub fn check_sample(c: &Columns, i: usize, manifest: &Manifest) -> Result<(), St
     let nv = nv as usize;
     let min_valid = manifest.build.config.instance.min_pixels.min(p);
     if nv < min_valid {
-        return Err(format!(
-            "num_valid {nv} below instance.min_pixels {min_valid}"
-        ));
+        return Err(format!("num_valid {nv} below instance.min_pixels {min_valid}"));
     }
     let pts: Vec<Vector3<f64>> = s.points.iter().map(|a| v(*a)).collect();
     let mean = pts[..nv].iter().sum::<Vector3<f64>>() / nv as f64;
@@ -266,9 +247,7 @@ pub fn check_sample(c: &Columns, i: usize, manifest: &Manifest) -> Result<(), St
         ));
     }
     if let Some(j) = (nv..p).find(|&j| s.points[j] != s.points[j % nv]) {
-        return Err(format!(
-            "point {j} breaks the wrap padding of {nv} distinct points"
-        ));
+        return Err(format!("point {j} breaks the wrap padding of {nv} distinct points"));
     }
     let d = cat_config.sym_matrix();
     for (j, (q, sc)) in pts.iter().zip(&s.sym_points).enumerate() {

@@ -175,10 +175,7 @@ impl DatasetConfig {
 
     /// Parses and validates config text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<DatasetConfig, ConfigError> {
-        let err = |message: String| ConfigError {
-            origin: origin.to_string(),
-            message,
-        };
+        let err = |message: String| ConfigError { origin: origin.to_string(), message };
         let mut value: serde_json::Value =
             serde_json::from_str(text).map_err(|e| err(format!("not JSON: {e}")))?;
         strip_comments(&mut value);
@@ -201,20 +198,13 @@ impl DatasetConfig {
                 self.format_version
             ));
         }
-        self.camera
-            .intrinsics()
-            .map_err(|e| format!("camera: {e}"))?;
+        self.camera.intrinsics().map_err(|e| format!("camera: {e}"))?;
         let s = &self.scene;
         range("scene.distance_m", s.distance_m, 0.05, 100.0)?;
         range("scene.elevation_deg", s.elevation_deg, 0.0, 90.0)?;
         range("scene.azimuth_deg", s.azimuth_deg, -720.0, 720.0)?;
         range("scene.roll_deg", s.roll_deg, -180.0, 180.0)?;
-        range(
-            "scene.object_azimuth_deg",
-            s.object_azimuth_deg,
-            -720.0,
-            720.0,
-        )?;
+        range("scene.object_azimuth_deg", s.object_azimuth_deg, -720.0, 720.0)?;
         nonneg("scene.look_at_jitter_m", s.look_at_jitter_m)?;
         positive("scene.placement_radius_per_m", s.placement_radius_per_m)?;
         nonneg("scene.min_gap_m", s.min_gap_m)?;
@@ -234,12 +224,7 @@ impl DatasetConfig {
                 ));
             }
             total += cc.weight;
-            range(
-                &format!("categories.{c}.nocs_scale_m"),
-                cc.nocs_scale_m,
-                1e-3,
-                10.0,
-            )?;
+            range(&format!("categories.{c}.nocs_scale_m"), cc.nocs_scale_m, 1e-3, 10.0)?;
             let d = cc.sym_matrix();
             let err = (d * d.transpose() - Matrix3::identity()).abs().max();
             if !d.iter().all(|v| v.is_finite()) || err > 1e-6 {
@@ -271,10 +256,7 @@ impl DatasetConfig {
         if self.templates.surface_samples < 128 {
             return Err("templates.surface_samples must be at least 128".into());
         }
-        for (name, m) in [
-            ("kinect", &self.noise.kinect),
-            ("realsense", &self.noise.realsense),
-        ] {
+        for (name, m) in [("kinect", &self.noise.kinect), ("realsense", &self.noise.realsense)] {
             m.validate().map_err(|e| format!("noise.{name}.{e}"))?;
         }
         Ok(())
@@ -289,29 +271,19 @@ impl NoiseModel {
             return Err("axial_offset_m is not finite".into());
         }
         nonneg("edge_threshold_m", self.edge_threshold_m)?;
-        for (n, p) in [
-            ("edge_dropout", self.edge_dropout),
-            ("missing", self.missing),
-        ] {
+        for (n, p) in [("edge_dropout", self.edge_dropout), ("missing", self.missing)] {
             if !(0.0..=1.0).contains(&p) {
                 return Err(format!("{n} must be a probability in [0, 1] (got {p})"));
             }
         }
-        range(
-            "min_range_m..max_range_m",
-            [self.min_range_m, self.max_range_m],
-            0.0,
-            1000.0,
-        )?;
+        range("min_range_m..max_range_m", [self.min_range_m, self.max_range_m], 0.0, 1000.0)?;
         nonneg("quantization_m", self.quantization_m)
     }
 }
 
 fn range(name: &str, r: [f64; 2], lo: f64, hi: f64) -> Result<(), String> {
     if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1] && r[0] >= lo && r[1] <= hi) {
-        return Err(format!(
-            "{name} must be [lo, hi] with {lo} <= lo <= hi <= {hi} (got {r:?})"
-        ));
+        return Err(format!("{name} must be [lo, hi] with {lo} <= lo <= hi <= {hi} (got {r:?})"));
     }
     Ok(())
 }
@@ -365,42 +337,23 @@ mod tests {
     fn bad_configs_name_the_origin_and_the_problem() {
         let mut v: serde_json::Value = serde_json::from_str(DEFAULT_CONFIG_JSON).unwrap();
         v["scene"]["distnce_m"] = serde_json::json!([1, 2]);
-        let e = DatasetConfig::parse(&v.to_string(), "my.json")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.starts_with("my.json: invalid dataset config") && e.contains("distnce_m"),
-            "{e}"
-        );
+        let e = DatasetConfig::parse(&v.to_string(), "my.json").unwrap_err().to_string();
+        assert!(e.starts_with("my.json: invalid dataset config") && e.contains("distnce_m"), "{e}");
 
         let mut v: serde_json::Value = serde_json::from_str(DEFAULT_CONFIG_JSON).unwrap();
         v["categories"]["mug"]["nocs_scale_m"] = serde_json::json!([0.3, 0.1]);
-        let e = DatasetConfig::parse(&v.to_string(), "my.json")
-            .unwrap_err()
-            .to_string();
+        let e = DatasetConfig::parse(&v.to_string(), "my.json").unwrap_err().to_string();
         assert!(e.contains("categories.mug.nocs_scale_m"), "{e}");
 
         let mut v: serde_json::Value = serde_json::from_str(DEFAULT_CONFIG_JSON).unwrap();
         v["categories"]["can"]["sym_operator"] =
             serde_json::json!([[1, 0, 0], [0, 2, 0], [0, 0, 1]]);
-        let e = DatasetConfig::parse(&v.to_string(), "my.json")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("categories.can.sym_operator is not orthogonal"),
-            "{e}"
-        );
+        let e = DatasetConfig::parse(&v.to_string(), "my.json").unwrap_err().to_string();
+        assert!(e.contains("categories.can.sym_operator is not orthogonal"), "{e}");
 
-        let e = DatasetConfig::parse("{", "broken.json")
-            .unwrap_err()
-            .to_string();
+        let e = DatasetConfig::parse("{", "broken.json").unwrap_err().to_string();
         assert!(e.contains("broken.json") && e.contains("not JSON"), "{e}");
-        let e = DatasetConfig::read(Path::new("/nonexistent/cfg.json"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("/nonexistent/cfg.json") && e.contains("cannot read"),
-            "{e}"
-        );
+        let e = DatasetConfig::read(Path::new("/nonexistent/cfg.json")).unwrap_err().to_string();
+        assert!(e.contains("/nonexistent/cfg.json") && e.contains("cannot read"), "{e}");
     }
 }

@@ -26,28 +26,18 @@ pub enum DatasetError {
     Invalid { path: PathBuf, message: String },
     /// A sample of a shard breaks an invariant.
     #[error("{path}: sample {sample}: {message}")]
-    Sample {
-        path: PathBuf,
-        sample: usize,
-        message: String,
-    },
+    Sample { path: PathBuf, sample: usize, message: String },
 }
 
 impl DatasetError {
     /// An I/O error on `path`.
     pub fn io(path: &Path, e: impl std::fmt::Display) -> DatasetError {
-        DatasetError::Io {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        }
+        DatasetError::Io { path: path.to_path_buf(), message: e.to_string() }
     }
 
     /// Invalid content of `path`.
     pub fn invalid(path: &Path, message: impl Into<String>) -> DatasetError {
-        DatasetError::Invalid {
-            path: path.to_path_buf(),
-            message: message.into(),
-        }
+        DatasetError::Invalid { path: path.to_path_buf(), message: message.into() }
     }
 }
 
@@ -55,8 +45,5 @@ impl DatasetError {
 /// path) as a dataset error about `path`.
 pub(crate) fn write_error(path: &Path, e: std::io::Error) -> DatasetError {
     let message = crate::atomic_file::without_path(path, e).to_string();
-    DatasetError::Io {
-        path: path.to_path_buf(),
-        message,
-    }
+    DatasetError::Io { path: path.to_path_buf(), message }
 }

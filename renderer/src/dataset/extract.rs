@@ -97,11 +97,8 @@ pub fn extract_frame(
             if b[2] - b[0] + 1 > max_w || b[3] - b[1] + 1 > max_h {
                 return Err(SkipReason::BboxTooLarge);
             }
-            let valid: Vec<(u32, f32)> = pixels
-                .iter()
-                .map(|&i| (i, depth.at(i as usize)))
-                .filter(|p| p.1 > 0.0)
-                .collect();
+            let valid: Vec<(u32, f32)> =
+                pixels.iter().map(|&i| (i, depth.at(i as usize))).filter(|p| p.1 > 0.0).collect();
             if valid.len() < config.instance.min_pixels {
                 return Err(SkipReason::TooFewPixels);
             }
@@ -111,16 +108,7 @@ pub fn extract_frame(
                 true
             };
             let mut rng = Stream::new(seed, image, Purpose::Subsample, u64::from(spec.instance_id));
-            Ok(build_sample(
-                frame.width,
-                k,
-                spec,
-                &valid,
-                handle,
-                config,
-                &mut rng,
-                image,
-            ))
+            Ok(build_sample(frame.width, k, spec, &valid, handle, config, &mut rng, image))
         })
         .collect()
 }
@@ -194,10 +182,8 @@ fn build_sample(
         .collect();
     // Distinct pixels back-project to distinct points, so the frame exists;
     // the fallback only keeps a degenerate input from stopping a build.
-    let norm = Normalisation::fit(&q[..distinct]).unwrap_or(Normalisation {
-        centre: q[0],
-        scale: 1.0,
-    });
+    let norm =
+        Normalisation::fit(&q[..distinct]).unwrap_or(Normalisation { centre: q[0], scale: 1.0 });
     let (c, s) = (norm.centre, norm.scale);
     let r = rotation_cv_to_gl(&spec.rot_cv);
     let t = cv_to_gl(spec.t_cv);
@@ -244,14 +230,7 @@ mod tests {
 
     /// A 64x48 camera and a frame of constant depth with no object.
     fn small_frame(depth: f32) -> (Intrinsics, Frame) {
-        let k = Intrinsics {
-            width: 64,
-            height: 48,
-            fx: 60.0,
-            fy: 60.0,
-            cx: 31.5,
-            cy: 23.5,
-        };
+        let k = Intrinsics { width: 64, height: 48, fx: 60.0, fy: 60.0, cx: 31.5, cy: 23.5 };
         let frame = Frame {
             width: 64,
             height: 48,
@@ -302,16 +281,10 @@ mod tests {
         let out = extract_frame(&frame, &depth, &k, &[spec], &config, 0, 7);
         let s = out[0].as_ref().unwrap();
         assert_eq!(s.num_valid, 480);
-        assert_eq!(
-            (s.image_index, s.instance_id, s.category, s.handle_visible),
-            (7, 1, 1, 1)
-        );
+        assert_eq!((s.image_index, s.instance_id, s.category, s.handle_visible), (7, 1, 1, 1));
         // Points: distinct ones have mean 0 and max radius 1; padding wraps.
-        let p: Vec<Vector3<f64>> = s
-            .points
-            .iter()
-            .map(|p| Vector3::from(p.map(f64::from)))
-            .collect();
+        let p: Vec<Vector3<f64>> =
+            s.points.iter().map(|p| Vector3::from(p.map(f64::from))).collect();
         let mean = p[..480].iter().sum::<Vector3<f64>>() / 480.0;
         assert!(mean.norm() < 1e-6);
         let rmax = p[..480].iter().map(|v| v.norm()).fold(0.0, f64::max);
@@ -367,15 +340,8 @@ mod tests {
             t_cv: Vector3::new(0.0, 0.0, 1.0),
         };
         let depth = DepthSource::new(&frame.depth, 64, None, 0, 0);
-        let out = extract_frame(
-            &frame,
-            &depth,
-            &k,
-            &[spec(1), spec(2), spec(3), spec(4)],
-            &config,
-            0,
-            0,
-        );
+        let out =
+            extract_frame(&frame, &depth, &k, &[spec(1), spec(2), spec(3), spec(4)], &config, 0, 0);
         let reasons: Vec<Option<SkipReason>> =
             out.iter().map(|r| r.as_ref().err().copied()).collect();
         assert_eq!(

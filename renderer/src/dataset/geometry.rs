@@ -17,10 +17,7 @@ pub fn sym_point(
 
 /// |R·Rᵀ − I| (max entry) and |det R − 1|: how far R is from a rotation.
 pub fn rotation_error(r: &Matrix3<f64>) -> (f64, f64) {
-    (
-        (r * r.transpose() - Matrix3::identity()).abs().max(),
-        (r.determinant() - 1.0).abs(),
-    )
+    ((r * r.transpose() - Matrix3::identity()).abs().max(), (r.determinant() - 1.0).abs())
 }
 
 /// Rotation about +y by `angle` radians.

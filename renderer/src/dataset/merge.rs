@@ -20,10 +20,7 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<Manifest, DatasetError> {
         read_build(out)?
     } else {
         let (first, params) = builds.first().ok_or_else(|| {
-            DatasetError::invalid(
-                &out.join(BUILD_FILE),
-                "not found and no input folders given",
-            )
+            DatasetError::invalid(&out.join(BUILD_FILE), "not found and no input folders given")
         })?;
         std::fs::create_dir_all(out)
             .map_err(|e| DatasetError::io(out, format!("cannot create: {e}")))?;
@@ -68,10 +65,7 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<Manifest, DatasetError> {
                 }
             }
             // The sidecar first: a shard file that exists is complete.
-            copy_or_compare(
-                &dir.join(sidecar_file_name(k)),
-                &out.join(sidecar_file_name(k)),
-            )?;
+            copy_or_compare(&dir.join(sidecar_file_name(k)), &out.join(sidecar_file_name(k)))?;
             copy_or_compare(&shard, &out.join(shard_file_name(k)))?;
         }
     }
@@ -85,10 +79,7 @@ fn copy_or_compare(from: &Path, to: &Path) -> Result<(), DatasetError> {
         if sha256_file(from)? != sha256_file(to)? {
             return Err(DatasetError::invalid(
                 from,
-                format!(
-                    "differs from {}, which should be the same file",
-                    to.display()
-                ),
+                format!("differs from {}, which should be the same file", to.display()),
             ));
         }
         return Ok(());
@@ -102,10 +93,7 @@ fn copy_or_compare(from: &Path, to: &Path) -> Result<(), DatasetError> {
 
 /// Copies a file through a temporary name in the target folder.
 fn copy_atomic(from: &Path, to: &Path) -> Result<(), DatasetError> {
-    let name = to
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = to.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = to.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     let result = (|| {
         std::fs::copy(from, &tmp)?;
@@ -114,10 +102,7 @@ fn copy_atomic(from: &Path, to: &Path) -> Result<(), DatasetError> {
     })();
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
-        return Err(DatasetError::io(
-            to,
-            format!("cannot copy from {}: {e}", from.display()),
-        ));
+        return Err(DatasetError::io(to, format!("cannot copy from {}: {e}", from.display())));
     }
     Ok(())
 }

@@ -43,9 +43,7 @@ impl FromStr for NoiseKind {
             "none" => Ok(NoiseKind::None),
             "kinect" => Ok(NoiseKind::Kinect),
             "realsense" => Ok(NoiseKind::Realsense),
-            _ => Err(format!(
-                "unknown noise model '{s}' (expected none, kinect or realsense)"
-            )),
+            _ => Err(format!("unknown noise model '{s}' (expected none, kinect or realsense)")),
         }
     }
 }
@@ -80,12 +78,7 @@ impl<'a> DepthSource<'a> {
     ) -> DepthSource<'a> {
         let width = width as usize;
         let noise = model.map(|m| (m, Stream::new(seed, image, Purpose::Noise, 0).next_u64()));
-        DepthSource {
-            depth,
-            width,
-            height: depth.len() / width.max(1),
-            noise,
-        }
+        DepthSource { depth, width, height: depth.len() / width.max(1), noise }
     }
 
     /// Depth of pixel `i` (row-major) in metres; 0 = no measurement.
@@ -168,11 +161,7 @@ mod tests {
         // Quantized to whole millimetres.
         assert!(img.iter().all(|&z| z == 0.0
             || ((f64::from(z) * 1000.0) - (f64::from(z) * 1000.0).round()).abs() < 1e-3));
-        let valid: Vec<f64> = img
-            .iter()
-            .filter(|&&z| z > 0.0)
-            .map(|&z| f64::from(z))
-            .collect();
+        let valid: Vec<f64> = img.iter().filter(|&&z| z > 0.0).map(|&z| f64::from(z)).collect();
         let missing = 1.0 - valid.len() as f64 / img.len() as f64;
         // Only random dropout inside (the border has no depth edge).
         assert!((missing - m.missing).abs() < 0.003, "missing {missing}");
@@ -187,11 +176,7 @@ mod tests {
         // Noise at 2 m is larger than at 1 m.
         let far = vec![2.0f32; w as usize * h];
         let img2 = DepthSource::new(&far, w, Some(m), 3, 9).image();
-        let v2: Vec<f64> = img2
-            .iter()
-            .filter(|&&z| z > 0.0)
-            .map(|&z| f64::from(z))
-            .collect();
+        let v2: Vec<f64> = img2.iter().filter(|&&z| z > 0.0).map(|&z| f64::from(z)).collect();
         let sd2 = (v2.iter().map(|z| (z - 2.0).powi(2)).sum::<f64>() / v2.len() as f64).sqrt();
         assert!(sd2 > 2.0 * sd, "{sd2} vs {sd}");
     }
@@ -204,15 +189,16 @@ mod tests {
         m.missing = 0.0;
         // A near square (0.5 m) in front of a far wall (1.5 m).
         let w = 64usize;
-        let depth: Vec<f32> = (0..w * w)
-            .map(|i| {
-                if (16..48).contains(&(i % w)) && (16..48).contains(&(i / w)) {
-                    0.5
-                } else {
-                    1.5
-                }
-            })
-            .collect();
+        let depth: Vec<f32> =
+            (0..w * w)
+                .map(|i| {
+                    if (16..48).contains(&(i % w)) && (16..48).contains(&(i / w)) {
+                        0.5
+                    } else {
+                        1.5
+                    }
+                })
+                .collect();
         let src = DepthSource::new(&depth, w as u32, Some(m), 1, 2);
         let img = src.image();
         assert_eq!(img[16 * w + 30], 0.0, "edge pixel of the square kept");
@@ -223,18 +209,9 @@ mod tests {
         }
         // Out of range is missing; clean depth passes through untouched.
         let near = vec![0.1f32; 4];
-        assert!(DepthSource::new(&near, 2, Some(m), 1, 2)
-            .image()
-            .iter()
-            .all(|&z| z == 0.0));
-        assert_eq!(
-            DepthSource::new(&depth, w as u32, None, 1, 2).image(),
-            depth
-        );
-        assert_eq!(
-            "RealSense".parse::<NoiseKind>().unwrap(),
-            NoiseKind::Realsense
-        );
+        assert!(DepthSource::new(&near, 2, Some(m), 1, 2).image().iter().all(|&z| z == 0.0));
+        assert_eq!(DepthSource::new(&depth, w as u32, None, 1, 2).image(), depth);
+        assert_eq!("RealSense".parse::<NoiseKind>().unwrap(), NoiseKind::Realsense);
         assert!("lidar".parse::<NoiseKind>().is_err());
     }
 }

@@ -59,19 +59,11 @@ pub fn load_sample(dir: &Path, index: u64) -> Result<PreviewSample, DatasetError
             let model = lines.get(i).cloned().ok_or_else(|| {
                 DatasetError::invalid(&dir.join(&e.sidecar), format!("no line for sample {i}"))
             })?;
-            return Ok(PreviewSample {
-                sample,
-                model,
-                template,
-                shard,
-                index_in_shard: i,
-            });
+            return Ok(PreviewSample { sample, model, template, shard, index_in_shard: i });
         }
         base += e.samples as u64;
     }
-    Err(DatasetError::Options(format!(
-        "--index {index}: the dataset has {base} samples"
-    )))
+    Err(DatasetError::Options(format!("--index {index}: the dataset has {base} samples")))
 }
 
 /// The point sets drawn, in frame P.
@@ -93,11 +85,7 @@ impl Layers {
         Layers {
             observed: s.points[..n].iter().map(v).collect(),
             symmetric: s.sym_points[..n].iter().map(v).collect(),
-            template: p
-                .template
-                .iter()
-                .map(|k| oc + r * v(k) * (0.5 * os.norm()))
-                .collect(),
+            template: p.template.iter().map(|k| oc + r * v(k) * (0.5 * os.norm())).collect(),
             box_corners: box_corners(&os).map(|c| oc + r * c),
         }
     }
@@ -134,11 +122,7 @@ impl Canvas {
 
 /// Draws the two panels (`size` pixels square each) side by side.
 pub fn draw(layers: &Layers, size: usize) -> (u32, u32, Vec<u8>) {
-    let mut canvas = Canvas {
-        w: 2 * size,
-        h: size,
-        rgb: vec![255; 2 * size * size * 3],
-    };
+    let mut canvas = Canvas { w: 2 * size, h: size, rgb: vec![255; 2 * size * size * 3] };
     type View = fn(&Vector3<f64>) -> (f64, f64);
     let views: [View; 2] = [|p| (p.x, p.y), |p| (p.x, -p.z)];
     for (panel, view) in views.iter().enumerate() {
@@ -180,11 +164,7 @@ pub fn draw(layers: &Layers, size: usize) -> (u32, u32, Vec<u8>) {
             }
         }
         if panel == 1 {
-            canvas.line(
-                (size as f64, 0.0),
-                (size as f64, size as f64),
-                [160, 160, 160],
-            );
+            canvas.line((size as f64, 0.0), (size as f64, size as f64), [160, 160, 160]);
         }
     }
     (canvas.w as u32, canvas.h as u32, canvas.rgb)
@@ -246,9 +226,6 @@ mod tests {
         let text = std::fs::read_to_string(&ply).unwrap();
         assert!(text.contains("element vertex 11\n") && text.contains("element edge 12\n"));
         assert_eq!(text.lines().count(), 14 + 11 + 12);
-        assert!(
-            text.trim_end().ends_with("6 10"),
-            "last edge joins corners 3 and 7"
-        );
+        assert!(text.trim_end().ends_with("6 10"), "last edge joins corners 3 and 7");
     }
 }

@@ -111,10 +111,7 @@ mod tests {
         for _ in 0..5000 {
             counts[s.below(5) as usize] += 1;
         }
-        assert!(
-            counts.iter().all(|&c| (850..1150).contains(&c)),
-            "{counts:?}"
-        );
+        assert!(counts.iter().all(|&c| (850..1150).contains(&c)), "{counts:?}");
         let mut w = [0usize; 3];
         for _ in 0..4000 {
             w[s.weighted(&[1.0, 0.0, 3.0])] += 1;

@@ -43,10 +43,7 @@ pub fn choose_models(
     (0..n)
         .map(|_| {
             let (category, _, size) = pools[rng.weighted(&weights)];
-            ModelKey {
-                category,
-                index: rng.below(size as u64) as usize,
-            }
+            ModelKey { category, index: rng.below(size as u64) as usize }
         })
         .collect()
 }
@@ -119,10 +116,7 @@ pub fn place(
         elevation.cos() * azimuth.cos(),
     );
     let position = look_at + dir * distance;
-    let camera = CameraPose {
-        r_cw: rot_z(roll) * look_rotation(look_at - position),
-        position,
-    };
+    let camera = CameraPose { r_cw: rot_z(roll) * look_rotation(look_at - position), position };
 
     let radius = s.placement_radius_per_m * distance;
     // Scale and azimuth of every slot (in slot order), then positions from
@@ -132,11 +126,7 @@ pub fn place(
         .enumerate()
         .map(|(slot, key)| {
             let scale = rng.uniform(config.categories[&key.category].nocs_scale_m);
-            (
-                scale,
-                rng.uniform(s.object_azimuth_deg).to_radians(),
-                extents(slot),
-            )
+            (scale, rng.uniform(s.object_azimuth_deg).to_radians(), extents(slot))
         })
         .collect();
     let foot = |slot: usize| {
@@ -144,11 +134,8 @@ pub fn place(
         0.5 * scale * (e[0] * e[0] + e[2] * e[2]).sqrt()
     };
     // The disc is at least large enough to hold the footprints loosely.
-    let packed = 1.2
-        * (0..chosen.len())
-            .map(|i| (foot(i) + 0.5 * s.min_gap_m).powi(2))
-            .sum::<f64>()
-            .sqrt();
+    let packed =
+        1.2 * (0..chosen.len()).map(|i| (foot(i) + 0.5 * s.min_gap_m).powi(2)).sum::<f64>().sqrt();
     let radius = radius.max(packed);
     let mut order: Vec<usize> = (0..chosen.len()).collect();
     order.sort_by(|&a, &b| foot(b).total_cmp(&foot(a)).then(a.cmp(&b)));
@@ -184,19 +171,10 @@ pub fn place(
         footprints.push((centre.x, centre.z, foot));
         let rot_cv = camera.r_cw * rot_y(turn);
         let t_cv = camera.r_cw * (centre - position);
-        placed.push(PlacedObject {
-            slot,
-            nocs_scale: scale,
-            rot_cv,
-            t_cv,
-        });
+        placed.push(PlacedObject { slot, nocs_scale: scale, rot_cv, t_cv });
     }
     placed.sort_by_key(|o| o.slot);
-    ImagePlan {
-        camera,
-        objects: placed,
-        unplaced,
-    }
+    ImagePlan { camera, objects: placed, unplaced }
 }
 
 /// World-to-camera rotation of a camera looking along `forward` with the
@@ -213,11 +191,7 @@ mod tests {
     use super::*;
 
     fn pools() -> Vec<(Category, f64, usize)> {
-        vec![
-            (Category::Mug, 1.0, 3),
-            (Category::Laptop, 1.0, 2),
-            (Category::Can, 0.0, 5),
-        ]
+        vec![(Category::Mug, 1.0, 3), (Category::Laptop, 1.0, 2), (Category::Can, 0.0, 5)]
     }
 
     #[test]
@@ -254,11 +228,8 @@ mod tests {
             assert!(cam.position.y > 0.0);
             let d = cam.position.norm();
             assert!(d > 0.3 && d < 1.6, "{d}");
-            let world: Vec<Vector3<f64>> = plan
-                .objects
-                .iter()
-                .map(|o| cam.r_cw.transpose() * o.t_cv + cam.position)
-                .collect();
+            let world: Vec<Vector3<f64>> =
+                plan.objects.iter().map(|o| cam.r_cw.transpose() * o.t_cv + cam.position).collect();
             for (o, w) in plan.objects.iter().zip(&world) {
                 // Standing upright: the object's y axis is the world's +y,
                 // and its base touches the table.
@@ -289,10 +260,7 @@ mod tests {
             }
         }
         // Crowded close-up tables push some objects out of view, rarely off the table.
-        assert!(
-            in_view as f64 > 0.8 * total as f64,
-            "{in_view} of {total} object centres in view"
-        );
+        assert!(in_view as f64 > 0.8 * total as f64, "{in_view} of {total} object centres in view");
         assert!(unplaced * 50 < total, "{unplaced} objects found no room");
     }
 }

@@ -57,10 +57,7 @@ impl FromStr for SourceSpec {
                 if root.is_empty() {
                     return Err(bad());
                 }
-                Ok(SourceSpec::Dir {
-                    root: root.into(),
-                    category: cat.parse()?,
-                })
+                Ok(SourceSpec::Dir { root: root.into(), category: cat.parse()? })
             }
             _ => Err(bad()),
         }
@@ -108,10 +105,7 @@ impl ModelRef {
         match &self.locator {
             Locator::Procedural { seed } => Ok(procedural::generate(self.category, *seed).mesh),
             Locator::File(path) => {
-                let opts = LoadOptions {
-                    up_axis,
-                    ..Default::default()
-                };
+                let opts = LoadOptions { up_axis, ..Default::default() };
                 Ok(load_normalized(path, &opts)?.mesh)
             }
         }
@@ -143,19 +137,13 @@ impl Catalogue {
         if *source == SourceSpec::Procedural {
             let offset = u64::from(split == Split::Val);
             for &c in wanted {
-                let models = (0..procedural_pool)
-                    .map(|i| procedural_model(c, 2 * i + offset))
-                    .collect();
+                let models =
+                    (0..procedural_pool).map(|i| procedural_model(c, 2 * i + offset)).collect();
                 by_category.insert(c, models);
-                selection.insert(
-                    c,
-                    format!("procedural pool seeds 2i+{offset}, i < {procedural_pool}"),
-                );
+                selection
+                    .insert(c, format!("procedural pool seeds 2i+{offset}, i < {procedural_pool}"));
             }
-            return Ok(Catalogue {
-                by_category,
-                selection,
-            });
+            return Ok(Catalogue { by_category, selection });
         }
         let (root, entries) = discover_source(source, split)?;
         for &c in wanted {
@@ -178,10 +166,9 @@ impl Catalogue {
                     }
                     (models, format!("list {}", list.display()))
                 }
-                Err(LayoutError::ListNotFound { .. }) => (
-                    found.iter().map(|e| file_model(&root, e)).collect(),
-                    "all models".to_string(),
-                ),
+                Err(LayoutError::ListNotFound { .. }) => {
+                    (found.iter().map(|e| file_model(&root, e)).collect(), "all models".to_string())
+                }
                 Err(e) => return Err(e.into()),
             };
             if !models.is_empty() {
@@ -199,10 +186,7 @@ impl Catalogue {
                 names.join(", ")
             )));
         }
-        Ok(Catalogue {
-            by_category,
-            selection,
-        })
+        Ok(Catalogue { by_category, selection })
     }
 
     /// Categories that have models, in index order.
@@ -219,13 +203,9 @@ pub fn template_model(
     lists: &Path,
 ) -> Result<ModelRef, DatasetError> {
     let train = Catalogue::new(source, Split::Train, &[category], procedural_pool, lists)?;
-    train
-        .by_category
-        .get(&category)
-        .and_then(|m| m.first().cloned())
-        .ok_or_else(|| {
-            DatasetError::Options(format!("{source}: no {category} model for a template"))
-        })
+    train.by_category.get(&category).and_then(|m| m.first().cloned()).ok_or_else(|| {
+        DatasetError::Options(format!("{source}: no {category} model for a template"))
+    })
 }
 
 fn procedural_model(category: Category, seed: u64) -> ModelRef {
@@ -239,11 +219,8 @@ fn procedural_model(category: Category, seed: u64) -> ModelRef {
 
 fn file_model(root: &Path, e: &ModelEntry) -> ModelRef {
     let rel = e.path.strip_prefix(root).unwrap_or(&e.path);
-    let mesh = rel
-        .components()
-        .map(|c| c.as_os_str().to_string_lossy())
-        .collect::<Vec<_>>()
-        .join("/");
+    let mesh =
+        rel.components().map(|c| c.as_os_str().to_string_lossy()).collect::<Vec<_>>().join("/");
     ModelRef {
         category: e.category,
         model_id: e.model_id.clone(),
@@ -258,9 +235,9 @@ fn discover_source(
     split: Split,
 ) -> Result<(PathBuf, Vec<ModelEntry>), DatasetError> {
     match source {
-        SourceSpec::Procedural => Err(DatasetError::Options(
-            "procedural sources have no mesh files".into(),
-        )),
+        SourceSpec::Procedural => {
+            Err(DatasetError::Options("procedural sources have no mesh files".into()))
+        }
         SourceSpec::ShapeNet(root) => match discover(root, &Layout::ShapeNetV2) {
             Ok(e) => Ok((root.clone(), e)),
             Err(LayoutError::NoModels { .. }) => {
@@ -268,24 +245,12 @@ fn discover_source(
             }
             Err(e) => Err(e.into()),
         },
-        SourceSpec::Nocs(root) => Ok((
-            root.clone(),
-            discover(
-                root,
-                &Layout::Nocs {
-                    split: split.name().to_string(),
-                },
-            )?,
-        )),
-        SourceSpec::Dir { root, category } => Ok((
-            root.clone(),
-            discover(
-                root,
-                &Layout::Dir {
-                    category: *category,
-                },
-            )?,
-        )),
+        SourceSpec::Nocs(root) => {
+            Ok((root.clone(), discover(root, &Layout::Nocs { split: split.name().to_string() })?))
+        }
+        SourceSpec::Dir { root, category } => {
+            Ok((root.clone(), discover(root, &Layout::Dir { category: *category })?))
+        }
     }
 }
 
@@ -305,19 +270,9 @@ mod tests {
         }
         assert_eq!(
             "dir:/a:b/meshes:mug".parse::<SourceSpec>().unwrap(),
-            SourceSpec::Dir {
-                root: "/a:b/meshes".into(),
-                category: Category::Mug
-            }
+            SourceSpec::Dir { root: "/a:b/meshes".into(), category: Category::Mug }
         );
-        for bad in [
-            "",
-            "shapenet",
-            "shapenet:",
-            "blender:x",
-            "dir:/x",
-            "dir:/x:chair",
-        ] {
+        for bad in ["", "shapenet", "shapenet:", "blender:x", "dir:/x", "dir:/x:chair"] {
             assert!(bad.parse::<SourceSpec>().is_err(), "{bad}");
         }
     }
@@ -329,21 +284,12 @@ mod tests {
         let train = Catalogue::new(&SourceSpec::Procedural, Split::Train, &cats, 5, none).unwrap();
         let val = Catalogue::new(&SourceSpec::Procedural, Split::Val, &cats, 5, none).unwrap();
         for c in cats {
-            let t: Vec<&str> = train.by_category[&c]
-                .iter()
-                .map(|m| m.model_id.as_str())
-                .collect();
-            let v: Vec<&str> = val.by_category[&c]
-                .iter()
-                .map(|m| m.model_id.as_str())
-                .collect();
+            let t: Vec<&str> = train.by_category[&c].iter().map(|m| m.model_id.as_str()).collect();
+            let v: Vec<&str> = val.by_category[&c].iter().map(|m| m.model_id.as_str()).collect();
             assert_eq!((t.len(), v.len()), (5, 5));
             assert!(t.iter().all(|id| !v.contains(id)), "{t:?} vs {v:?}");
         }
-        assert_eq!(
-            train.by_category[&Category::Mug][2].mesh,
-            "procedural:mug:4"
-        );
+        assert_eq!(train.by_category[&Category::Mug][2].mesh, "procedural:mug:4");
         assert_eq!(val.by_category[&Category::Mug][2].mesh, "procedural:mug:5");
         let t = template_model(&SourceSpec::Procedural, Category::Mug, 5, none).unwrap();
         assert_eq!(t.locator, Locator::Procedural { seed: 0 });
@@ -355,22 +301,14 @@ mod tests {
         for id in ["a", "b", "c"] {
             let d = root.path().join("03797390").join(id).join("models");
             std::fs::create_dir_all(&d).unwrap();
-            std::fs::write(
-                d.join("model_normalized.obj"),
-                "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
-            )
-            .unwrap();
+            std::fs::write(d.join("model_normalized.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+                .unwrap();
         }
         let src = SourceSpec::ShapeNet(root.path().to_path_buf());
         let lists = tempfile::tempdir().unwrap();
-        let all = Catalogue::new(
-            &src,
-            Split::Val,
-            &[Category::Mug, Category::Can],
-            1,
-            lists.path(),
-        )
-        .unwrap();
+        let all =
+            Catalogue::new(&src, Split::Val, &[Category::Mug, Category::Can], 1, lists.path())
+                .unwrap();
         assert_eq!(all.categories(), vec![Category::Mug]);
         assert_eq!(all.by_category[&Category::Mug].len(), 3);
         assert_eq!(
@@ -379,10 +317,8 @@ mod tests {
         );
         std::fs::write(lists.path().join("mug_val.txt"), "c\nb\n").unwrap();
         let listed = Catalogue::new(&src, Split::Val, &[Category::Mug], 1, lists.path()).unwrap();
-        let ids: Vec<&str> = listed.by_category[&Category::Mug]
-            .iter()
-            .map(|m| m.model_id.as_str())
-            .collect();
+        let ids: Vec<&str> =
+            listed.by_category[&Category::Mug].iter().map(|m| m.model_id.as_str()).collect();
         assert_eq!(ids, ["b", "c"]);
         std::fs::write(lists.path().join("mug_val.txt"), "zz\n").unwrap();
         let e = Catalogue::new(&src, Split::Val, &[Category::Mug], 1, lists.path())

@@ -17,11 +17,7 @@ pub fn sample_surface(mesh: &TriMesh, n: usize, seed: u64, category: Category) -
         let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
         let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let cr = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
+        let cr = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
         total += 0.5 * (cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]).sqrt();
         cumulative.push(total);
     }
@@ -29,9 +25,7 @@ pub fn sample_surface(mesh: &TriMesh, n: usize, seed: u64, category: Category) -
     (0..n)
         .map(|_| {
             let x = rng.unit() * total;
-            let k = cumulative
-                .partition_point(|&c| c <= x)
-                .min(cumulative.len() - 1);
+            let k = cumulative.partition_point(|&c| c <= x).min(cumulative.len() - 1);
             let t = mesh.indices[k];
             let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
             // Uniform on the triangle: fold the unit square onto it.
@@ -82,10 +76,7 @@ pub fn normalize_cloud(points: &[[f64; 3]]) -> Vec<[f64; 3]> {
         .map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt())
         .fold(0.0, f64::max);
     let r = if r > 0.0 { r } else { 1.0 };
-    points
-        .iter()
-        .map(|p| std::array::from_fn(|a| (p[a] - c[a]) / r))
-        .collect()
+    points.iter().map(|p| std::array::from_fn(|a| (p[a] - c[a]) / r)).collect()
 }
 
 /// The template of a mesh: `samples` surface points, FPS to `n`, normalized.
@@ -97,14 +88,9 @@ pub fn template_from_mesh(
     seed: u64,
 ) -> Vec<[f32; 3]> {
     let cloud = sample_surface(mesh, samples, seed, category);
-    let picked: Vec<[f64; 3]> = farthest_point_sampling(&cloud, n)
-        .into_iter()
-        .map(|i| cloud[i])
-        .collect();
-    normalize_cloud(&picked)
-        .into_iter()
-        .map(|p| p.map(|v| v as f32))
-        .collect()
+    let picked: Vec<[f64; 3]> =
+        farthest_point_sampling(&cloud, n).into_iter().map(|i| cloud[i]).collect();
+    normalize_cloud(&picked).into_iter().map(|p| p.map(|v| v as f32)).collect()
 }
 
 #[cfg(test)]
@@ -113,13 +99,8 @@ mod tests {
 
     #[test]
     fn fps_starts_at_zero_and_takes_the_farthest_point_each_time() {
-        let pts = [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [5.0, 0.0, 0.0],
-            [2.0, 0.0, 0.0],
-            [-3.0, 0.0, 0.0],
-        ];
+        let pts =
+            [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [5.0, 0.0, 0.0], [2.0, 0.0, 0.0], [-3.0, 0.0, 0.0]];
         assert_eq!(farthest_point_sampling(&pts, 4), vec![0, 2, 4, 3]);
         assert_eq!(farthest_point_sampling(&pts, 9).len(), 5);
     }
@@ -136,19 +117,11 @@ mod tests {
             .iter()
             .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
             .fold(0.0, f64::max);
-        assert!(
-            c.iter().all(|v| v.abs() < 1e-6) && (r - 1.0).abs() < 1e-6,
-            "{c:?} {r}"
-        );
+        assert!(c.iter().all(|v| v.abs() < 1e-6) && (r - 1.0).abs() < 1e-6, "{c:?} {r}");
         // Spread: FPS points are far apart (a 36-point cover of a can).
         let min_gap = (0..36)
             .flat_map(|i| (0..i).map(move |j| (i, j)))
-            .map(|(i, j)| {
-                (0..3)
-                    .map(|k| (pts[i][k] - pts[j][k]).powi(2))
-                    .sum::<f64>()
-                    .sqrt()
-            })
+            .map(|(i, j)| (0..3).map(|k| (pts[i][k] - pts[j][k]).powi(2)).sum::<f64>().sqrt())
             .fold(f64::MAX, f64::min);
         assert!(min_gap > 0.15, "{min_gap}");
         // Surface samples lie on the can: its side is a cylinder of radius ext_x/2.
@@ -158,10 +131,7 @@ mod tests {
             let rho = (p[0] * p[0] + p[2] * p[2]).sqrt();
             let on_side = (rho - f64::from(e[0]) / 2.0).abs() < 0.01;
             let on_cap = (p[1].abs() - f64::from(e[1]) / 2.0).abs() < 0.05;
-            assert!(
-                on_side || on_cap || rho < f64::from(e[0]) / 2.0 + 1e-6,
-                "{p:?}"
-            );
+            assert!(on_side || on_cap || rho < f64::from(e[0]) / 2.0 + 1e-6, "{p:?}");
         }
     }
 }

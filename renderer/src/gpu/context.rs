@@ -73,13 +73,7 @@ impl GpuContext {
                 v.push(e.to_string());
             }
         }));
-        Ok(GpuContext {
-            device,
-            queue,
-            adapter_info,
-            limits,
-            errors,
-        })
+        Ok(GpuContext { device, queue, adapter_info, limits, errors })
     }
 
     /// A short human-readable adapter description.
@@ -97,10 +91,8 @@ impl GpuContext {
 
     /// Returns the first GPU error raised since the last check.
     pub fn take_error(&self) -> Result<(), RenderError> {
-        let mut v = self
-            .errors
-            .lock()
-            .map_err(|_| RenderError::Gpu("error sink poisoned".into()))?;
+        let mut v =
+            self.errors.lock().map_err(|_| RenderError::Gpu("error sink poisoned".into()))?;
         let first = v.drain(..).next();
         match first {
             Some(e) => Err(RenderError::Gpu(e)),

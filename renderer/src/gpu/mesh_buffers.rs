@@ -23,26 +23,17 @@ impl GpuMesh {
     /// its back faces are culled, which draws faster and looks the same
     /// from any viewpoint outside it.
     pub fn upload_with(ctx: &GpuContext, mesh: &TriMesh, closed: bool) -> GpuMesh {
-        let vertices = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("mesh vertices"),
-                contents: bytemuck::cast_slice(&mesh.positions),
-                usage: wgpu::BufferUsages::VERTEX,
-            });
-        let indices = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("mesh indices"),
-                contents: bytemuck::cast_slice(&mesh.indices),
-                usage: wgpu::BufferUsages::INDEX,
-            });
-        GpuMesh {
-            vertices,
-            indices,
-            index_count: (mesh.indices.len() * 3) as u32,
-            closed,
-        }
+        let vertices = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("mesh vertices"),
+            contents: bytemuck::cast_slice(&mesh.positions),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let indices = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("mesh indices"),
+            contents: bytemuck::cast_slice(&mesh.indices),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        GpuMesh { vertices, indices, index_count: (mesh.indices.len() * 3) as u32, closed }
     }
 
     /// Whether back faces are culled.

@@ -122,11 +122,7 @@ impl Pipelines {
                 })
             };
         let t = |format| {
-            Some(wgpu::ColorTargetState {
-                format,
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            })
+            Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL })
         };
         let dm = [t(MASK_FORMAT)];
         let full = [t(MASK_FORMAT), t(NOCS_FORMAT)];
@@ -135,9 +131,6 @@ impl Pipelines {
             [make(vd, fd, &dm, false), make(vd, fd, &dm, true)],
             [make(vf, ff, &full, false), make(vf, ff, &full, true)],
         ];
-        Pipelines {
-            bind_group_layout,
-            variants,
-        }
+        Pipelines { bind_group_layout, variants }
     }
 }

@@ -40,11 +40,7 @@ impl Targets {
         let make = |label, format, usage| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
+                size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -59,13 +55,7 @@ impl Targets {
         let nocs = make("nocs", NOCS_FORMAT, rt);
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
         let views = [view(&zbuf), view(&mask), view(&nocs)];
-        Targets {
-            layout,
-            zbuf,
-            mask,
-            nocs,
-            views,
-        }
+        Targets { layout, zbuf, mask, nocs, views }
     }
 }
 
@@ -152,11 +142,7 @@ impl Slot {
             uniforms,
             uniform_slots,
             bind_group,
-            readback: [
-                rb("depth readback", 4),
-                rb("mask readback", 1),
-                rb("nocs readback", 4),
-            ],
+            readback: [rb("depth readback", 4), rb("mask readback", 1), rb("nocs readback", 4)],
         }
     }
 }
@@ -191,12 +177,7 @@ impl DepthRenderer {
     pub fn with_context(ctx: GpuContext) -> Result<DepthRenderer, RenderError> {
         let pipelines = Pipelines::new(&ctx.device);
         ctx.take_error()?;
-        Ok(DepthRenderer {
-            ctx,
-            pipelines,
-            targets: None,
-            slots: Vec::new(),
-        })
+        Ok(DepthRenderer { ctx, pipelines, targets: None, slots: Vec::new() })
     }
 
     /// The GPU context.
@@ -264,10 +245,7 @@ impl DepthRenderer {
         E: From<RenderError>,
     {
         let start = Instant::now();
-        let mut stats = RenderStats {
-            frames: requests.len(),
-            ..Default::default()
-        };
+        let mut stats = RenderStats { frames: requests.len(), ..Default::default() };
         let Some(first) = requests.first() else {
             return Ok(stats);
         };
@@ -340,10 +318,7 @@ impl DepthRenderer {
             return Ok(Duration::ZERO);
         };
         self.prepare(requests, first.intrinsics.width, first.intrinsics.height)?;
-        let per_pass = self
-            .targets
-            .as_ref()
-            .map_or(1, |t| t.layout.capacity() as usize);
+        let per_pass = self.targets.as_ref().map_or(1, |t| t.layout.capacity() as usize);
         let mut last = None;
         for (b, chunk) in requests.chunks(per_pass).enumerate() {
             // Alternate slots so uniforms are never rewritten while in use.
@@ -360,9 +335,7 @@ impl DepthRenderer {
     fn prepare(&mut self, requests: &[FrameRequest], w: u32, h: u32) -> Result<(), RenderError> {
         let mut max_items = 0usize;
         for (i, r) in requests.iter().enumerate() {
-            r.intrinsics
-                .validate()
-                .map_err(|e| RenderError::Request(format!("frame {i}: {e}")))?;
+            r.intrinsics.validate().map_err(|e| RenderError::Request(format!("frame {i}: {e}")))?;
             if (r.intrinsics.width, r.intrinsics.height) != (w, h) {
                 return Err(RenderError::Request(format!(
                     "frame {i} is {}x{} but the batch is {w}x{h}",
@@ -397,10 +370,7 @@ impl DepthRenderer {
         outputs: Outputs,
         readback: bool,
     ) -> Result<InFlight, RenderError> {
-        let targets = self
-            .targets
-            .as_ref()
-            .ok_or_else(|| RenderError::Gpu("no targets".into()))?;
+        let targets = self.targets.as_ref().ok_or_else(|| RenderError::Gpu("no targets".into()))?;
         let layout = targets.layout;
         let slot = &self.slots[slot_index];
         let mut uniforms = Vec::new();
@@ -420,12 +390,7 @@ impl DepthRenderer {
         let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
         {
             let clear = |v: f64| wgpu::Operations {
-                load: wgpu::LoadOp::Clear(wgpu::Color {
-                    r: v,
-                    g: 0.0,
-                    b: 0.0,
-                    a: 0.0,
-                }),
+                load: wgpu::LoadOp::Clear(wgpu::Color { r: v, g: 0.0, b: 0.0, a: 0.0 }),
                 store: wgpu::StoreOp::Store,
             };
             let attach = |view, v| {
@@ -525,23 +490,13 @@ impl DepthRenderer {
                 buf.slice(..len).map_async(wgpu::MapMode::Read, |_| {});
             }
         }
-        Ok(InFlight {
-            slot: slot_index,
-            first,
-            tile0,
-            count,
-            outputs,
-            submission,
-        })
+        Ok(InFlight { slot: slot_index, first, tile0, count, outputs, submission })
     }
 
     fn wait(&self, submission: Option<wgpu::SubmissionIndex>) -> Result<(), RenderError> {
         self.ctx
             .device
-            .poll(wgpu::PollType::Wait {
-                submission_index: submission,
-                timeout: None,
-            })
+            .poll(wgpu::PollType::Wait { submission_index: submission, timeout: None })
             .map_err(|e| RenderError::Gpu(e.to_string()))?;
         self.ctx.take_error()
     }
@@ -557,11 +512,8 @@ impl DepthRenderer {
         self.wait(Some(f.submission))?;
         let t1 = Instant::now();
         stats.gpu_wait += t1 - t0;
-        let layout = self
-            .targets
-            .as_ref()
-            .ok_or_else(|| RenderError::Gpu("no targets".into()))?
-            .layout;
+        let layout =
+            self.targets.as_ref().ok_or_else(|| RenderError::Gpu("no targets".into()))?.layout;
         let slot = &self.slots[f.slot];
         let (aw, _) = layout.atlas_size();
         let n = if f.outputs.nocs { 3 } else { 2 };
@@ -592,10 +544,7 @@ impl DepthRenderer {
                 let mrow = padded_row(aw, 1) as usize;
                 for y in 0..h {
                     let row = (oy + y) * drow / 4 + ox;
-                    for (z, &d) in depth[y * w..(y + 1) * w]
-                        .iter_mut()
-                        .zip(&zbuf[row..row + w])
-                    {
+                    for (z, &d) in depth[y * w..(y + 1) * w].iter_mut().zip(&zbuf[row..row + w]) {
                         *z = depth_from_zbuf(d);
                     }
                     mask[y * w..(y + 1) * w]

@@ -17,24 +17,14 @@ impl TileLayout {
     pub fn new(width: u32, height: u32, max_tiles: u32, max_dim: u32) -> TileLayout {
         let max_cols = (max_dim / width).max(1);
         let max_rows = (max_dim / height).max(1);
-        let mut best = TileLayout {
-            width,
-            height,
-            cols: 1,
-            rows: 1,
-        };
+        let mut best = TileLayout { width, height, cols: 1, rows: 1 };
         for cols in 1..=max_cols.min(max_tiles) {
             let rows = (max_tiles / cols).min(max_rows).max(1);
             let n = cols * rows;
             let better = n > best.capacity()
                 || (n == best.capacity() && cols.abs_diff(rows) < best.cols.abs_diff(best.rows));
             if better {
-                best = TileLayout {
-                    width,
-                    height,
-                    cols,
-                    rows,
-                };
+                best = TileLayout { width, height, cols, rows };
             }
         }
         best

@@ -70,11 +70,7 @@ pub enum LayoutError {
     ListNotFound { path: PathBuf },
     /// A line of a model-id list is not one id.
     #[error("{path}: line {line}: {message}")]
-    ListMalformed {
-        path: PathBuf,
-        line: usize,
-        message: String,
-    },
+    ListMalformed { path: PathBuf, line: usize, message: String },
 }
 
 /// Finds the models of the six categories under `root`, sorted by
@@ -85,14 +81,10 @@ pub enum LayoutError {
 /// read, or holds no models.
 pub fn discover(root: &Path, layout: &Layout) -> Result<Vec<ModelEntry>, LayoutError> {
     if !root.exists() {
-        return Err(LayoutError::RootNotFound {
-            root: root.to_path_buf(),
-        });
+        return Err(LayoutError::RootNotFound { root: root.to_path_buf() });
     }
     if !root.is_dir() {
-        return Err(LayoutError::NotADirectory {
-            root: root.to_path_buf(),
-        });
+        return Err(LayoutError::NotADirectory { root: root.to_path_buf() });
     }
     let mut entries = match layout {
         Layout::ShapeNetV2 => synset_models(root, &["models", "model_normalized.obj"])?,
@@ -101,10 +93,7 @@ pub fn discover(root: &Path, layout: &Layout) -> Result<Vec<ModelEntry>, LayoutE
         Layout::Dir { category } => dir_models(root, *category)?,
     };
     if entries.is_empty() {
-        return Err(LayoutError::NoModels {
-            root: root.to_path_buf(),
-            layout: layout.to_string(),
-        });
+        return Err(LayoutError::NoModels { root: root.to_path_buf(), layout: layout.to_string() });
     }
     entries.sort();
     Ok(entries)
@@ -115,11 +104,8 @@ pub fn discover(root: &Path, layout: &Layout) -> Result<Vec<ModelEntry>, LayoutE
 /// `train`), else ShapeNet v2 or v1 by the first model folder that holds
 /// `models/model_normalized.obj` or `model.obj`. None if nothing matches.
 pub fn detect_layout(root: &Path) -> Option<Layout> {
-    let nocs_root = if root.join("obj_models").is_dir() {
-        root.join("obj_models")
-    } else {
-        root.to_path_buf()
-    };
+    let nocs_root =
+        if root.join("obj_models").is_dir() { root.join("obj_models") } else { root.to_path_buf() };
     let splits: Vec<String> = sorted_dirs(&nocs_root)
         .ok()?
         .into_iter()
@@ -168,19 +154,14 @@ fn has_synset_dir(dir: &Path) -> bool {
 
 /// Subfolders (name, path) of `dir`, sorted by name, hidden ones skipped.
 fn sorted_dirs(dir: &Path) -> Result<Vec<(String, PathBuf)>, LayoutError> {
-    Ok(sorted_children(dir)?
-        .into_iter()
-        .filter(|(_, p)| p.is_dir())
-        .collect())
+    Ok(sorted_children(dir)?.into_iter().filter(|(_, p)| p.is_dir()).collect())
 }
 
 /// Entries (name, path) of `dir`, sorted by name; hidden and non-UTF-8
 /// names are skipped.
 fn sorted_children(dir: &Path) -> Result<Vec<(String, PathBuf)>, LayoutError> {
-    let io = |e: std::io::Error| LayoutError::Io {
-        path: dir.to_path_buf(),
-        message: e.to_string(),
-    };
+    let io =
+        |e: std::io::Error| LayoutError::Io { path: dir.to_path_buf(), message: e.to_string() };
     let mut out = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io)? {
         let entry = entry.map_err(io)?;
@@ -207,11 +188,7 @@ fn synset_models(dir: &Path, mesh: &[&str]) -> Result<Vec<ModelEntry>, LayoutErr
         for (model_id, model_dir) in sorted_dirs(&synset_dir)? {
             let path = mesh.iter().fold(model_dir, |p, part| p.join(part));
             if path.is_file() {
-                out.push(ModelEntry {
-                    category,
-                    model_id,
-                    path,
-                });
+                out.push(ModelEntry { category, model_id, path });
             }
         }
     }
@@ -226,24 +203,11 @@ fn is_mesh_file(path: &Path) -> bool {
 /// Preference among several meshes with one model id: common model file
 /// names first, then OBJ over GLB over glTF, then by path.
 fn preference(path: &Path) -> (usize, usize, PathBuf) {
-    let stem = path
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    let ext = path
-        .extension()
-        .and_then(|s| s.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    let by_name = ["model_normalized", "model", "textured"]
-        .iter()
-        .position(|n| *n == stem)
-        .unwrap_or(3);
-    let by_ext = ["obj", "glb", "gltf"]
-        .iter()
-        .position(|e| *e == ext)
-        .unwrap_or(3);
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = path.extension().and_then(|s| s.to_str()).unwrap_or("").to_ascii_lowercase();
+    let by_name =
+        ["model_normalized", "model", "textured"].iter().position(|n| *n == stem).unwrap_or(3);
+    let by_ext = ["obj", "glb", "gltf"].iter().position(|e| *e == ext).unwrap_or(3);
     (by_name, by_ext, path.to_path_buf())
 }
 
@@ -252,11 +216,7 @@ fn dir_models(root: &Path, category: Category) -> Result<Vec<ModelEntry>, Layout
     let mut found: Vec<(String, PathBuf)> = Vec::new();
     for (name, path) in sorted_children(root)? {
         if is_mesh_file(&path) {
-            let stem = path
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or(&name)
-                .to_owned();
+            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or(&name).to_owned();
             found.push((stem, path));
         } else if path.is_dir() {
             for (_, file) in sorted_children(&path)? {
@@ -277,11 +237,7 @@ fn dir_models(root: &Path, category: Category) -> Result<Vec<ModelEntry>, Layout
                     last.path.display()
                 );
             }
-            _ => out.push(ModelEntry {
-                category,
-                model_id,
-                path,
-            }),
+            _ => out.push(ModelEntry { category, model_id, path }),
         }
     }
     Ok(out)

@@ -64,9 +64,9 @@ pub fn list_path(dir: &Path, category: Category, split: Split) -> PathBuf {
 
 /// FNV-1a, 64 bit.
 fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
+    bytes
+        .iter()
+        .fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
 /// SplitMix64 finalizer.
@@ -107,14 +107,10 @@ pub fn split_models(
         ids.sort_unstable();
         ids.dedup();
         let hashes: Vec<f64> = ids.iter().map(|id| unit_hash(seed, id)).collect();
-        let mut val: Vec<bool> = hashes
-            .iter()
-            .map(|&u| ids.len() >= 2 && u < val_fraction)
-            .collect();
+        let mut val: Vec<bool> =
+            hashes.iter().map(|&u| ids.len() >= 2 && u < val_fraction).collect();
         if ids.len() >= 2 && val_fraction > 0.0 && !val.contains(&true) {
-            let min = (0..ids.len())
-                .min_by(|&a, &b| hashes[a].total_cmp(&hashes[b]))
-                .unwrap_or(0);
+            let min = (0..ids.len()).min_by(|&a, &b| hashes[a].total_cmp(&hashes[b])).unwrap_or(0);
             val[min] = true;
         }
         for split in Split::ALL {
@@ -139,9 +135,8 @@ pub fn write_lists(dir: &Path, lists: &BTreeMap<(Category, Split), Vec<String>>)
         let mut ids: Vec<&str> = ids.iter().map(|s| s.trim()).collect();
         ids.sort_unstable();
         ids.dedup();
-        if let Some(bad) = ids
-            .iter()
-            .find(|id| id.is_empty() || id.chars().any(char::is_whitespace))
+        if let Some(bad) =
+            ids.iter().find(|id| id.is_empty() || id.chars().any(char::is_whitespace))
         {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
@@ -161,10 +156,7 @@ pub fn read_list(dir: &Path, category: Category, split: Split) -> Result<Vec<Str
     let path = list_path(dir, category, split);
     let text = std::fs::read_to_string(&path).map_err(|e| match e.kind() {
         io::ErrorKind::NotFound => LayoutError::ListNotFound { path: path.clone() },
-        _ => LayoutError::Io {
-            path: path.clone(),
-            message: e.to_string(),
-        },
+        _ => LayoutError::Io { path: path.clone(), message: e.to_string() },
     })?;
     let mut ids = Vec::new();
     for (i, line) in text.lines().enumerate() {

@@ -32,10 +32,7 @@ pub struct LoadOptions {
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        LoadOptions {
-            up_axis: UpAxis::Y,
-            max_triangles: DEFAULT_MAX_TRIANGLES,
-        }
+        LoadOptions { up_axis: UpAxis::Y, max_triangles: DEFAULT_MAX_TRIANGLES }
     }
 }
 
@@ -98,9 +95,8 @@ impl MeshFormat {
 /// [`MeshError::TooManyTriangles`] (detected before building the mesh),
 /// [`MeshError::IndexOutOfRange`], [`MeshError::NonFiniteVertex`], …
 pub fn load_mesh(path: &Path, opts: &LoadOptions) -> Result<LoadedMesh, MeshError> {
-    let format = MeshFormat::from_path(path).ok_or_else(|| MeshError::UnsupportedFormat {
-        path: path.to_path_buf(),
-    })?;
+    let format = MeshFormat::from_path(path)
+        .ok_or_else(|| MeshError::UnsupportedFormat { path: path.to_path_buf() })?;
     let bytes = read_file(path)?;
     match format {
         MeshFormat::Obj => obj::load(path, &bytes, opts),
@@ -112,44 +108,25 @@ pub fn load_mesh(path: &Path, opts: &LoadOptions) -> Result<LoadedMesh, MeshErro
 /// frame: `opts.up_axis` is turned into +Y, then the tight bounding box is
 /// centred and scaled to diagonal 1.
 pub fn load_normalized(path: &Path, opts: &LoadOptions) -> Result<NormalizedMesh, MeshError> {
-    let LoadedMesh {
-        mut mesh,
-        warnings,
-        dropped_degenerate,
-        ..
-    } = load_mesh(path, opts)?;
+    let LoadedMesh { mut mesh, warnings, dropped_degenerate, .. } = load_mesh(path, opts)?;
     let info = normalize_nocs(&mut mesh, opts.up_axis).ok_or_else(|| MeshError::Degenerate {
         path: path.to_path_buf(),
         message: "its bounding box has zero or non-finite size, so it cannot be normalized".into(),
     })?;
-    Ok(NormalizedMesh {
-        mesh,
-        info,
-        warnings,
-        dropped_degenerate,
-    })
+    Ok(NormalizedMesh { mesh, info, warnings, dropped_degenerate })
 }
 
 /// Reads a whole file, mapping a missing file to [`MeshError::NotFound`].
 fn read_file(path: &Path) -> Result<Vec<u8>, MeshError> {
     std::fs::read(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => MeshError::NotFound {
-            path: path.to_path_buf(),
-        },
-        _ => MeshError::Io {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        },
+        std::io::ErrorKind::NotFound => MeshError::NotFound { path: path.to_path_buf() },
+        _ => MeshError::Io { path: path.to_path_buf(), message: e.to_string() },
     })
 }
 
 /// Shorthand for a [`MeshError::Malformed`].
 fn malformed(path: &Path, format: &'static str, message: impl Into<String>) -> MeshError {
-    MeshError::Malformed {
-        path: path.to_path_buf(),
-        format,
-        message: message.into(),
-    }
+    MeshError::Malformed { path: path.to_path_buf(), format, message: message.into() }
 }
 
 /// Validates a merged mesh and packs the result (shared by both formats).
@@ -166,19 +143,11 @@ fn finish(
         return Err(malformed(
             path,
             format,
-            format!(
-                "{} vertices do not fit 32-bit indices",
-                mesh.positions.len()
-            ),
+            format!("{} vertices do not fit 32-bit indices", mesh.positions.len()),
         ));
     }
     let dropped = mesh.validate(path, opts.max_triangles)?;
-    Ok(LoadedMesh {
-        mesh,
-        warnings,
-        dropped_degenerate: dropped + already_dropped,
-        parts,
-    })
+    Ok(LoadedMesh { mesh, warnings, dropped_degenerate: dropped + already_dropped, parts })
 }
 
 #[cfg(test)]
@@ -187,18 +156,9 @@ mod tests {
 
     #[test]
     fn format_from_extension_is_case_insensitive() {
-        assert_eq!(
-            MeshFormat::from_path(Path::new("a/B.OBJ")),
-            Some(MeshFormat::Obj)
-        );
-        assert_eq!(
-            MeshFormat::from_path(Path::new("x.GlB")),
-            Some(MeshFormat::Gltf)
-        );
-        assert_eq!(
-            MeshFormat::from_path(Path::new("x.gltf")),
-            Some(MeshFormat::Gltf)
-        );
+        assert_eq!(MeshFormat::from_path(Path::new("a/B.OBJ")), Some(MeshFormat::Obj));
+        assert_eq!(MeshFormat::from_path(Path::new("x.GlB")), Some(MeshFormat::Gltf));
+        assert_eq!(MeshFormat::from_path(Path::new("x.gltf")), Some(MeshFormat::Gltf));
         assert_eq!(MeshFormat::from_path(Path::new("x.ply")), None);
         assert_eq!(MeshFormat::from_path(Path::new("obj")), None);
     }

@@ -67,11 +67,7 @@ pub fn normalize_nocs(mesh: &mut TriMesh, up: UpAxis) -> Option<NormalizeInfo> {
         ]
     });
     let extents = mesh.aabb()?.extents();
-    Some(NormalizeInfo {
-        source_aabb: bbox,
-        scale: scale as f32,
-        extents,
-    })
+    Some(NormalizeInfo { source_aabb: bbox, scale: scale as f32, extents })
 }
 
 #[cfg(test)]
@@ -81,10 +77,8 @@ mod tests {
     #[test]
     fn normalizes_to_unit_diagonal_and_z_up_turns_to_y_up() {
         // A box 1 x 2 x 3 (z tallest), offset, given as +Z up.
-        let mut m = TriMesh::new(
-            vec![[1.0, 1.0, 1.0], [2.0, 3.0, 1.0], [1.0, 3.0, 4.0]],
-            vec![[0, 1, 2]],
-        );
+        let mut m =
+            TriMesh::new(vec![[1.0, 1.0, 1.0], [2.0, 3.0, 1.0], [1.0, 3.0, 4.0]], vec![[0, 1, 2]]);
         let info = normalize_nocs(&mut m, UpAxis::Z).unwrap();
         let b = m.aabb().unwrap();
         assert!((b.diagonal() - 1.0).abs() < 1e-6);

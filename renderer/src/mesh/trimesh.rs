@@ -14,11 +14,7 @@ pub struct Aabb {
 impl Aabb {
     /// Per-axis extents (max − min).
     pub fn extents(&self) -> [f32; 3] {
-        [
-            self.max[0] - self.min[0],
-            self.max[1] - self.min[1],
-            self.max[2] - self.min[2],
-        ]
+        [self.max[0] - self.min[0], self.max[1] - self.min[1], self.max[2] - self.min[2]]
     }
     /// Centre of the box.
     pub fn center(&self) -> [f32; 3] {
@@ -56,12 +52,7 @@ impl TriMesh {
     pub fn append(&mut self, other: &TriMesh) {
         let base = self.positions.len() as u32;
         self.positions.extend_from_slice(&other.positions);
-        self.indices.extend(
-            other
-                .indices
-                .iter()
-                .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
-        );
+        self.indices.extend(other.indices.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
     }
 
     /// Bounding box of the vertices referenced by faces (all vertices if
@@ -145,10 +136,7 @@ impl TriMesh {
             } else {
                 String::new()
             };
-            return Err(MeshError::NoTriangles {
-                path: path.to_path_buf(),
-                detail,
-            });
+            return Err(MeshError::NoTriangles { path: path.to_path_buf(), detail });
         }
         Ok(dropped)
     }
@@ -161,11 +149,7 @@ fn triangle_area2(p: &[[f32; 3]], t: &[u32; 3]) -> f64 {
     let c = p[t[2] as usize].map(f64::from);
     let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
     let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-    let n = [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ];
+    let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
     (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
 }
 
@@ -182,15 +166,10 @@ mod tests {
         assert_eq!(m.validate(Path::new("a.obj"), 10).unwrap(), 1);
         assert_eq!(m.num_triangles(), 1);
         let mut bad = TriMesh::new(vec![[0.0; 3]], vec![[0, 1, 2]]);
-        let e = bad
-            .validate(Path::new("b.obj"), 10)
-            .unwrap_err()
-            .to_string();
+        let e = bad.validate(Path::new("b.obj"), 10).unwrap_err().to_string();
         assert!(e.contains("b.obj") && e.contains("vertex 1"), "{e}");
-        let mut nan = TriMesh::new(
-            vec![[0.0; 3], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]],
-            vec![[0, 1, 2]],
-        );
+        let mut nan =
+            TriMesh::new(vec![[0.0; 3], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]]);
         assert!(nan
             .validate(Path::new("c.obj"), 10)
             .unwrap_err()

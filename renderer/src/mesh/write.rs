@@ -37,12 +37,12 @@ mod tests {
         for line in text.lines() {
             let mut it = line.split_whitespace();
             match it.next() {
-                Some("v") => m
-                    .positions
-                    .push(std::array::from_fn(|_| it.next().unwrap().parse().unwrap())),
-                Some("f") => m.indices.push(std::array::from_fn(|_| {
-                    it.next().unwrap().parse::<u32>().unwrap() - 1
-                })),
+                Some("v") => {
+                    m.positions.push(std::array::from_fn(|_| it.next().unwrap().parse().unwrap()))
+                }
+                Some("f") => m
+                    .indices
+                    .push(std::array::from_fn(|_| it.next().unwrap().parse::<u32>().unwrap() - 1)),
                 _ => {}
             }
         }
@@ -53,16 +53,8 @@ mod tests {
     fn write_obj_round_trips_exactly_and_leaves_no_temp_file() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("m.obj");
-        let awkward = [
-            0.1f32,
-            1.0 / 3.0,
-            -1.0e-8,
-            f32::MAX,
-            -f32::MIN_POSITIVE,
-            123_456.79,
-            0.0,
-            -0.5,
-        ];
+        let awkward =
+            [0.1f32, 1.0 / 3.0, -1.0e-8, f32::MAX, -f32::MIN_POSITIVE, 123_456.79, 0.0, -0.5];
         let mesh = TriMesh::new(
             vec![
                 [awkward[0], awkward[1], awkward[2]],
@@ -76,21 +68,12 @@ mod tests {
         assert!(text.starts_with("# first line\n# seed 42\nv "), "{text}");
         let back = parse(&text);
         assert_eq!(back.indices, mesh.indices);
-        let bits = |m: &TriMesh| {
-            m.positions
-                .iter()
-                .flat_map(|p| p.map(f32::to_bits))
-                .collect::<Vec<_>>()
-        };
+        let bits =
+            |m: &TriMesh| m.positions.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
         assert_eq!(bits(&back), bits(&mesh));
         // Overwriting replaces the file in place; no temporary is left.
         write_obj(&path, &TriMesh::new(vec![[0.0; 3]; 3], vec![[0, 1, 2]]), "").unwrap();
-        assert_eq!(
-            parse(&std::fs::read_to_string(&path).unwrap())
-                .positions
-                .len(),
-            3
-        );
+        assert_eq!(parse(&std::fs::read_to_string(&path).unwrap()).positions.len(), 3);
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
         assert!(write_obj(&dir.path().join("missing/m.obj"), &mesh, "").is_err());
     }

@@ -25,13 +25,13 @@ pub(super) fn build(d: &mut Draw, detail: &Detail) -> Mesh64 {
     let y_top = y_neck + neck_h + lip_h;
     let rf = 0.5 * (r - bevel);
     let mut p = Path2::new([0.0, punt]);
-    p.cubic_to(
-        [0.4 * rf, punt],
-        [0.75 * rf, 0.0],
-        [rf, 0.0],
-        detail.n(0.25),
-    )
-    .corner_to([r, 0.0], [r, h], bevel, 2, detail.n(0.4));
+    p.cubic_to([0.4 * rf, punt], [0.75 * rf, 0.0], [rf, 0.0], detail.n(0.25)).corner_to(
+        [r, 0.0],
+        [r, h],
+        bevel,
+        2,
+        detail.n(0.4),
+    );
     // Body wall; the pinch makes its middle radius r·(1 − waist).
     let (w0, w1) = (p.last(), [r, h]);
     let wr = r * (1.0 - 4.0 / 3.0 * waist);
@@ -44,11 +44,7 @@ pub(super) fn build(d: &mut Draw, detail: &Detail) -> Mesh64 {
     // Shoulder: blend of a cone (curvature 0) and a dome (curvature 1).
     let (s0, s1) = ([r, h], [neck_r, y_neck]);
     let c1 = lerp(lerp(s0, s1, 1.0 / 3.0), [r, h + 0.55 * shoulder], curv);
-    let c2 = lerp(
-        lerp(s0, s1, 2.0 / 3.0),
-        [neck_r + 0.55 * (r - neck_r), y_neck],
-        curv,
-    );
+    let c2 = lerp(lerp(s0, s1, 2.0 / 3.0), [neck_r + 0.55 * (r - neck_r), y_neck], curv);
     p.cubic_to(c1, c2, s1, detail.n(1.0))
         .line_to([neck_r, y_neck + neck_h], detail.n(0.4))
         .line_to([neck_r + lip_w, y_neck + neck_h], 1)

@@ -22,16 +22,11 @@ pub(super) fn build(d: &mut Draw, detail: &Detail) -> Mesh64 {
     // Outer wall: blend of a cone (k = 0) and a quarter ellipse (k = 1).
     let (p0, p3) = ([foot_r, foot_h], [rim, y_rim]);
     const KAPPA: f64 = 0.552_284_749_8;
-    let c1 = lerp(
-        lerp(p0, p3, 1.0 / 3.0),
-        [foot_r + KAPPA * (rim - foot_r), foot_h],
-        k,
-    );
+    let c1 = lerp(lerp(p0, p3, 1.0 / 3.0), [foot_r + KAPPA * (rim - foot_r), foot_h], k);
     let c2 = lerp(lerp(p0, p3, 2.0 / 3.0), [rim, y_rim - KAPPA * depth], k);
     let nw = detail.n(1.5);
-    let wall: Vec<(P2, P2)> = (0..=nw)
-        .map(|i| cubic(p0, c1, c2, p3, i as f64 / nw as f64))
-        .collect();
+    let wall: Vec<(P2, P2)> =
+        (0..=nw).map(|i| cubic(p0, c1, c2, p3, i as f64 / nw as f64)).collect();
     // Inner wall: the outer one offset by t along its inward normal.
     let inner = |(q, dq): (P2, P2)| {
         let n = left_normal(dq);

@@ -42,13 +42,7 @@ pub(super) fn build(d: &mut Draw, detail: &Detail) -> Mesh64 {
     p.line_to([rl, a0], 2)
         .line_to([rl, a1], detail.n(0.5))
         .line_to([rf, a1], 1)
-        .corner_to(
-            [rf, a2],
-            [0.85 * rf, a2],
-            0.1 * rf,
-            detail.n(0.5),
-            detail.n(0.25),
-        )
+        .corner_to([rf, a2], [0.85 * rf, a2], 0.1 * rf, detail.n(0.5), detail.n(0.25))
         .line_to([0.85 * rf, a2], 1)
         .line_to([0.8 * rf, a2 - recess], 1)
         .line_to([0.0, a2 - recess], detail.n(0.25));

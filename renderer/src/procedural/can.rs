@@ -22,33 +22,12 @@ pub(super) fn build(d: &mut Draw, detail: &Detail) -> Mesh64 {
     let rs = r - bottom_inset;
     let rt = r - neck_inset;
     let mut p = Path2::new([0.0, dome]);
-    p.cubic_to(
-        [0.6 * rs, dome],
-        [0.95 * rs, 0.2 * dome],
-        [rs, 0.0],
-        detail.n(0.75),
-    )
-    .cubic_to(
-        [rs + 0.2 * bottom_inset, 0.0],
-        [r, 0.5 * bevel_h],
-        [r, bevel_h],
-        detail.n(0.5),
-    )
-    .line_to([r, h - neck_h], detail.n(1.0))
-    .cubic_to(
-        [r, h - 0.5 * neck_h],
-        [rt, h - 0.6 * neck_h],
-        [rt, h - rim_r],
-        detail.n(0.5),
-    )
-    .arc(
-        [rt - rim_r, h - rim_r],
-        rim_r,
-        0.0,
-        std::f64::consts::PI,
-        detail.n(0.5),
-    )
-    .line_to([rt - 2.0 * rim_r, h - lid_depth], 2)
-    .line_to([0.0, h - lid_depth], detail.n(0.25));
+    p.cubic_to([0.6 * rs, dome], [0.95 * rs, 0.2 * dome], [rs, 0.0], detail.n(0.75))
+        .cubic_to([rs + 0.2 * bottom_inset, 0.0], [r, 0.5 * bevel_h], [r, bevel_h], detail.n(0.5))
+        .line_to([r, h - neck_h], detail.n(1.0))
+        .cubic_to([r, h - 0.5 * neck_h], [rt, h - 0.6 * neck_h], [rt, h - rim_r], detail.n(0.5))
+        .arc([rt - rim_r, h - rim_r], rim_r, 0.0, std::f64::consts::PI, detail.n(0.5))
+        .line_to([rt - 2.0 * rim_r, h - lid_depth], 2)
+        .line_to([0.0, h - lid_depth], detail.n(0.25));
     revolve(p.points(), detail.ring())
 }

@@ -23,10 +23,7 @@ pub(crate) fn assert_watertight(mesh: &TriMesh) -> usize {
     let mut parent: Vec<usize> = (0..nv).collect();
     let mut used = vec![false; nv];
     for t in &mesh.indices {
-        assert!(
-            t[0] != t[1] && t[1] != t[2] && t[0] != t[2],
-            "face {t:?} repeats a vertex"
-        );
+        assert!(t[0] != t[1] && t[1] != t[2] && t[0] != t[2], "face {t:?} repeats a vertex");
         for &i in t {
             used[i as usize] = true;
         }
@@ -39,10 +36,7 @@ pub(crate) fn assert_watertight(mesh: &TriMesh) -> usize {
     assert!(used.iter().all(|&u| u), "mesh has unused vertices");
     let mut comps: HashMap<usize, Vec<[u32; 3]>> = HashMap::new();
     for t in &mesh.indices {
-        comps
-            .entry(find(&mut parent, t[0] as usize))
-            .or_default()
-            .push(*t);
+        comps.entry(find(&mut parent, t[0] as usize)).or_default().push(*t);
     }
     for (root, faces) in &comps {
         let mut directed: HashMap<(u32, u32), u32> = HashMap::new();
@@ -53,10 +47,7 @@ pub(crate) fn assert_watertight(mesh: &TriMesh) -> usize {
                 let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
                 *directed.entry((a, b)).or_default() += 1;
                 // Around vertex a, this face leads from b to c.
-                assert!(
-                    next.insert((a, b), c).is_none(),
-                    "vertex {a}: link not a cycle"
-                );
+                assert!(next.insert((a, b), c).is_none(), "vertex {a}: link not a cycle");
             }
             let p = t.map(|i| mesh.positions[i as usize].map(f64::from));
             volume += p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1])
@@ -64,10 +55,7 @@ pub(crate) fn assert_watertight(mesh: &TriMesh) -> usize {
                 + p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
         }
         for (&(a, b), &n) in &directed {
-            assert_eq!(
-                n, 1,
-                "component {root}: directed edge {a}->{b} used {n} times"
-            );
+            assert_eq!(n, 1, "component {root}: directed edge {a}->{b} used {n} times");
             assert_eq!(
                 directed.get(&(b, a)),
                 Some(&1),
@@ -90,22 +78,10 @@ pub(crate) fn assert_watertight(mesh: &TriMesh) -> usize {
                 }
                 assert!(steps <= count, "vertex {a}: link not a cycle");
             }
-            assert_eq!(
-                steps, count,
-                "vertex {a}: link has several cycles (non-manifold vertex)"
-            );
+            assert_eq!(steps, count, "vertex {a}: link has several cycles (non-manifold vertex)");
         }
-        let (v, e, f) = (
-            around.len() as i64,
-            directed.len() as i64 / 2,
-            faces.len() as i64,
-        );
-        assert_eq!(
-            v - e + f,
-            2,
-            "component {root}: Euler characteristic {}",
-            v - e + f
-        );
+        let (v, e, f) = (around.len() as i64, directed.len() as i64 / 2, faces.len() as i64);
+        assert_eq!(v - e + f, 2, "component {root}: Euler characteristic {}", v - e + f);
         assert!(
             volume > 0.0,
             "component {root}: signed volume {volume} not positive (faces inward)"
@@ -140,11 +116,7 @@ pub(crate) fn assert_symmetric(
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    for &j in grid
-                        .get(&[k[0] + dx, k[1] + dy, k[2] + dz])
-                        .into_iter()
-                        .flatten()
-                    {
+                    for &j in grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]).into_iter().flatten() {
                         let r = mesh.positions[j as usize];
                         if (0..3).all(|a| (r[a] - q[a]).abs() <= tol) {
                             found.push(j);
@@ -153,17 +125,9 @@ pub(crate) fn assert_symmetric(
                 }
             }
         }
-        assert_eq!(
-            found.len(),
-            1,
-            "vertex {i} {p:?} maps to {q:?}, matching {found:?}"
-        );
+        assert_eq!(found.len(), 1, "vertex {i} {p:?} maps to {q:?}, matching {found:?}");
         image[i] = found[0];
-        assert!(
-            !hit[found[0] as usize],
-            "two vertices map onto vertex {}",
-            found[0]
-        );
+        assert!(!hit[found[0] as usize], "two vertices map onto vertex {}", found[0]);
         hit[found[0] as usize] = true;
     }
     let canon = |t: [u32; 3]| {
@@ -175,9 +139,6 @@ pub(crate) fn assert_symmetric(
     for t in &mesh.indices {
         let m = t.map(|i| image[i as usize]);
         let m = if reflection { [m[0], m[2], m[1]] } else { m };
-        assert!(
-            faces.contains(&canon(m)),
-            "face {t:?} maps to {m:?}, which is not a face"
-        );
+        assert!(faces.contains(&canon(m)), "face {t:?} maps to {m:?}, which is not a face");
     }
 }

@@ -18,10 +18,7 @@ impl Draw {
     /// index so the categories do not share their numbers.
     pub(crate) fn new(category: Category, seed: u64) -> Self {
         let mix = (category.index() as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        Draw {
-            rng: ChaCha8Rng::seed_from_u64(seed ^ mix),
-            params: Map::new(),
-        }
+        Draw { rng: ChaCha8Rng::seed_from_u64(seed ^ mix), params: Map::new() }
     }
 
     /// A uniform number in [lo, hi), not recorded. Built from the raw 64-bit

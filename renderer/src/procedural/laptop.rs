@@ -20,13 +20,9 @@ pub(super) fn build(d: &mut Draw, detail: &Detail) -> Mesh64 {
     let rounding = d.uniform("edge_rounding", 0.3, 0.8);
 
     let (arc, cell) = (detail.n(0.25), width / detail.profile.max(4) as f64);
-    let mut laptop = rounded_box(
-        [0.5 * depth, 0.5 * tb, 0.5 * width],
-        rounding * 0.5 * tb,
-        arc,
-        cell,
-    )
-    .translated([0.5 * depth, 0.5 * tb, 0.0]);
+    let mut laptop =
+        rounded_box([0.5 * depth, 0.5 * tb, 0.5 * width], rounding * 0.5 * tb, arc, cell)
+            .translated([0.5 * depth, 0.5 * tb, 0.0]);
     // Screen frame: u up the screen at `angle` from +x, v out of its back;
     // (u, v, z) is right-handed, so the rotation keeps the orientation.
     let (s, c) = sin_cos(radians(angle));
@@ -37,19 +33,10 @@ pub(super) fn build(d: &mut Draw, detail: &Detail) -> Mesh64 {
         hinge[0] + 0.5 * hs * u[0] + 0.5 * ts * v[0],
         hinge[1] + 0.5 * hs * u[1] + 0.5 * ts * v[1],
     ];
-    let screen = rounded_box(
-        [0.5 * hs, 0.5 * ts, 0.5 * width],
-        rounding * 0.5 * ts,
-        arc,
-        cell,
-    )
-    .map(|p| {
-        [
-            center[0] + p[0] * u[0] + p[1] * v[0],
-            center[1] + p[0] * u[1] + p[1] * v[1],
-            p[2],
-        ]
-    });
+    let screen = rounded_box([0.5 * hs, 0.5 * ts, 0.5 * width], rounding * 0.5 * ts, arc, cell)
+        .map(|p| {
+            [center[0] + p[0] * u[0] + p[1] * v[0], center[1] + p[0] * u[1] + p[1] * v[1], p[2]]
+        });
     laptop.append(screen);
     laptop
 }

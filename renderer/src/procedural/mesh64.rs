@@ -16,8 +16,7 @@ impl Mesh64 {
     pub(crate) fn append(&mut self, other: Mesh64) {
         let base = self.positions.len() as u32;
         self.positions.extend(other.positions);
-        self.indices
-            .extend(other.indices.iter().map(|t| t.map(|i| i + base)));
+        self.indices.extend(other.indices.iter().map(|t| t.map(|i| i + base)));
     }
 
     /// Applies `f` to every vertex. `f` must be a proper rigid motion (or

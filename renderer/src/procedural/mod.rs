@@ -74,11 +74,7 @@ impl Default for Detail {
     /// 128 segments, 16 pieces per profile section, 32 around the handle:
     /// about 20,000 triangles for a mug.
     fn default() -> Self {
-        Detail {
-            segments: 128,
-            profile: 16,
-            tube: 32,
-        }
+        Detail { segments: 128, profile: 16, tube: 32 }
     }
 }
 

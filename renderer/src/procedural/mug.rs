@@ -35,13 +35,7 @@ pub(super) fn build(d: &mut Draw, detail: &Detail) -> Mesh64 {
     p.corner_to([r, 0.0], [rt, y_rim], bevel, detail.n(0.25), detail.n(0.4))
         .line_to([rt, y_rim], detail.n(1.0))
         .arc([rt - 0.5 * t, y_rim], 0.5 * t, 0.0, PI, detail.n(0.5))
-        .corner_to(
-            [r - t, tb],
-            [0.0, tb],
-            1.5 * t,
-            detail.n(1.0),
-            detail.n(0.4),
-        )
+        .corner_to([r - t, tb], [0.0, tb], 1.5 * t, detail.n(1.0), detail.n(0.4))
         .line_to([0.0, tb], detail.n(0.25));
     let mut mug = revolve(p.points(), detail.ring());
 
@@ -59,11 +53,7 @@ pub(super) fn build(d: &mut Draw, detail: &Detail) -> Mesh64 {
         .line_to([outer(y1) + 0.3 * rho, y1], n_line)
         .line_to([outer(y1) - 0.5 * t, y1], 3);
     let path = c.into_points();
-    mug.append(tube_xy(
-        &path,
-        &handle_radii(&path, rho, w, r.min(rt), t),
-        detail.tube_ring(),
-    ));
+    mug.append(tube_xy(&path, &handle_radii(&path, rho, w, r.min(rt), t), detail.tube_ring()));
     mug
 }
 

@@ -12,9 +12,7 @@ use super::rings::{circle, ring_stack};
 fn axis_samples(half: f64, radius: f64, arc: usize, max_cell: f64) -> Vec<f64> {
     let flat = half - radius;
     let cells = ((flat / max_cell).ceil() as usize).max(1);
-    let mut pos: Vec<f64> = (0..=cells)
-        .map(|i| flat * i as f64 / cells as f64)
-        .collect();
+    let mut pos: Vec<f64> = (0..=cells).map(|i| flat * i as f64 / cells as f64).collect();
     for i in 1..=arc {
         if i == arc {
             pos.push(half);

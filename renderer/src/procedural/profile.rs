@@ -165,11 +165,7 @@ impl Path2 {
         let r = d / tan_half;
         let start = sub(corner, scale(u_in, d));
         let end = add(corner, scale(u_out, d));
-        let side = if cross > 0.0 {
-            left_normal(u_in)
-        } else {
-            scale(left_normal(u_in), -1.0)
-        };
+        let side = if cross > 0.0 { left_normal(u_in) } else { scale(left_normal(u_in), -1.0) };
         let center = add(start, scale(side, r));
         self.line_to(start, n_line);
         let (v0, v1) = (sub(start, center), sub(end, center));
@@ -199,18 +195,14 @@ mod tests {
     #[test]
     fn fillet_stays_on_its_circle_and_joins_both_legs() {
         let mut p = Path2::new([0.0, 0.0]);
-        p.corner_to([1.0, 0.0], [1.0, 1.0], 0.2, 2, 8)
-            .line_to([1.0, 1.0], 1);
+        p.corner_to([1.0, 0.0], [1.0, 1.0], 0.2, 2, 8).line_to([1.0, 1.0], 1);
         let pts = p.points();
         assert_eq!(pts[0], [0.0, 0.0]);
         assert_eq!(*pts.last().unwrap(), [1.0, 1.0]);
         // Fillet start (0.8, 0), end (1, 0.2), centre (0.8, 0.2).
         assert!(pts.iter().any(|q| len(sub(*q, [0.8, 0.0])) < 1e-12));
         assert!(pts.iter().any(|q| len(sub(*q, [1.0, 0.2])) < 1e-12));
-        for q in pts
-            .iter()
-            .filter(|q| q[0] > 0.8 + 1e-9 && q[1] < 0.2 - 1e-9)
-        {
+        for q in pts.iter().filter(|q| q[0] > 0.8 + 1e-9 && q[1] < 0.2 - 1e-9) {
             assert!((len(sub(*q, [0.8, 0.2])) - 0.2).abs() < 1e-12);
         }
         for w in pts.windows(2) {
@@ -220,24 +212,8 @@ mod tests {
 
     #[test]
     fn simple_polygon_check() {
-        assert!(is_simple_polygon(&[
-            [0.0, 0.0],
-            [1.0, 0.0],
-            [1.0, 1.0],
-            [0.0, 1.0]
-        ]));
-        assert!(!is_simple_polygon(&[
-            [0.0, 0.0],
-            [1.0, 1.0],
-            [1.0, 0.0],
-            [0.0, 1.0]
-        ]));
-        assert!(!is_simple_polygon(&[
-            [0.0, 0.0],
-            [2.0, 0.0],
-            [2.0, 1.0],
-            [1.0, 0.0],
-            [0.0, 1.0]
-        ]));
+        assert!(is_simple_polygon(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]));
+        assert!(!is_simple_polygon(&[[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]]));
+        assert!(!is_simple_polygon(&[[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 0.0], [0.0, 1.0]]));
     }
 }

@@ -25,32 +25,20 @@ pub(crate) fn revolve(profile: &[P2], segments: usize) -> Mesh64 {
         profile[1..n - 1].iter().all(|p| p[0] > 0.0),
         "profile must stay off the axis between its poles"
     );
-    debug_assert!(
-        is_simple_polygon(profile),
-        "profile crosses itself: {profile:?}"
-    );
-    debug_assert!(
-        signed_area(profile) > 0.0,
-        "profile must run counter-clockwise"
-    );
+    debug_assert!(is_simple_polygon(profile), "profile crosses itself: {profile:?}");
+    debug_assert!(signed_area(profile) > 0.0, "profile must run counter-clockwise");
     let circ = circle(segments);
     let rings: Vec<Vec<[f64; 3]>> = profile[1..n - 1]
         .iter()
         .map(|&[r, y]| circ.iter().map(|&[c, s]| [r * c, y, r * s]).collect())
         .collect();
-    ring_stack(
-        [0.0, profile[0][1], 0.0],
-        &rings,
-        [0.0, profile[n - 1][1], 0.0],
-    )
+    ring_stack([0.0, profile[0][1], 0.0], &rings, [0.0, profile[n - 1][1], 0.0])
 }
 
 /// Twice the signed area of the closed polygon (positive: counter-clockwise).
 fn signed_area(pts: &[P2]) -> f64 {
     let n = pts.len();
-    (0..n)
-        .map(|i| pts[i][0] * pts[(i + 1) % n][1] - pts[(i + 1) % n][0] * pts[i][1])
-        .sum()
+    (0..n).map(|i| pts[i][0] * pts[(i + 1) % n][1] - pts[(i + 1) % n][0] * pts[i][1]).sum()
 }
 
 /// Turns a part revolved about +Y so its axis runs along +X through

@@ -19,10 +19,7 @@ pub(crate) fn ring_size(requested: u32) -> usize {
 /// The table is exactly symmetric: entry n−j is (c, −s) and entry j + n/2
 /// is (−c, −s) of entry j, bit for bit.
 pub(crate) fn circle(n: usize) -> Vec<[f64; 2]> {
-    assert!(
-        n >= 4 && n.is_multiple_of(4),
-        "ring size {n} must be a multiple of 4"
-    );
+    assert!(n >= 4 && n.is_multiple_of(4), "ring size {n} must be a multiple of 4");
     let q = n / 4;
     let mut t = vec![[0.0; 2]; n];
     for (j, e) in t.iter_mut().enumerate().take(q).skip(1) {
@@ -51,10 +48,7 @@ pub(crate) fn circle(n: usize) -> Vec<[f64; 2]> {
 pub(crate) fn ring_stack(start: [f64; 3], rings: &[Vec<[f64; 3]>], end: [f64; 3]) -> Mesh64 {
     assert!(!rings.is_empty(), "a ring stack needs at least one ring");
     let m = rings[0].len();
-    assert!(
-        m >= 4 && m.is_multiple_of(4),
-        "ring size {m} must be a multiple of 4"
-    );
+    assert!(m >= 4 && m.is_multiple_of(4), "ring size {m} must be a multiple of 4");
     let k_rings = rings.len();
     let mut positions = Vec::with_capacity(k_rings * m + 2);
     positions.push(start);

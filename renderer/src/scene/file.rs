@@ -29,11 +29,7 @@ pub enum SceneError {
     #[error("{path}: {message}")]
     Invalid { path: PathBuf, message: String },
     #[error("{path}: object {index}: {source}")]
-    Mesh {
-        path: PathBuf,
-        index: usize,
-        source: crate::MeshError,
-    },
+    Mesh { path: PathBuf, index: usize, source: crate::MeshError },
 }
 
 /// Camera of a scene: explicit intrinsics or a preset name.
@@ -67,32 +63,20 @@ fn parse_camera(map: &serde_json::Map<String, serde_json::Value>) -> Result<Came
                  or all of width, height, fx, fy, cx, cy"
             ));
         }
-        let name = name
-            .as_str()
-            .ok_or("`preset` must be a string (camera, real, d435)")?;
-        return Ok(CameraSpec::Preset {
-            preset: name.to_string(),
-        });
+        let name = name.as_str().ok_or("`preset` must be a string (camera, real, d435)")?;
+        return Ok(CameraSpec::Preset { preset: name.to_string() });
     }
-    if let Some(other) = map
-        .keys()
-        .find(|k| !INTRINSICS_FIELDS.contains(&k.as_str()))
-    {
+    if let Some(other) = map.keys().find(|k| !INTRINSICS_FIELDS.contains(&k.as_str())) {
         return Err(format!(
             "unknown field `{other}` (expected width, height, fx, fy, cx, cy, or preset)"
         ));
     }
     let number = |name: &str| -> Result<f64, String> {
-        let v = map
-            .get(name)
-            .ok_or_else(|| format!("`{name}` is missing"))?;
-        v.as_f64()
-            .ok_or_else(|| format!("`{name}` must be a number, got {v}"))
+        let v = map.get(name).ok_or_else(|| format!("`{name}` is missing"))?;
+        v.as_f64().ok_or_else(|| format!("`{name}` must be a number, got {v}"))
     };
     let side = |name: &str| -> Result<u32, String> {
-        let v = map
-            .get(name)
-            .ok_or_else(|| format!("`{name}` is missing"))?;
+        let v = map.get(name).ok_or_else(|| format!("`{name}` is missing"))?;
         v.as_u64()
             .and_then(|n| u32::try_from(n).ok())
             .ok_or_else(|| format!("`{name}` must be a whole number of pixels, got {v}"))
@@ -144,10 +128,7 @@ pub struct SceneObject {
 pub struct Plane {
     pub point: [f64; 3],
     pub normal: [f64; 3],
-    #[serde(
-        default = "default_plane_size",
-        skip_serializing_if = "is_default_plane_size"
-    )]
+    #[serde(default = "default_plane_size", skip_serializing_if = "is_default_plane_size")]
     pub size: f64,
 }
 
@@ -172,26 +153,19 @@ pub struct Scene {
 impl Scene {
     /// Reads and validates a scene file.
     pub fn read(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Read {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-        let scene: Scene = serde_json::from_str(&text).map_err(|e| SceneError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-        scene.validate().map_err(|message| SceneError::Invalid {
-            path: path.to_path_buf(),
-            message,
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SceneError::Read { path: path.to_path_buf(), message: e.to_string() })?;
+        let scene: Scene = serde_json::from_str(&text)
+            .map_err(|e| SceneError::Parse { path: path.to_path_buf(), message: e.to_string() })?;
+        scene
+            .validate()
+            .map_err(|message| SceneError::Invalid { path: path.to_path_buf(), message })?;
         Ok(scene)
     }
 
     /// Checks values JSON cannot: rotations, scales, counts, the plane.
     pub fn validate(&self) -> Result<(), String> {
-        self.camera
-            .intrinsics()
-            .map_err(|e| format!("camera: {e}"))?;
+        self.camera.intrinsics().map_err(|e| format!("camera: {e}"))?;
         if self.objects.len() > 254 {
             return Err(format!(
                 "{} objects; at most 254 fit in an 8-bit mask",
@@ -229,9 +203,7 @@ fn check_rotation(r: &[[f64; 3]; 3]) -> Result<(), String> {
     if !m.iter().all(|v| v.is_finite()) {
         return Err("is not finite".into());
     }
-    let err = (m * m.transpose() - nalgebra::Matrix3::identity())
-        .abs()
-        .max();
+    let err = (m * m.transpose() - nalgebra::Matrix3::identity()).abs().max();
     if err > 1e-4 {
         return Err(format!("is not orthonormal (|R·Rᵀ − I| = {err:.2e})"));
     }
@@ -257,34 +229,17 @@ mod tests {
         assert_eq!(s.objects[0].up_axis, UpAxis::Y);
         // Cameras are read strictly, naming the field.
         for (camera, needle) in [
-            (
-                r#"{"preset": "camera", "width": 64}"#,
-                "a preset takes no other field (got `width`)",
-            ),
-            (
-                r#"{"width": 64, "height": 48, "fx": 50, "fy": 50, "cx": 31.5}"#,
-                "`cy` is missing",
-            ),
+            (r#"{"preset": "camera", "width": 64}"#, "a preset takes no other field (got `width`)"),
+            (r#"{"width": 64, "height": 48, "fx": 50, "fy": 50, "cx": 31.5}"#, "`cy` is missing"),
             (r#"{"widht": 64}"#, "unknown field `widht`"),
-            (
-                r#"{"width": "64", "height": 48}"#,
-                "`width` must be a whole number",
-            ),
-            (
-                r#"{"width": -1, "height": 48}"#,
-                "`width` must be a whole number",
-            ),
-            (
-                r#"{"width": 1099511627776, "height": 48}"#,
-                "`width` must be a whole number",
-            ),
+            (r#"{"width": "64", "height": 48}"#, "`width` must be a whole number"),
+            (r#"{"width": -1, "height": 48}"#, "`width` must be a whole number"),
+            (r#"{"width": 1099511627776, "height": 48}"#, "`width` must be a whole number"),
             (r#"{"preset": 3}"#, "`preset` must be a string"),
             (r#"[1, 2]"#, "camera must be an object"),
         ] {
             let text = format!(r#"{{"camera": {camera}, "objects": []}}"#);
-            let e = serde_json::from_str::<Scene>(&text)
-                .unwrap_err()
-                .to_string();
+            let e = serde_json::from_str::<Scene>(&text).unwrap_err().to_string();
             assert!(e.contains(needle), "{camera}: {e}");
         }
         let explicit = r#"{"camera": {"width": 64, "height": 48, "fx": 50, "fy": 50, "cx": 31.5, "cy": 23.5}, "objects": []}"#;

@@ -39,9 +39,7 @@ pub fn parse_procedural(name: &str) -> Option<Result<(Category, u64), String>> {
     let seed = parts.next().unwrap_or_default();
     Some(match (cat.parse::<Category>(), seed.parse::<u64>()) {
         (Ok(c), Ok(s)) => Ok((c, s)),
-        _ => Err(format!(
-            "bad procedural mesh '{name}': expected procedural:CATEGORY:SEED"
-        )),
+        _ => Err(format!("bad procedural mesh '{name}': expected procedural:CATEGORY:SEED")),
     })
 }
 
@@ -57,17 +55,13 @@ impl LoadedScene {
     /// Loads the meshes of an already parsed scene; `scene_path` names the
     /// scene in errors.
     pub fn load(scene: Scene, base: &Path, scene_path: &Path) -> Result<LoadedScene, SceneError> {
-        scene.validate().map_err(|message| SceneError::Invalid {
-            path: scene_path.to_path_buf(),
-            message,
-        })?;
+        scene
+            .validate()
+            .map_err(|message| SceneError::Invalid { path: scene_path.to_path_buf(), message })?;
         let intrinsics = scene
             .camera
             .intrinsics()
-            .map_err(|message| SceneError::Invalid {
-                path: scene_path.to_path_buf(),
-                message,
-            })?;
+            .map_err(|message| SceneError::Invalid { path: scene_path.to_path_buf(), message })?;
         let mut cache: HashMap<(String, UpAxis), (usize, [f32; 3])> = HashMap::new();
         let mut meshes = Vec::new();
         let mut closed = Vec::new();
@@ -97,10 +91,7 @@ impl LoadedScene {
                         }
                         None => {
                             let p = resolve(base, &o.mesh);
-                            let opts = LoadOptions {
-                                up_axis: o.up_axis,
-                                ..Default::default()
-                            };
+                            let opts = LoadOptions { up_axis: o.up_axis, ..Default::default() };
                             let n = load_normalized(&p, &opts).map_err(err)?;
                             warnings.extend(n.warnings);
                             if n.dropped_degenerate > 0 {
@@ -120,19 +111,9 @@ impl LoadedScene {
                     v
                 }
             };
-            objects.push(LoadedObject {
-                mesh_index,
-                extents,
-            });
+            objects.push(LoadedObject { mesh_index, extents });
         }
-        Ok(LoadedScene {
-            scene,
-            intrinsics,
-            meshes,
-            closed,
-            objects,
-            warnings,
-        })
+        Ok(LoadedScene { scene, intrinsics, meshes, closed, objects, warnings })
     }
 }
 
@@ -161,20 +142,13 @@ pub fn model_matrix(rotation: &[[f64; 3]; 3], scale: f64, translation: &[f64; 3]
 /// The support plane as a square of two triangles, in camera coordinates.
 pub fn plane_mesh(point: [f64; 3], normal: [f64; 3], size: f64) -> TriMesh {
     let n = nalgebra::Vector3::from(normal).normalize();
-    let helper = if n.x.abs() < 0.9 {
-        nalgebra::Vector3::x()
-    } else {
-        nalgebra::Vector3::y()
-    };
+    let helper = if n.x.abs() < 0.9 { nalgebra::Vector3::x() } else { nalgebra::Vector3::y() };
     let a = n.cross(&helper).normalize() * (size / 2.0);
     let b = n.cross(&a);
     let p = nalgebra::Vector3::from(point);
     let corners = [p - a - b, p + a - b, p + a + b, p - a + b];
     TriMesh::new(
-        corners
-            .iter()
-            .map(|c| [c.x as f32, c.y as f32, c.z as f32])
-            .collect(),
+        corners.iter().map(|c| [c.x as f32, c.y as f32, c.z as f32]).collect(),
         vec![[0, 1, 2], [0, 2, 3]],
     )
 }

@@ -1,10 +1,10 @@
 //! Rendering a loaded scene and writing its files.
 
 use super::load::{model_matrix, plane_mesh};
-use super::{LoadedScene, SceneError};
+use super::{LoadedObject, LoadedScene, SceneError, SceneObject};
 use crate::camera::Intrinsics;
 use crate::frame::{Frame, MASK_BACKGROUND};
-use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, Outputs, RenderError};
+use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs, RenderError};
 use crate::image_io;
 use crate::Category;
 use serde::{Deserialize, Serialize};
@@ -47,6 +47,45 @@ pub struct RenderedScene {
 }
 
 impl LoadedScene {
+    /// Each object with its mask id (object k has k + 1) and what loading it gave.
+    fn masked_objects(&self) -> impl Iterator<Item = (u8, &SceneObject, &LoadedObject)> {
+        self.scene
+            .objects
+            .iter()
+            .zip(&self.objects)
+            .enumerate()
+            .map(|(k, (o, l))| ((k + 1) as u8, o, l))
+    }
+
+    /// The draw list of the scene: object k with mask id k + 1 (and in the
+    /// NOCS map when `nocs`), then the support plane as scenery. `meshes`
+    /// are the scene's meshes uploaded in order, `plane` its plane's.
+    pub fn frame_request<'a>(
+        &self,
+        meshes: &'a [GpuMesh],
+        plane: Option<&'a GpuMesh>,
+        nocs: bool,
+    ) -> FrameRequest<'a> {
+        let mut items: Vec<DrawItem> = self
+            .masked_objects()
+            .map(|(mask_id, o, l)| DrawItem {
+                mesh: &meshes[l.mesh_index],
+                model: model_matrix(&o.rotation, o.nocs_scale, &o.translation),
+                mask_id,
+                nocs,
+            })
+            .collect();
+        if let Some(p) = plane {
+            items.push(DrawItem {
+                mesh: p,
+                model: model_matrix(&IDENTITY, 1.0, &[0.0; 3]),
+                mask_id: MASK_BACKGROUND,
+                nocs: false,
+            });
+        }
+        FrameRequest { intrinsics: self.intrinsics, items }
+    }
+
     /// Renders the scene (depth, mask and, if asked, the NOCS map).
     pub fn render(
         &self,
@@ -57,62 +96,25 @@ impl LoadedScene {
             .meshes
             .iter()
             .zip(&self.closed)
-            .map(|(m, &closed)| {
-                if closed {
-                    renderer.upload_closed(m)
-                } else {
-                    renderer.upload(m)
-                }
-            })
+            .map(|(m, &closed)| if closed { renderer.upload_closed(m) } else { renderer.upload(m) })
             .collect();
         let plane = self
             .scene
             .plane
             .as_ref()
             .map(|p| renderer.upload(&plane_mesh(p.point, p.normal, p.size)));
-        let mut items: Vec<DrawItem> = self
-            .scene
-            .objects
-            .iter()
-            .zip(&self.objects)
-            .enumerate()
-            .map(|(k, (o, l))| DrawItem {
-                mesh: &gpu[l.mesh_index],
-                model: model_matrix(&o.rotation, o.nocs_scale, &o.translation),
-                mask_id: (k + 1) as u8,
-                nocs: true,
-            })
-            .collect();
-        if let Some(p) = &plane {
-            items.push(DrawItem {
-                mesh: p,
-                model: model_matrix(&IDENTITY, 1.0, &[0.0; 3]),
-                mask_id: MASK_BACKGROUND,
-                nocs: false,
-            });
-        }
-        let frame = renderer.render(
-            &FrameRequest {
-                intrinsics: self.intrinsics,
-                items,
-            },
-            outputs,
-        )?;
+        let frame = renderer.render(&self.frame_request(&gpu, plane.as_ref(), true), outputs)?;
         let objects = self
-            .scene
-            .objects
-            .iter()
-            .zip(&self.objects)
-            .enumerate()
-            .map(|(k, (o, l))| ObjectMeta {
-                id: (k + 1) as u8,
+            .masked_objects()
+            .map(|(id, o, l)| ObjectMeta {
+                id,
                 category: o.category,
                 mesh: o.mesh.clone(),
                 rotation: o.rotation,
                 translation: o.translation,
                 nocs_scale: o.nocs_scale,
                 extents: l.extents,
-                visible_pixels: frame.count_mask((k + 1) as u8),
+                visible_pixels: frame.count_mask(id),
             })
             .collect();
         let meta = SceneMeta {

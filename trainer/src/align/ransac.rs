@@ -96,9 +96,8 @@ pub fn ransac_similarity<R: Rng + ?Sized>(
         }
         if let Some(h) = umeyama(&sample_src, &sample_dst) {
             let threshold = h.scale * base_threshold;
-            let inliers: Vec<usize> = (0..n)
-                .filter(|&k| (target[k] - h.apply(&source[k])).norm() < threshold)
-                .collect();
+            let inliers: Vec<usize> =
+                (0..n).filter(|&k| (target[k] - h.apply(&source[k])).norm() < threshold).collect();
             let ratio = inliers.len() as f64 / n as f64;
             if ratio > best_ratio {
                 best_ratio = ratio;
@@ -116,12 +115,7 @@ pub fn ransac_similarity<R: Rng + ?Sized>(
     let src: Vec<_> = best_inliers.iter().map(|&k| source[k]).collect();
     let dst: Vec<_> = best_inliers.iter().map(|&k| target[k]).collect();
     let similarity = umeyama(&src, &dst)?;
-    Some(RansacFit {
-        similarity,
-        inlier_ratio: best_ratio,
-        inliers: best_inliers,
-        iterations,
-    })
+    Some(RansacFit { similarity, inlier_ratio: best_ratio, inliers: best_inliers, iterations })
 }
 
 /// [`ransac_similarity`] with the default parameters and a ChaCha8 RNG seeded by `seed`.

@@ -40,8 +40,7 @@ impl Similarity {
     /// The homogeneous 4x4 matrix `[[sR, t], [0, 0, 0, 1]]`.
     pub fn matrix(&self) -> Matrix4<f64> {
         let mut m = Matrix4::identity();
-        m.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&self.scaled_rotation());
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.scaled_rotation());
         m.fixed_view_mut::<3, 1>(0, 3).copy_from(&self.translation);
         m
     }
@@ -58,11 +57,7 @@ pub fn umeyama(source: &[Vector3<f64>], target: &[Vector3<f64>]) -> Option<Simil
     if n < 2 || target.len() != n {
         return None;
     }
-    if source
-        .iter()
-        .chain(target)
-        .any(|p| !p.iter().all(|v| v.is_finite()))
-    {
+    if source.iter().chain(target).any(|p| !p.iter().all(|v| v.is_finite())) {
         return None;
     }
     let inv_n = 1.0 / n as f64;
@@ -99,11 +94,7 @@ pub fn umeyama(source: &[Vector3<f64>], target: &[Vector3<f64>]) -> Option<Simil
     let rotation = u * v_t;
     let scale = d.sum() / var_s;
     let translation = mu_t - scale * (rotation * mu_s);
-    Some(Similarity {
-        scale,
-        rotation,
-        translation,
-    })
+    Some(Similarity { scale, rotation, translation })
 }
 
 #[cfg(test)]
@@ -115,11 +106,7 @@ mod tests {
         (0..40)
             .map(|i| {
                 let f = i as f64;
-                Vector3::new(
-                    (f * 0.37).sin(),
-                    (f * 0.91).cos() * 0.7,
-                    (f * 0.13).sin() * 1.3,
-                )
+                Vector3::new((f * 0.37).sin(), (f * 0.91).cos() * 0.7, (f * 0.13).sin() * 1.3)
             })
             .collect()
     }
@@ -142,9 +129,8 @@ mod tests {
     #[test]
     fn reflection_is_fixed_for_planar_points() {
         // Coplanar points (z = 0) mirrored in z: the best *rotation* is still proper.
-        let src: Vec<_> = (0..10)
-            .map(|i| Vector3::new((i as f64).cos(), (i as f64 * 1.7).sin(), 0.0))
-            .collect();
+        let src: Vec<_> =
+            (0..10).map(|i| Vector3::new((i as f64).cos(), (i as f64 * 1.7).sin(), 0.0)).collect();
         let r = Rotation3::from_euler_angles(0.2, -0.4, 0.9).into_inner();
         let dst: Vec<_> = src.iter().map(|p| r * p).collect();
         let fit = umeyama(&src, &dst).unwrap();
@@ -161,9 +147,7 @@ mod tests {
     fn degenerate_inputs_give_none() {
         let p = Vector3::new(1.0, 2.0, 3.0);
         assert!(umeyama(&[p; 5], &[p; 5]).is_none());
-        let line: Vec<_> = (0..6)
-            .map(|i| Vector3::new(i as f64, 2.0 * i as f64, 0.5))
-            .collect();
+        let line: Vec<_> = (0..6).map(|i| Vector3::new(i as f64, 2.0 * i as f64, 0.5)).collect();
         assert!(umeyama(&line, &line).is_none());
         assert!(umeyama(&[p], &[p]).is_none());
         assert!(umeyama(&[p, p * 2.0], &[p]).is_none());

@@ -37,10 +37,7 @@ pub fn open(dir: &Path) -> Result<DatasetReader> {
 /// The template of `category` in `set`.
 pub fn template(set: &DatasetReader, category: Category) -> Result<&Template> {
     let points = set.template(category).ok_or_else(|| {
-        Error::format(
-            set.dir(),
-            format!("the manifest lists no template for `{category}`"),
-        )
+        Error::format(set.dir(), format!("the manifest lists no template for `{category}`"))
     })?;
     points.try_into().map_err(|_| {
         Error::format(
@@ -70,7 +67,5 @@ pub fn read(set: &DatasetReader, index: usize) -> Result<(Sample, Category, &Tem
 /// The rotation of a sample, row-major.
 pub fn rotation_rows(sample: &Sample) -> [f32; 9] {
     let r = sample.rotation;
-    [
-        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
-    ]
+    [r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2]]
 }

@@ -17,10 +17,7 @@ enum Purpose {
 
 fn stream(seed: u64, purpose: Purpose, epoch: u64, sample: u64) -> ChaCha8Rng {
     let mut key = [0u8; 32];
-    for (i, v) in [seed, purpose as u64, epoch, sample]
-        .into_iter()
-        .enumerate()
-    {
+    for (i, v) in [seed, purpose as u64, epoch, sample].into_iter().enumerate() {
         key[8 * i..8 * i + 8].copy_from_slice(&v.to_le_bytes());
     }
     ChaCha8Rng::from_seed(key)

@@ -76,10 +76,7 @@ impl InstanceResult {
 
     /// The NOCS class.
     pub fn class(&self) -> Category {
-        Category::ALL
-            .into_iter()
-            .find(|c| c.name() == self.category)
-            .expect("built from a class")
+        Category::ALL.into_iter().find(|c| c.name() == self.category).expect("built from a class")
     }
 
     /// The ground-truth pose with the NOCS scale inside the 3x3 (`gt_RTs`).

@@ -84,18 +84,11 @@ pub fn crop_window(
 ) -> (usize, usize, usize) {
     let (r0, c0, r1, c1) = bbox;
     let (h, w) = (r1 - r0 + 1, c1 - c0 + 1);
-    let side = ((h.max(w) / 40 + 1) * 40)
-        .min(MAX_WINDOW)
-        .min(width)
-        .min(height);
+    let side = ((h.max(w) / 40 + 1) * 40).min(MAX_WINDOW).min(width).min(height);
     let place = |centre: usize, extent: usize| -> usize {
         (centre as i64 - side as i64 / 2).clamp(0, (extent - side) as i64) as usize
     };
-    (
-        place((r0 + r1) / 2, height),
-        place((c0 + c1) / 2, width),
-        side,
-    )
+    (place((r0 + r1) / 2, height), place((c0 + c1) / 2, width), side)
 }
 
 /// Spec §4 steps 1–4 and 7 for instance `id`: pixels of the id with depth > 0 inside the
@@ -138,10 +131,7 @@ pub fn observe_instance<R: Rng + ?Sized>(
         }
     }
     if pixels.len() < MIN_PIXELS {
-        return Err(ObservationError::TooFewPoints {
-            id,
-            found: pixels.len(),
-        });
+        return Err(ObservationError::TooFewPoints { id, found: pixels.len() });
     }
     let valid_pixels = pixels.len();
     let chosen: Vec<usize> = if pixels.len() > points {
@@ -166,14 +156,7 @@ pub fn observe_instance<R: Rng + ?Sized>(
         Normalisation::fit(&cloud_gl).ok_or(ObservationError::TooFewPoints { id, found: 1 })?;
     let first = seg.normalise_all(&cloud_gl);
     let obs = Normalisation::fit(&first).ok_or(ObservationError::TooFewPoints { id, found: 1 })?;
-    Ok(ObservedCloud {
-        points: obs.normalise_all(&first),
-        seg,
-        obs,
-        valid_pixels,
-        bbox,
-        window,
-    })
+    Ok(ObservedCloud { points: obs.normalise_all(&first), seg, obs, valid_pixels, bbox, window })
 }
 
 #[cfg(test)]
@@ -202,20 +185,8 @@ mod tests {
                 mask[r * w + c] = 3;
             }
         }
-        let cam = Intrinsics {
-            width: 64,
-            height: 48,
-            fx: 50.0,
-            fy: 50.0,
-            cx: 31.5,
-            cy: 23.5,
-        };
-        let img = DepthAndMask {
-            width: w,
-            height: h,
-            depth_m: &depth,
-            mask: &mask,
-        };
+        let cam = Intrinsics { width: 64, height: 48, fx: 50.0, fy: 50.0, cx: 31.5, cy: 23.5 };
+        let img = DepthAndMask { width: w, height: h, depth_m: &depth, mask: &mask };
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let obs = observe_instance(&img, 3, &cam, 256, &mut rng).unwrap();
         assert_eq!(obs.valid_pixels, 400);
@@ -226,13 +197,7 @@ mod tests {
             assert!((q.z + 0.8).abs() < 1e-6);
         }
         let err = observe_instance(&img, 4, &cam, 256, &mut rng).unwrap_err();
-        assert_eq!(
-            err,
-            ObservationError::MaskIdAbsent {
-                id: 4,
-                present: vec![3, 255]
-            }
-        );
+        assert_eq!(err, ObservationError::MaskIdAbsent { id: 4, present: vec![3, 255] });
         let mut tiny = mask.clone();
         tiny.iter_mut().for_each(|m| *m = 255);
         tiny[0] = 3;

@@ -31,10 +31,7 @@ pub fn write_evaluation(
     write("instances.jsonl", lines)?;
     let summary = summarise(&evaluation.instances);
     write("errors.json", serde_json::to_vec_pretty(&summary)?)?;
-    let opts = EvalOptions {
-        iou_mode,
-        ..Default::default()
-    };
+    let opts = EvalOptions { iou_mode, ..Default::default() };
     let result = evaluate(&evaluation.records, &opts)?;
     result.write_metrics_json(&out.join("metrics.json"))?;
     write_plots(out, &result)?;

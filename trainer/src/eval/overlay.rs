@@ -44,11 +44,8 @@ impl Picture {
         depth_m: &[f32],
         highlight: impl Fn(usize) -> bool,
     ) -> Picture {
-        let mut valid: Vec<f32> = depth_m
-            .iter()
-            .copied()
-            .filter(|d| *d > 0.0 && d.is_finite())
-            .collect();
+        let mut valid: Vec<f32> =
+            depth_m.iter().copied().filter(|d| *d > 0.0 && d.is_finite()).collect();
         valid.sort_by(f32::total_cmp);
         let (lo, hi) = if valid.is_empty() {
             (0.0, 1.0)
@@ -97,19 +94,15 @@ impl Picture {
     ) {
         let project = |p: Vector3<f64>| -> Option<(i32, i32)> {
             let q = pose_cv.transform_point(&Point3::from(p));
-            camera
-                .project([q.x, q.y, q.z])
-                .map(|[u, v]| (u.round() as i32, v.round() as i32))
+            camera.project([q.x, q.y, q.z]).map(|[u, v]| (u.round() as i32, v.round() as i32))
         };
         let corners = box_corners(size_m);
         let (box_colour, width) = match style {
             BoxStyle::Prediction => (RGBColor(255, 0, 200), 2),
             BoxStyle::GroundTruth => (RGBColor(255, 255, 255), 1),
         };
-        let mut lines: Vec<(Vector3<f64>, Vector3<f64>, RGBColor, u32)> = BOX_EDGES
-            .iter()
-            .map(|&(a, b)| (corners[a], corners[b], box_colour, width))
-            .collect();
+        let mut lines: Vec<(Vector3<f64>, Vector3<f64>, RGBColor, u32)> =
+            BOX_EDGES.iter().map(|&(a, b)| (corners[a], corners[b], box_colour, width)).collect();
         if style == BoxStyle::Prediction {
             let l = size_m.max() / 2.0;
             lines.push((Vector3::zeros(), Vector3::x() * l, RGBColor(255, 40, 40), 3));
@@ -135,9 +128,7 @@ impl Picture {
             enc.set_color(png::ColorType::Rgb);
             enc.set_depth(png::BitDepth::Eight);
             let mut writer = enc.write_header().map_err(std::io::Error::other)?;
-            writer
-                .write_image_data(&self.rgb)
-                .map_err(std::io::Error::other)?;
+            writer.write_image_data(&self.rgb).map_err(std::io::Error::other)?;
             writer.finish().map_err(std::io::Error::other)?;
         }
         sarnet_renderer::atomic_file::write_bytes_atomic(path, &png_bytes)
@@ -150,24 +141,12 @@ mod tests {
 
     #[test]
     fn box_is_drawn_where_it_projects() {
-        let cam = Intrinsics {
-            width: 100,
-            height: 80,
-            fx: 100.0,
-            fy: 100.0,
-            cx: 49.5,
-            cy: 39.5,
-        };
+        let cam = Intrinsics { width: 100, height: 80, fx: 100.0, fy: 100.0, cx: 49.5, cy: 39.5 };
         let mut pic = Picture::from_depth(100, 80, &vec![1.0; 8000]);
         let before = pic.rgb.clone();
         let mut pose = Matrix4::identity();
         pose[(2, 3)] = 1.0;
-        pic.draw_pose(
-            &cam,
-            &pose,
-            &Vector3::new(0.2, 0.2, 0.2),
-            BoxStyle::Prediction,
-        );
+        pic.draw_pose(&cam, &pose, &Vector3::new(0.2, 0.2, 0.2), BoxStyle::Prediction);
         // The front face's left edge at x = −0.1, z = 0.9: column 49.5 − 11.1 ≈ 38.
         let px = |r: usize, c: usize| &pic.rgb[(r * 100 + c) * 3..(r * 100 + c) * 3 + 3];
         assert_eq!(px(40, 38), &[255, 0, 200]);

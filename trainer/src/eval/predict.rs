@@ -80,10 +80,7 @@ pub struct PredictRequest {
 /// the overlay). Every error names the file.
 pub fn predict_files(req: &PredictRequest) -> anyhow::Result<Prediction> {
     if !(MIN_PIXELS..=MAX_PREDICT_POINTS).contains(&req.points) {
-        bail!(
-            "--points must be between {MIN_PIXELS} and {MAX_PREDICT_POINTS}, got {}",
-            req.points
-        );
+        bail!("--points must be between {MIN_PIXELS} and {MAX_PREDICT_POINTS}, got {}", req.points);
     }
     let k = req.intrinsics;
     let depth = read_depth_m(&req.depth)?;
@@ -109,11 +106,7 @@ pub fn predict_files(req: &PredictRequest) -> anyhow::Result<Prediction> {
     }
     let template_dir = match &req.templates {
         Some(d) => d.clone(),
-        None => req
-            .model
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_default(),
+        None => req.model.parent().map(Path::to_path_buf).unwrap_or_default(),
     };
     let templates = read_template_folder(&template_dir, TEMPLATE_POINTS)
         .context("reading templates (pass --templates with the training set's folder)")?;
@@ -159,22 +152,13 @@ pub fn predict_files(req: &PredictRequest) -> anyhow::Result<Prediction> {
                         rgb.height
                     );
                 }
-                Picture {
-                    width: w,
-                    height: h,
-                    rgb: rgb.values,
-                }
+                Picture { width: w, height: h, rgb: rgb.values }
             }
             None => {
                 Picture::from_depth_masked(w, h, &depth.values, |i| mask.values[i] == req.instance)
             }
         };
-        picture.draw_pose(
-            &k,
-            &estimate.pose_cv(),
-            &estimate.size_m,
-            BoxStyle::Prediction,
-        );
+        picture.draw_pose(&k, &estimate.pose_cv(), &estimate.size_m, BoxStyle::Prediction);
         picture.write_png(path)?;
     }
     Ok(prediction)
@@ -199,19 +183,13 @@ pub fn predict_depth_instance(
     let input = HostInput {
         batch: 1,
         points_per_sample: points,
-        points: cloud
-            .points
-            .iter()
-            .flat_map(|p| [p.x as f32, p.y as f32, p.z as f32])
-            .collect(),
+        points: cloud.points.iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect(),
         template: template.iter().flatten().copied().collect(),
         categories: vec![category],
     };
     let out = predict(model, &input);
     let v3 = |s: &[f32]| -> Vec<Vector3<f64>> {
-        s.chunks_exact(3)
-            .map(|p| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64))
-            .collect()
+        s.chunks_exact(3).map(|p| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
     };
     let k = v3(&input.template);
     let sa = v3(&out.sa);

@@ -87,10 +87,7 @@ pub fn summarise(instances: &[InstanceResult]) -> ErrorSummary {
             classes.insert(class.name(), error_stats(&list));
         }
     }
-    ErrorSummary {
-        classes,
-        all: error_stats(&instances.iter().collect::<Vec<_>>()),
-    }
+    ErrorSummary { classes, all: error_stats(&instances.iter().collect::<Vec<_>>()) }
 }
 
 impl ErrorSummary {
@@ -102,11 +99,7 @@ impl ErrorSummary {
             "{:<8} {:>6} {:>10} {:>10} {:>10} {:>10} {:>9} {:>11}",
             "class", "n", "rot° med", "rot° mean", "cm med", "cm mean", "size% med", "≤10°,5cm %"
         );
-        let rows = self
-            .classes
-            .iter()
-            .map(|(k, v)| (*k, v))
-            .chain([("all", &self.all)]);
+        let rows = self.classes.iter().map(|(k, v)| (*k, v)).chain([("all", &self.all)]);
         for (name, e) in rows {
             let _ = writeln!(
                 s,

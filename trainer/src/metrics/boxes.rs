@@ -86,19 +86,13 @@ pub fn iou_3d(
     size_2: &[f64; 3],
     mode: IouMode,
 ) -> f64 {
-    corners_iou(
-        &posed_corners(pose_1, size_1),
-        &posed_corners(pose_2, size_2),
-        mode,
-    )
+    corners_iou(&posed_corners(pose_1, size_1), &posed_corners(pose_2, size_2), mode)
 }
 
 /// A 4x4 rotation by `theta` radians about y: `[[c,0,s,0],[0,1,0,0],[−s,0,c,0],[0,0,0,1]]`.
 pub fn rotation_y(theta: f64) -> Matrix4<f64> {
     let (s, c) = theta.sin_cos();
-    Matrix4::new(
-        c, 0.0, s, 0.0, 0.0, 1.0, 0.0, 0.0, -s, 0.0, c, 0.0, 0.0, 0.0, 0.0, 1.0,
-    )
+    Matrix4::new(c, 0.0, s, 0.0, 0.0, 1.0, 0.0, 0.0, -s, 0.0, c, 0.0, 0.0, 0.0, 0.0, 1.0)
 }
 
 /// The evaluation IoU of a prediction against a GT (spec §5.3). With `y_symmetric`,
@@ -130,23 +124,11 @@ pub fn evaluation_iou(
 }
 
 fn axis_bounds(c: &[Vector3<f64>; 8]) -> (Vec<f64>, Vec<f64>) {
-    (0..3)
-        .map(|k| {
-            c.iter()
-                .map(|p| p[k])
-                .fold((f64::INFINITY, f64::NEG_INFINITY), minmax)
-        })
-        .unzip()
+    (0..3).map(|k| c.iter().map(|p| p[k]).fold((f64::INFINITY, f64::NEG_INFINITY), minmax)).unzip()
 }
 
 fn corner_bounds(c: &[Vector3<f64>; 8]) -> (Vec<f64>, Vec<f64>) {
-    c.iter()
-        .map(|p| {
-            p.iter()
-                .copied()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), minmax)
-        })
-        .unzip()
+    c.iter().map(|p| p.iter().copied().fold((f64::INFINITY, f64::NEG_INFINITY), minmax)).unzip()
 }
 
 /// Min/max that propagates NaN (like numpy's amin/amax).
@@ -159,17 +141,12 @@ fn minmax((lo, hi): (f64, f64), v: f64) -> (f64, f64) {
 }
 
 fn iou_from_bounds(amin: &[f64], amax: &[f64], bmin: &[f64], bmax: &[f64]) -> f64 {
-    let overlap: Vec<f64> = (0..amin.len())
-        .map(|k| amax[k].min(bmax[k]) - amin[k].max(bmin[k]))
-        .collect();
+    let overlap: Vec<f64> =
+        (0..amin.len()).map(|k| amax[k].min(bmax[k]) - amin[k].max(bmin[k])).collect();
     if overlap.iter().chain(amin).chain(bmin).any(|v| v.is_nan()) {
         return f64::NAN;
     }
-    let inter = if overlap.iter().any(|&o| o < 0.0) {
-        0.0
-    } else {
-        overlap.iter().product()
-    };
+    let inter = if overlap.iter().any(|&o| o < 0.0) { 0.0 } else { overlap.iter().product() };
     let vol = |lo: &[f64], hi: &[f64]| lo.iter().zip(hi).map(|(l, h)| h - l).product::<f64>();
     let union = vol(amin, amax) + vol(bmin, bmax) - inter;
     inter / union

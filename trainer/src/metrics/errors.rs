@@ -66,8 +66,5 @@ pub fn pose_error(
     let degrees = cos_theta.clamp(-1.0, 1.0).acos().to_degrees();
     let t1: Vector3<f64> = pose_1.fixed_view::<3, 1>(0, 3).into_owned();
     let t2: Vector3<f64> = pose_2.fixed_view::<3, 1>(0, 3).into_owned();
-    Ok(PoseError {
-        degrees,
-        cm: (t1 - t2).norm() * 100.0,
-    })
+    Ok(PoseError { degrees, cm: (t1 - t2).norm() * 100.0 })
 }

@@ -37,11 +37,7 @@ pub struct EvalOptions {
 
 impl Default for EvalOptions {
     fn default() -> Self {
-        Self {
-            iou_mode: IouMode::Fixed,
-            iou_pose_threshold: 0.1,
-            use_matches_for_pose: true,
-        }
+        Self { iou_mode: IouMode::Fixed, iou_pose_threshold: 0.1, use_matches_for_pose: true }
     }
 }
 
@@ -114,10 +110,8 @@ pub fn evaluate_file(input: &Path, opts: &EvalOptions) -> Result<EvalResult> {
 /// Evaluates validated records (see [`ImageRecord::validate`]).
 pub fn evaluate(records: &[ImageRecord], opts: &EvalOptions) -> Result<EvalResult> {
     let thresholds = Thresholds::nocs();
-    let mut accs: Vec<ClassAcc> = Category::ALL
-        .iter()
-        .map(|_| ClassAcc::new(&thresholds))
-        .collect();
+    let mut accs: Vec<ClassAcc> =
+        Category::ALL.iter().map(|_| ClassAcc::new(&thresholds)).collect();
     for (r, rec) in records.iter().enumerate() {
         check_lengths(r, rec)?;
         for class in Category::ALL {
@@ -130,13 +124,7 @@ pub fn evaluate(records: &[ImageRecord], opts: &EvalOptions) -> Result<EvalResul
         .map(|(&class, acc)| acc.finish(class, &thresholds))
         .collect();
     let mean = mean_curves(classes.iter().filter_map(|c| c.curves.as_ref()));
-    Ok(EvalResult {
-        options: *opts,
-        thresholds,
-        classes,
-        mean,
-        num_images: records.len(),
-    })
+    Ok(EvalResult { options: *opts, thresholds, classes, mean, num_images: records.len() })
 }
 
 /// Match flags and scores of one class, concatenated over images.
@@ -173,11 +161,8 @@ impl ClassAcc {
                 )
             };
             let order = score_order(&self.scores);
-            let (iou_ap, iou_acc) = self
-                .iou_matched
-                .iter()
-                .map(|f| score(&order, f, self.num_gt))
-                .unzip();
+            let (iou_ap, iou_acc) =
+                self.iou_matched.iter().map(|f| score(&order, f, self.num_gt)).unzip();
             let order = score_order(&self.pose_scores);
             let n_cm = t.cm.len();
             let (mut pose_ap, mut pose_acc) = (Vec::new(), Vec::new());
@@ -188,12 +173,7 @@ impl ClassAcc {
                 pose_ap.push(ap);
                 pose_acc.push(acc);
             }
-            Curves {
-                iou_ap,
-                iou_acc,
-                pose_ap,
-                pose_acc,
-            }
+            Curves { iou_ap, iou_acc, pose_ap, pose_acc }
         });
         ClassResult {
             class,
@@ -238,25 +218,18 @@ fn accumulate(
     acc: &mut ClassAcc,
 ) -> Result<()> {
     let id = class.nocs_class_id();
-    let gts: Vec<usize> = (0..rec.gt_class_ids.len())
-        .filter(|&j| rec.gt_class_ids[j] == id)
-        .collect();
-    let preds_unsorted: Vec<usize> = (0..rec.pred_class_ids.len())
-        .filter(|&i| rec.pred_class_ids[i] == id)
-        .collect();
+    let gts: Vec<usize> =
+        (0..rec.gt_class_ids.len()).filter(|&j| rec.gt_class_ids[j] == id).collect();
+    let preds_unsorted: Vec<usize> =
+        (0..rec.pred_class_ids.len()).filter(|&i| rec.pred_class_ids[i] == id).collect();
     let scores: Vec<f64> = preds_unsorted.iter().map(|&i| rec.pred_scores[i]).collect();
-    let preds: Vec<usize> = score_order(&scores)
-        .into_iter()
-        .map(|k| preds_unsorted[k])
-        .collect();
+    let preds: Vec<usize> = score_order(&scores).into_iter().map(|k| preds_unsorted[k]).collect();
     acc.num_gt += gts.len();
 
     let gt_pose: Vec<Matrix4<f64>> = gts.iter().map(|&j| matrix(&rec.gt_rts[j])).collect();
     let pred_pose: Vec<Matrix4<f64>> = preds.iter().map(|&i| matrix(&rec.pred_rts[i])).collect();
-    let symmetric: Vec<bool> = gts
-        .iter()
-        .map(|&j| class.is_y_symmetric_instance(rec.gt_handle_visibility[j]))
-        .collect();
+    let symmetric: Vec<bool> =
+        gts.iter().map(|&j| class.is_y_symmetric_instance(rec.gt_handle_visibility[j])).collect();
     let overlaps: Vec<Vec<f32>> = preds
         .iter()
         .enumerate()
@@ -294,20 +267,13 @@ fn accumulate(
         ((0..preds.len()).collect(), (0..gts.len()).collect())
     };
     acc.num_pose_gt += keep_gt.len();
-    acc.pose_scores
-        .extend(keep_pred.iter().map(|&a| rec.pred_scores[preds[a]]));
+    acc.pose_scores.extend(keep_pred.iter().map(|&a| rec.pred_scores[preds[a]]));
     let mut errors: Vec<Vec<PoseError>> = Vec::with_capacity(keep_pred.len());
     for &a in &keep_pred {
         let mut row = Vec::with_capacity(keep_gt.len());
         for &b in &keep_gt {
-            let e = pose_error(&pred_pose[a], &gt_pose[b], symmetric[b]).map_err(|source| {
-                Error::Pose {
-                    record: r,
-                    pred: preds[a],
-                    gt: gts[b],
-                    source,
-                }
-            })?;
+            let e = pose_error(&pred_pose[a], &gt_pose[b], symmetric[b])
+                .map_err(|source| Error::Pose { record: r, pred: preds[a], gt: gts[b], source })?;
             row.push(e);
         }
         errors.push(row);
@@ -327,9 +293,7 @@ fn mean_curves<'a>(curves: impl Iterator<Item = &'a Curves>) -> Option<Curves> {
     let first = *all.first()?;
     let n = all.len() as f64;
     let mean1 = |get: &dyn Fn(&Curves) -> &Vec<f64>| -> Vec<f64> {
-        (0..get(first).len())
-            .map(|k| all.iter().map(|c| get(c)[k]).sum::<f64>() / n)
-            .collect()
+        (0..get(first).len()).map(|k| all.iter().map(|c| get(c)[k]).sum::<f64>() / n).collect()
     };
     let mean2 = |get: &dyn Fn(&Curves) -> &Vec<Vec<f64>>| -> Vec<Vec<f64>> {
         (0..get(first).len())

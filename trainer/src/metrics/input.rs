@@ -63,25 +63,10 @@ impl ImageRecord {
         let lens = [
             ("gt_RTs", self.gt_rts.len(), "gt_class_ids", n_gt),
             ("gt_scales", self.gt_scales.len(), "gt_class_ids", n_gt),
-            (
-                "gt_handle_visibility",
-                self.gt_handle_visibility.len(),
-                "gt_class_ids",
-                n_gt,
-            ),
+            ("gt_handle_visibility", self.gt_handle_visibility.len(), "gt_class_ids", n_gt),
             ("pred_RTs", self.pred_rts.len(), "pred_class_ids", n_pred),
-            (
-                "pred_scales",
-                self.pred_scales.len(),
-                "pred_class_ids",
-                n_pred,
-            ),
-            (
-                "pred_scores",
-                self.pred_scores.len(),
-                "pred_class_ids",
-                n_pred,
-            ),
+            ("pred_scales", self.pred_scales.len(), "pred_class_ids", n_pred),
+            ("pred_scores", self.pred_scores.len(), "pred_class_ids", n_pred),
         ];
         for (field, len, other, want) in lens {
             if len != want {
@@ -92,14 +77,11 @@ impl ImageRecord {
                 });
             }
         }
-        for (field, ids) in [
-            ("gt_class_ids", &self.gt_class_ids),
-            ("pred_class_ids", &self.pred_class_ids),
-        ] {
-            if let Some((i, id)) = ids
-                .iter()
-                .enumerate()
-                .find(|(_, &id)| Category::from_nocs_class_id(id).is_none())
+        for (field, ids) in
+            [("gt_class_ids", &self.gt_class_ids), ("pred_class_ids", &self.pred_class_ids)]
+        {
+            if let Some((i, id)) =
+                ids.iter().enumerate().find(|(_, &id)| Category::from_nocs_class_id(id).is_none())
             {
                 return Err(Error::Field {
                     record,
@@ -127,11 +109,7 @@ pub fn parse_records(json: &str) -> Result<Vec<ImageRecord>> {
             kind(&top)
         )));
     };
-    items
-        .into_iter()
-        .enumerate()
-        .map(|(i, v)| parse_record(i, v))
-        .collect()
+    items.into_iter().enumerate().map(|(i, v)| parse_record(i, v)).collect()
 }
 
 fn parse_record(record: usize, value: Value) -> Result<ImageRecord> {
@@ -249,21 +227,14 @@ mod tests {
 
     #[test]
     fn parses_records_and_defaults_visibility() {
-        let json = format!(
-            "[{}, {}]",
-            record(r#""gt_handle_visibility":[0],"#),
-            record("")
-        );
+        let json = format!("[{}, {}]", record(r#""gt_handle_visibility":[0],"#), record(""));
         let recs = parse_records(&json).unwrap();
         assert_eq!(recs.len(), 2);
         assert_eq!(recs[0].gt_handle_visibility, vec![false]);
         assert_eq!(recs[1].gt_handle_visibility, vec![true]);
         assert_eq!(recs[0].gt_rts[0][3], [0.0, 0.0, 0.0, 1.0]);
         let vis_bool = format!("[{}]", record(r#""gt_handle_visibility":[true],"#));
-        assert_eq!(
-            parse_records(&vis_bool).unwrap()[0].gt_handle_visibility,
-            vec![true]
-        );
+        assert_eq!(parse_records(&vis_bool).unwrap()[0].gt_handle_visibility, vec![true]);
         // Plain serde accepts 0/1 too.
         let direct: ImageRecord =
             serde_json::from_str(&record(r#""gt_handle_visibility":[0],"#)).unwrap();
@@ -278,15 +249,9 @@ mod tests {
             record("").replace(r#""gt_RTs":[[[1,0,0,0],"#, r#""gt_RTs":[[[1,0,0],"#)
         );
         let msg = parse_records(&bad_rt).unwrap_err().to_string();
-        assert!(
-            msg.contains("record 1") && msg.contains("gt_RTs[0]"),
-            "{msg}"
-        );
+        assert!(msg.contains("record 1") && msg.contains("gt_RTs[0]"), "{msg}");
 
-        let missing = format!(
-            "[{}]",
-            record("").replace(r#""pred_scores":[0.9]"#, r#""x":1"#)
-        );
+        let missing = format!("[{}]", record("").replace(r#""pred_scores":[0.9]"#, r#""x":1"#));
         let msg = parse_records(&missing).unwrap_err().to_string();
         assert!(
             msg.contains("record 0") && msg.contains("pred_scores") && msg.contains("missing"),
@@ -305,19 +270,10 @@ mod tests {
             record("").replace(r#""pred_scores":[0.9]"#, r#""pred_scores":[0.9, 0.1]"#)
         );
         let msg = parse_records(&bad_len).unwrap_err().to_string();
-        assert!(
-            msg.contains("pred_scores") && msg.contains("2 entries"),
-            "{msg}"
-        );
+        assert!(msg.contains("pred_scores") && msg.contains("2 entries"), "{msg}");
 
-        assert!(parse_records("{}")
-            .unwrap_err()
-            .to_string()
-            .contains("list"));
-        assert!(parse_records("[1]")
-            .unwrap_err()
-            .to_string()
-            .contains("record 0"));
+        assert!(parse_records("{}").unwrap_err().to_string().contains("list"));
+        assert!(parse_records("[1]").unwrap_err().to_string().contains("record 0"));
         assert!(parse_records("[").is_err());
     }
 }

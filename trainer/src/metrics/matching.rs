@@ -34,10 +34,7 @@ impl Matches {
     /// its GTs in `orders[i]`, skipping GTs already matched, and `step`
     /// decides on the others.
     fn greedy(orders: &[Vec<usize>], num_gt: usize, step: impl Fn(usize, usize) -> Step) -> Self {
-        let mut m = Self {
-            pred: vec![None; orders.len()],
-            gt: vec![None; num_gt],
-        };
+        let mut m = Self { pred: vec![None; orders.len()], gt: vec![None; num_gt] };
         for (i, order) in orders.iter().enumerate() {
             for &j in order {
                 if m.gt[j].is_some() {

@@ -19,7 +19,22 @@ use std::path::{Path, PathBuf};
 use std::sync::Once;
 
 /// Font family name the embedded font is registered under (also as "sans-serif").
-const FONT: &str = "sarnet-sans";
+pub(crate) const FONT: &str = "sarnet-sans";
+
+/// Draws a chart's series legend as every sarnet plot does (a translucent
+/// white box with a light grey border) at `$position`, in `FONT` at `$size`.
+macro_rules! draw_legend {
+    ($chart:expr, $position:expr, $size:expr) => {
+        $chart
+            .configure_series_labels()
+            .position($position)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(180, 180, 180))
+            .label_font((FONT, $size))
+            .draw()
+    };
+}
+pub(crate) use draw_legend;
 const PANEL: (u32, u32) = (640, 480);
 
 /// Which curve a panel shows.
@@ -74,9 +89,7 @@ pub fn write_plots(dir: &Path, result: &EvalResult) -> Result<Vec<PathBuf>> {
 
     for panel in Panel::ALL {
         let path = dir.join(panel.file());
-        let png = render(PANEL.0, PANEL.1, &path, |root| {
-            draw_panel(root, result, panel)
-        })?;
+        let png = render(PANEL.0, PANEL.1, &path, |root| draw_panel(root, result, panel))?;
         write_atomic(&path, &png)?;
         written.push(path);
     }
@@ -91,10 +104,7 @@ pub(crate) fn render(
     path: &Path,
     draw: impl FnOnce(&Area) -> std::result::Result<(), String>,
 ) -> Result<Vec<u8>> {
-    let plot_err = |message: String| Error::Plot {
-        path: path.to_path_buf(),
-        message,
-    };
+    let plot_err = |message: String| Error::Plot { path: path.to_path_buf(), message };
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
@@ -108,9 +118,7 @@ pub(crate) fn render(
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         let mut writer = enc.write_header().map_err(|e| plot_err(e.to_string()))?;
-        writer
-            .write_image_data(&buf)
-            .map_err(|e| plot_err(e.to_string()))?;
+        writer.write_image_data(&buf).map_err(|e| plot_err(e.to_string()))?;
         writer.finish().map_err(|e| plot_err(e.to_string()))?;
     }
     Ok(png)
@@ -120,12 +128,7 @@ pub(crate) fn render(
 fn series(result: &EvalResult, curves: &Curves, panel: Panel) -> Vec<(f64, f64)> {
     let t = &result.thresholds;
     match panel {
-        Panel::Iou => t
-            .iou
-            .iter()
-            .zip(&curves.iou_ap)
-            .map(|(&x, &y)| (x, y * 100.0))
-            .collect(),
+        Panel::Iou => t.iou.iter().zip(&curves.iou_ap).map(|(&x, &y)| (x, y * 100.0)).collect(),
         Panel::Rotation => {
             let any_cm = t.cm.len() - 1;
             (0..t.degrees.len() - 1)
@@ -134,9 +137,7 @@ fn series(result: &EvalResult, curves: &Curves, panel: Panel) -> Vec<(f64, f64)>
         }
         Panel::Translation => {
             let any_deg = t.degrees.len() - 1;
-            (0..t.cm.len() - 1)
-                .map(|c| (t.cm[c], curves.pose_ap[any_deg][c] * 100.0))
-                .collect()
+            (0..t.cm.len() - 1).map(|c| (t.cm[c], curves.pose_ap[any_deg][c] * 100.0)).collect()
         }
     }
 }
@@ -190,10 +191,7 @@ fn draw_panel(area: &Area, result: &EvalResult, panel: Panel) -> std::result::Re
         let Some(curves) = &cr.curves else { continue };
         let color = class_color(cr.class);
         chart
-            .draw_series(LineSeries::new(
-                series(result, curves, panel),
-                color.stroke_width(2),
-            ))
+            .draw_series(LineSeries::new(series(result, curves, panel), color.stroke_width(2)))
             .map_err(|e| s(&e))?
             .label(cr.class.name())
             .legend(move |(x, y)| {
@@ -202,25 +200,16 @@ fn draw_panel(area: &Area, result: &EvalResult, panel: Panel) -> std::result::Re
     }
     if let Some(mean) = &result.mean {
         chart
-            .draw_series(LineSeries::new(
-                series(result, mean, panel),
-                BLACK.stroke_width(3),
-            ))
+            .draw_series(LineSeries::new(series(result, mean, panel), BLACK.stroke_width(3)))
             .map_err(|e| s(&e))?
             .label("mean")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(3)));
     }
-    chart
-        .configure_series_labels()
-        .position(if panel == Panel::Iou {
-            SeriesLabelPosition::LowerLeft
-        } else {
-            SeriesLabelPosition::LowerRight
-        })
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .label_font((FONT, 13))
-        .draw()
-        .map_err(|e| s(&e))?;
+    let position = if panel == Panel::Iou {
+        SeriesLabelPosition::LowerLeft
+    } else {
+        SeriesLabelPosition::LowerRight
+    };
+    draw_legend!(chart, position, 13).map_err(|e| s(&e))?;
     Ok(())
 }

@@ -223,10 +223,7 @@ impl EvalResult {
 
     /// The summary for `metrics.json` (serialise with `serde_json`).
     pub fn to_metrics_json(&self) -> MetricsJson {
-        MetricsJson {
-            map: self.table_of(Statistic::Ap),
-            acc: self.table_of(Statistic::Acc),
-        }
+        MetricsJson { map: self.table_of(Statistic::Ap), acc: self.table_of(Statistic::Acc) }
     }
 
     /// Writes [`EvalResult::to_metrics_json`] pretty-printed to `path`, atomically
@@ -270,10 +267,7 @@ impl EvalResult {
         for c in Category::ALL {
             out.push_str(&format!("{:>8}", self.class(c).num_gt));
         }
-        out.push_str(&format!(
-            "{:>8}\n",
-            self.classes.iter().map(|c| c.num_gt).sum::<usize>()
-        ));
+        out.push_str(&format!("{:>8}\n", self.classes.iter().map(|c| c.num_gt).sum::<usize>()));
         out
     }
 }

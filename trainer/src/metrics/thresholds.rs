@@ -23,14 +23,9 @@ impl Default for Thresholds {
 impl Thresholds {
     /// The NOCS / SAR-Net thresholds.
     pub fn nocs() -> Self {
-        let iou = (0..=100)
-            .map(|i| if i == 100 { 1.0 } else { i as f64 * 0.01 })
-            .collect();
+        let iou = (0..=100).map(|i| if i == 100 { 1.0 } else { i as f64 * 0.01 }).collect();
         let degrees = (0..=60).map(f64::from).chain([360.0]).collect();
-        let cm = (0..=20)
-            .map(|i| f64::from(i) * 0.5)
-            .chain([100.0])
-            .collect();
+        let cm = (0..=20).map(|i| f64::from(i) * 0.5).chain([100.0]).collect();
         Self { iou, degrees, cm }
     }
 
@@ -64,10 +59,7 @@ mod tests {
         assert_eq!((t.iou.len(), t.degrees.len(), t.cm.len()), (101, 62, 22));
         assert_eq!(t.iou_index(0.1), Some(10));
         assert_eq!(t.iou[10], 0.1);
-        assert_eq!(
-            (t.iou[25], t.iou[50], t.iou[75], t.iou[100]),
-            (0.25, 0.5, 0.75, 1.0)
-        );
+        assert_eq!((t.iou[25], t.iou[50], t.iou[75], t.iou[100]), (0.25, 0.5, 0.75, 1.0));
         assert_eq!((t.degrees[60], t.degrees[61]), (60.0, 360.0));
         assert_eq!((t.cm[4], t.cm[20], t.cm[21]), (2.0, 10.0, 100.0));
         assert_eq!(t.cm_index(5.0), Some(10));

@@ -51,21 +51,11 @@ impl LayerSpec {
 }
 
 const fn conv(key: &'static str, d_in: usize, d_out: usize) -> LayerSpec {
-    LayerSpec {
-        key,
-        d_in,
-        d_out,
-        conv: true,
-    }
+    LayerSpec { key, d_in, d_out, conv: true }
 }
 
 const fn fc(key: &'static str, d_in: usize, d_out: usize) -> LayerSpec {
-    LayerSpec {
-        key,
-        d_in,
-        d_out,
-        conv: false,
-    }
+    LayerSpec { key, d_in, d_out, conv: false }
 }
 
 /// Per-point input of the deformation head: template xyz, template local feature.
@@ -92,11 +82,7 @@ pub const LAYERS: [LayerSpec; 34] = [
     conv("encoder_decoder.category_local.4", 64, 64),
     conv("encoder_decoder.category_global.0", 64, 128),
     conv("encoder_decoder.category_global.2", 128, 1024),
-    conv(
-        "encoder_decoder.deformation.0",
-        DEFORMATION_POINT_IN + HEAD_GLOBAL_IN,
-        512,
-    ),
+    conv("encoder_decoder.deformation.0", DEFORMATION_POINT_IN + HEAD_GLOBAL_IN, 512),
     conv("encoder_decoder.deformation.2", 512, 256),
     conv("encoder_decoder.deformation.4", 256, 128),
     conv("encoder_decoder.deformation.6", 128, 64),

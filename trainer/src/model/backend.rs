@@ -56,17 +56,13 @@ impl Backend {
                  core); --devices picks GPUs of --backend wgpu or cuda"
             ))),
             #[cfg(feature = "wgpu")]
-            (Backend::Wgpu, _) => pick(
-                self,
-                selection,
-                &Device::enumerate(burn::tensor::DeviceType::Wgpu),
-            ),
+            (Backend::Wgpu, _) => {
+                pick(self, selection, &Device::enumerate(burn::tensor::DeviceType::Wgpu))
+            }
             #[cfg(feature = "cuda")]
-            (Backend::Cuda, _) => pick(
-                self,
-                selection,
-                &Device::enumerate(burn::tensor::DeviceType::Cuda),
-            ),
+            (Backend::Cuda, _) => {
+                pick(self, selection, &Device::enumerate(burn::tensor::DeviceType::Cuda))
+            }
             #[allow(unreachable_patterns)]
             (other, _) => other.device().map(|d| vec![d]),
         }
@@ -75,11 +71,7 @@ impl Backend {
     /// [`Backend::devices`] with autodiff, for training: the first is the main device, which
     /// holds the weights and the optimiser state.
     pub fn training_devices(self, selection: &DeviceSelection) -> Result<Vec<Device>> {
-        Ok(self
-            .devices(selection)?
-            .into_iter()
-            .map(Device::autodiff)
-            .collect())
+        Ok(self.devices(selection)?.into_iter().map(Device::autodiff).collect())
     }
 }
 
@@ -153,10 +145,7 @@ fn pick(backend: Backend, selection: &DeviceSelection, found: &[Device]) -> Resu
         DeviceSelection::Ids(ids) => ids
             .iter()
             .map(|&i| {
-                found
-                    .get(i)
-                    .cloned()
-                    .ok_or_else(|| missing(format!("there is no device {i}")))
+                found.get(i).cloned().ok_or_else(|| missing(format!("there is no device {i}")))
             })
             .collect(),
     }

@@ -61,9 +61,7 @@ impl TemplateBranch {
     /// `template` `[B, 36, 3]` → local and global features.
     pub fn forward(&self, template: Tensor<3>) -> TemplateFeatures {
         let local = mlp(&self.local, template, false);
-        let global = mlp(&self.global, local.clone(), false)
-            .mean_dim(1)
-            .squeeze_dim(1);
+        let global = mlp(&self.global, local.clone(), false).mean_dim(1).squeeze_dim(1);
         TemplateFeatures { local, global }
     }
 }

@@ -47,20 +47,14 @@ pub enum Error {
 impl Error {
     /// A [`Error::Format`] for `path`.
     pub fn format(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
-        Error::Format {
-            path: path.into(),
-            message: message.into(),
-        }
+        Error::Format { path: path.into(), message: message.into() }
     }
 
     /// A closure turning an error of an atomic write (which names the path
     /// already) into [`Error::Io`] for `path`.
     pub fn write(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> Self {
         let path = path.into();
-        move |e| Error::Io {
-            source: sarnet_renderer::atomic_file::without_path(&path, e),
-            path,
-        }
+        move |e| Error::Io { source: sarnet_renderer::atomic_file::without_path(&path, e), path }
     }
 
     /// A closure turning an I/O error into [`Error::Io`] for `path`.

@@ -40,11 +40,7 @@ pub fn named_tensors(weights: &HostWeights, prefix: &str) -> Vec<NamedF32> {
             vec![spec.d_out, spec.d_in],
             layer.weight.clone(),
         ));
-        out.push((
-            format!("{prefix}{}.bias", spec.key),
-            vec![spec.d_out],
-            layer.bias.clone(),
-        ));
+        out.push((format!("{prefix}{}.bias", spec.key), vec![spec.d_out], layer.bias.clone()));
     }
     out
 }
@@ -115,16 +111,9 @@ pub fn load_model(path: &Path) -> Result<HostWeights> {
     if st.len() != expected {
         let known: std::collections::HashSet<String> =
             named_tensors_names("").into_iter().collect();
-        let extra: Vec<&str> = st
-            .names()
-            .into_iter()
-            .filter(|n| !known.contains(*n))
-            .collect();
+        let extra: Vec<&str> = st.names().into_iter().filter(|n| !known.contains(*n)).collect();
         if !extra.is_empty() {
-            return Err(Error::format(
-                path,
-                format!("unexpected tensors: {}", extra.join(", ")),
-            ));
+            return Err(Error::format(path, format!("unexpected tensors: {}", extra.join(", "))));
         }
     }
     let weights = weights_from_safetensors(&st, "", path)?;
@@ -136,11 +125,6 @@ pub fn load_model(path: &Path) -> Result<HostWeights> {
 pub fn named_tensors_names(prefix: &str) -> Vec<String> {
     LAYERS
         .iter()
-        .flat_map(|s| {
-            [
-                format!("{prefix}{}.weight", s.key),
-                format!("{prefix}{}.bias", s.key),
-            ]
-        })
+        .flat_map(|s| [format!("{prefix}{}.weight", s.key), format!("{prefix}{}.bias", s.key)])
         .collect()
 }

@@ -64,12 +64,8 @@ impl HostInput {
                 format!("`points` has {n} points per sample; at least {MIN_POINTS} are needed"),
             ));
         }
-        let (_, template) = read_f32(
-            &st,
-            "template",
-            &[Some(batch), Some(TEMPLATE_POINTS), Some(3)],
-            path,
-        )?;
+        let (_, template) =
+            read_f32(&st, "template", &[Some(batch), Some(TEMPLATE_POINTS), Some(3)], path)?;
         let (cshape, cats) = read_ints(&st, "category", path)?;
         if cshape != [batch] {
             return Err(Error::format(
@@ -98,13 +94,7 @@ impl HostInput {
                 ));
             }
         }
-        Ok(HostInput {
-            batch,
-            points_per_sample: n,
-            points,
-            template,
-            categories,
-        })
+        Ok(HostInput { batch, points_per_sample: n, points, template, categories })
     }
 
     /// Samples `start..end` as network input on `device`.
@@ -151,19 +141,12 @@ impl HostOutput {
 /// [`FORWARD_CHUNK`] samples at a time.
 pub fn predict(model: &SarNet, input: &HostInput) -> HostOutput {
     let device = model.device();
-    let mut all = HostOutput {
-        sa: Vec::new(),
-        sc: Vec::new(),
-        oc: Vec::new(),
-        os: Vec::new(),
-    };
+    let mut all = HostOutput { sa: Vec::new(), sc: Vec::new(), oc: Vec::new(), os: Vec::new() };
     let mut start = 0;
     while start < input.batch {
         let end = (start + FORWARD_CHUNK).min(input.batch);
         let batch = input.to_device(start, end, &device);
-        all.extend(HostOutput::from_output(
-            model.forward(&batch, CoarseShape::Predicted),
-        ));
+        all.extend(HostOutput::from_output(model.forward(&batch, CoarseShape::Predicted)));
         start = end;
     }
     all
@@ -199,8 +182,5 @@ pub fn forward_file(
     ];
     let bytes = safetensors_bytes(&tensors, r#"{"format":"sarnet-forward","version":1}"#, out)?;
     write_atomic(out, &bytes)?;
-    Ok(ForwardSummary {
-        batch: b,
-        points: n,
-    })
+    Ok(ForwardSummary { batch: b, points: n })
 }

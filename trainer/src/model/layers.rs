@@ -70,10 +70,7 @@ pub fn linear_from_host(
             TensorData::new(weight, [d_in, d_out]),
             device,
         )),
-        bias: Some(Param::from_tensor(Tensor::from_data(
-            TensorData::new(bias, [d_out]),
-            device,
-        ))),
+        bias: Some(Param::from_tensor(Tensor::from_data(TensorData::new(bias, [d_out]), device))),
     }
 }
 
@@ -114,9 +111,7 @@ pub fn split_first_layer(layer: &Linear, point: Tensor<3>, global: Tensor<2>) ->
 /// `[B, M, 3]`.
 pub fn select_category(x: Tensor<3>, one_hot: Tensor<4>) -> Tensor<3> {
     let [b, m, _] = x.dims();
-    (x.reshape([b, m, CATEGORIES, 3]) * one_hot)
-        .sum_dim(2)
-        .reshape([b, m, 3])
+    (x.reshape([b, m, CATEGORIES, 3]) * one_hot).sum_dim(2).reshape([b, m, 3])
 }
 
 /// The `[B, 1, 6, 1]` one-hot mask used by [`select_category`]. Categories must be `< 6`
@@ -126,8 +121,5 @@ pub fn category_one_hot(categories: &[usize], device: &Device) -> Tensor<4> {
     for (b, &c) in categories.iter().enumerate() {
         data[b * CATEGORIES + c] = 1.0;
     }
-    Tensor::from_data(
-        TensorData::new(data, [categories.len(), 1, CATEGORIES, 1]),
-        device,
-    )
+    Tensor::from_data(TensorData::new(data, [categories.len(), 1, CATEGORIES, 1]), device)
 }

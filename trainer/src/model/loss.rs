@@ -22,11 +22,8 @@ pub fn sa_targets(rotation: &[f32; 9], template: &[[f32; 3]], category: usize) -
     let r: Vec<f64> = rotation.iter().map(|&v| v as f64).collect();
     let mut out = Vec::with_capacity(SA_CANDIDATES * template.len() * 3);
     for k in 0..SA_CANDIDATES {
-        let theta = if is_y_symmetric(category) {
-            (k as f64) * std::f64::consts::PI / 6.0
-        } else {
-            0.0
-        };
+        let theta =
+            if is_y_symmetric(category) { (k as f64) * std::f64::consts::PI / 6.0 } else { 0.0 };
         let (s, c) = theta.sin_cos();
         for p in template {
             let (x, y, z) = (p[0] as f64, p[1] as f64, p[2] as f64);
@@ -119,20 +116,9 @@ pub fn losses(out: &SarNetOutput, targets: &Targets) -> Losses {
         .min_dim(1)
         .mean();
     let sc = (out.sc.clone() - targets.sc.clone()).abs().mean();
-    let oc = (out.oc.clone() - targets.oc.clone().unsqueeze_dim::<3>(1))
-        .abs()
-        .mean()
-        .mul_scalar(3.0);
-    let os = (out.os.clone() - targets.os.clone())
-        .abs()
-        .mean()
-        .mul_scalar(3.0);
+    let oc =
+        (out.oc.clone() - targets.oc.clone().unsqueeze_dim::<3>(1)).abs().mean().mul_scalar(3.0);
+    let os = (out.os.clone() - targets.os.clone()).abs().mean().mul_scalar(3.0);
     let total = sa.clone() + sc.clone() + oc.clone() + os.clone();
-    Losses {
-        total,
-        sa,
-        sc,
-        oc,
-        os,
-    }
+    Losses { total, sa, sc, oc, os }
 }

@@ -75,26 +75,14 @@ impl SarNet {
         let mut iter = layers.into_iter();
         let mut take =
             |part: Part| -> Vec<Linear> { iter.by_ref().take(part.range().len()).collect() };
-        let posefeat = PointEncoder {
-            layers: take(Part::PoseFeat),
-        };
-        let transfeat = PointEncoder {
-            layers: take(Part::TransFeat),
-        };
+        let posefeat = PointEncoder { layers: take(Part::PoseFeat) };
+        let transfeat = PointEncoder { layers: take(Part::TransFeat) };
         let local = take(Part::CategoryLocal);
         let global = take(Part::CategoryGlobal);
-        let deformation = PointHead {
-            layers: take(Part::Deformation),
-        };
-        let sym = PointHead {
-            layers: take(Part::Sym),
-        };
-        let vote = PointHead {
-            layers: take(Part::Vote),
-        };
-        let reg_size = SizeHead {
-            layers: take(Part::RegSize),
-        };
+        let deformation = PointHead { layers: take(Part::Deformation) };
+        let sym = PointHead { layers: take(Part::Sym) };
+        let vote = PointHead { layers: take(Part::Vote) };
+        let reg_size = SizeHead { layers: take(Part::RegSize) };
         SarNet {
             posefeat,
             transfeat,
@@ -155,13 +143,9 @@ impl SarNet {
         // 3: deformation offsets and the symmetric cloud.
         let head_global = Tensor::cat(vec![template.global.clone(), f_p], 1);
         let deform_point = Tensor::cat(vec![input.template.clone(), template.local], 2);
-        let delta = self
-            .deformation
-            .forward(deform_point, head_global.clone(), one_hot.clone());
+        let delta = self.deformation.forward(deform_point, head_global.clone(), one_hot.clone());
         let sa = input.template.clone() + delta;
-        let sc = self
-            .sym
-            .forward(input.points.clone(), head_global, one_hot.clone());
+        let sc = self.sym.forward(input.points.clone(), head_global, one_hot.clone());
 
         // 4–5: the coarse shape G' = [P ; SC_used] and its centralised copy G.
         let sc_used = match coarse {

@@ -65,10 +65,7 @@ pub fn parse<'a>(bytes: &'a [u8], path: &Path) -> Result<SafeTensors<'a>> {
 pub fn metadata_entry(bytes: &[u8], path: &Path) -> Result<Option<String>> {
     let (_, meta) = SafeTensors::read_metadata(bytes)
         .map_err(|e| Error::format(path, format!("not a valid safetensors file: {e}")))?;
-    Ok(meta
-        .metadata()
-        .as_ref()
-        .and_then(|m| m.get("sarnet").cloned()))
+    Ok(meta.metadata().as_ref().and_then(|m| m.get("sarnet").cloned()))
 }
 
 /// Reads tensor `name` as f32 values, checking that it exists, is F32 and has `shape`
@@ -79,9 +76,8 @@ pub fn read_f32(
     shape: &[Option<usize>],
     path: &Path,
 ) -> Result<(Vec<usize>, Vec<f32>)> {
-    let view = st
-        .tensor(name)
-        .map_err(|_| Error::format(path, format!("missing tensor `{name}`")))?;
+    let view =
+        st.tensor(name).map_err(|_| Error::format(path, format!("missing tensor `{name}`")))?;
     if view.dtype() != Dtype::F32 {
         return Err(Error::format(
             path,
@@ -89,11 +85,8 @@ pub fn read_f32(
         ));
     }
     check_shape(view.shape(), shape, name, path)?;
-    let values = view
-        .data()
-        .chunks_exact(4)
-        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect();
+    let values =
+        view.data().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
     Ok((view.shape().to_vec(), values))
 }
 
@@ -105,37 +98,26 @@ pub fn check_shape(
     path: &Path,
 ) -> Result<()> {
     let ok = actual.len() == expected.len()
-        && actual
-            .iter()
-            .zip(expected)
-            .all(|(a, e)| e.is_none_or(|e| e == *a));
+        && actual.iter().zip(expected).all(|(a, e)| e.is_none_or(|e| e == *a));
     if ok {
         Ok(())
     } else {
-        let want: Vec<String> = expected
-            .iter()
-            .map(|e| e.map_or("*".to_string(), |e| e.to_string()))
-            .collect();
+        let want: Vec<String> =
+            expected.iter().map(|e| e.map_or("*".to_string(), |e| e.to_string())).collect();
         Err(Error::format(
             path,
-            format!(
-                "tensor `{name}` has shape {actual:?}, expected [{}]",
-                want.join(", ")
-            ),
+            format!("tensor `{name}` has shape {actual:?}, expected [{}]", want.join(", ")),
         ))
     }
 }
 
 /// Reads an integer tensor (I64, I32, U8 or ...) as `i64` values with its shape.
 pub fn read_ints(st: &SafeTensors<'_>, name: &str, path: &Path) -> Result<(Vec<usize>, Vec<i64>)> {
-    let view = st
-        .tensor(name)
-        .map_err(|_| Error::format(path, format!("missing tensor `{name}`")))?;
+    let view =
+        st.tensor(name).map_err(|_| Error::format(path, format!("missing tensor `{name}`")))?;
     let data = view.data();
     fn ints<const N: usize>(data: &[u8], le: fn([u8; N]) -> i64) -> Vec<i64> {
-        data.chunks_exact(N)
-            .map(|b| le(b.try_into().expect("N bytes")))
-            .collect()
+        data.chunks_exact(N).map(|b| le(b.try_into().expect("N bytes"))).collect()
     }
     let values: Vec<i64> = match view.dtype() {
         Dtype::I64 => ints(data, i64::from_le_bytes),

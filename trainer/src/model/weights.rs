@@ -51,10 +51,7 @@ impl HostWeights {
 
     /// Number of values (the parameter count).
     pub fn num_params(&self) -> usize {
-        self.layers
-            .iter()
-            .map(|l| l.weight.len() + l.bias.len())
-            .sum()
+        self.layers.iter().map(|l| l.weight.len() + l.bias.len()).sum()
     }
 
     /// Builds the burn network on `device` (transposing each weight to burn's `[d_in, d_out]`).
@@ -63,11 +60,7 @@ impl HostWeights {
     /// If a layer's sizes disagree with [`LAYERS`]; every constructor of `HostWeights` in this
     /// crate checks them.
     pub fn to_model(&self, device: &Device) -> SarNet {
-        assert_eq!(
-            self.layers.len(),
-            LAYERS.len(),
-            "one layer per LAYERS entry"
-        );
+        assert_eq!(self.layers.len(), LAYERS.len(), "one layer per LAYERS entry");
         let layers = LAYERS
             .iter()
             .zip(&self.layers)
@@ -98,10 +91,7 @@ impl HostWeights {
                     .as_ref()
                     .map(|b| tensor_values(b.val()))
                     .unwrap_or_else(|| vec![0.0; spec.d_out]);
-                HostLayer {
-                    weight: transpose(&weight, spec.d_in, spec.d_out),
-                    bias,
-                }
+                HostLayer { weight: transpose(&weight, spec.d_in, spec.d_out), bias }
             })
             .collect();
         HostWeights { layers }
@@ -115,10 +105,7 @@ impl HostWeights {
 
 /// The values of a tensor as f32, row-major.
 pub fn tensor_values<const D: usize>(tensor: Tensor<D>) -> Vec<f32> {
-    tensor
-        .into_data()
-        .try_into_vec_as::<f32>()
-        .expect("float tensors convert to f32")
+    tensor.into_data().try_into_vec_as::<f32>().expect("float tensors convert to f32")
 }
 
 /// Transposes a row-major `[rows, cols]` matrix.
@@ -136,9 +123,7 @@ pub fn transpose(values: &[f32], rows: usize, cols: usize) -> Vec<f32> {
 /// weight init of `--init torch`).
 pub(crate) fn uniform_fan_in(spec: &LayerSpec, n: usize, rng: &mut ChaCha20Rng) -> Vec<f32> {
     let bound = 1.0 / (spec.d_in as f64).sqrt();
-    (0..n)
-        .map(|_| rng.random_range(-bound..bound) as f32)
-        .collect()
+    (0..n).map(|_| rng.random_range(-bound..bound) as f32).collect()
 }
 
 /// One N(0, 1) draw by the Box–Muller transform (two uniforms per draw, no caching, so the

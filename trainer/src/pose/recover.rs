@@ -106,22 +106,13 @@ mod tests {
         assert!((got - r_cv).norm() < 1e-9);
         // Degenerate SA: identity fallback.
         let flat = vec![Vector3::zeros(); 36];
-        assert_eq!(
-            estimate_rotation_cv(&template, &flat, &mut rng),
-            Matrix3::identity()
-        );
+        assert_eq!(estimate_rotation_cv(&template, &flat, &mut rng), Matrix3::identity());
     }
 
     #[test]
     fn translation_and_size_undo_both_normalisations() {
-        let seg = Normalisation {
-            centre: Vector3::new(0.1, -0.2, -0.8),
-            scale: 0.3,
-        };
-        let obs = Normalisation {
-            centre: Vector3::new(0.05, 0.1, -0.02),
-            scale: 0.5,
-        };
+        let seg = Normalisation { centre: Vector3::new(0.1, -0.2, -0.8), scale: 0.3 };
+        let obs = Normalisation { centre: Vector3::new(0.05, 0.1, -0.02), scale: 0.5 };
         let votes = vec![Vector3::new(0.2, 0.0, 0.0), Vector3::new(0.0, 0.2, -0.4)];
         let o = Vector3::new(0.1, 0.1, -0.2);
         let t_gl = seg.centre + seg.scale * (obs.centre + obs.scale * o);

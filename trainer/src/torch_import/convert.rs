@@ -44,10 +44,7 @@ pub fn read_torch_checkpoint(path: &Path) -> Result<(HostWeights, ImportReport)>
     // A `DataParallel` model prefixes every key with `module.`.
     let prefix = KEY_PREFIX_DATA_PARALLEL;
     if !tensors.is_empty() && tensors.keys().all(|k| k.starts_with(prefix)) {
-        tensors = tensors
-            .into_iter()
-            .map(|(k, v)| (k[prefix.len()..].to_string(), v))
-            .collect();
+        tensors = tensors.into_iter().map(|(k, v)| (k[prefix.len()..].to_string(), v)).collect();
         stripped.push_str(prefix);
     }
     // Non-tensor entries (e.g. `epoch`) never appear as tensors; anything left that is not a
@@ -62,30 +59,20 @@ pub fn read_torch_checkpoint(path: &Path) -> Result<(HostWeights, ImportReport)>
         names.sort_unstable();
         return Err(Error::format(
             path,
-            format!(
-                "unexpected tensors (not a SAR-Net state dict?): {}",
-                names.join(", ")
-            ),
+            format!("unexpected tensors (not a SAR-Net state dict?): {}", names.join(", ")),
         ));
     }
     let mut layers = Vec::with_capacity(LAYERS.len());
     let mut count = 0;
     for spec in &LAYERS {
-        let weight = take(
-            &tensors,
-            &format!("{}.weight", spec.key),
-            &spec.torch_weight_shape(),
-            path,
-        )?;
+        let weight =
+            take(&tensors, &format!("{}.weight", spec.key), &spec.torch_weight_shape(), path)?;
         let bias = take(&tensors, &format!("{}.bias", spec.key), &[spec.d_out], path)?;
         count += weight.len() + bias.len();
         layers.push(HostLayer { weight, bias });
     }
-    let report = ImportReport {
-        tensors: 2 * LAYERS.len(),
-        parameters: count,
-        stripped_prefix: stripped,
-    };
+    let report =
+        ImportReport { tensors: 2 * LAYERS.len(), parameters: count, stripped_prefix: stripped };
     Ok((HostWeights { layers }, report))
 }
 
@@ -96,26 +83,21 @@ fn take(
     shape: &[usize],
     path: &Path,
 ) -> Result<Vec<f32>> {
-    let tensor = tensors
-        .get(name)
-        .ok_or_else(|| Error::format(path, format!("missing tensor `{name}`")))?;
+    let tensor =
+        tensors.get(name).ok_or_else(|| Error::format(path, format!("missing tensor `{name}`")))?;
     if tensor.shape() != shape {
         return Err(Error::format(
             path,
-            format!(
-                "tensor `{name}` has shape {:?}, expected {shape:?}",
-                tensor.shape()
-            ),
+            format!("tensor `{name}` has shape {:?}, expected {shape:?}", tensor.shape()),
         ));
     }
     let bytes = tensor
         .read()
         .map_err(|e| Error::format(path, format!("cannot read tensor `{name}`: {e}")))?;
     let values: Vec<f32> = match tensor.dtype() {
-        DType::F32 => bytes
-            .chunks_exact(4)
-            .map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]))
-            .collect(),
+        DType::F32 => {
+            bytes.chunks_exact(4).map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]])).collect()
+        }
         DType::F64 => bytes
             .chunks_exact(8)
             .map(|b| f64::from_ne_bytes(b.try_into().expect("8 bytes")) as f32)

@@ -27,11 +27,7 @@ pub struct AdamConfig {
 impl Default for AdamConfig {
     /// PyTorch's defaults, as the reference uses them (spec §3.6).
     fn default() -> Self {
-        AdamConfig {
-            beta1: 0.9,
-            beta2: 0.999,
-            eps: 1e-8,
-        }
+        AdamConfig { beta1: 0.9, beta2: 0.999, eps: 1e-8 }
     }
 }
 
@@ -76,15 +72,7 @@ impl Adam {
                 })
                 .collect(),
         };
-        Self::from_host(
-            config,
-            &AdamHostState {
-                step: 0,
-                m: zeros.clone(),
-                v: zeros,
-            },
-            device,
-        )
+        Self::from_host(config, &AdamHostState { step: 0, m: zeros.clone(), v: zeros }, device)
     }
 
     /// Restores a checkpointed state.
@@ -108,11 +96,7 @@ impl Adam {
                 v_b: to_b(&state.v.layers[i]),
             })
             .collect();
-        Adam {
-            config,
-            step: state.step,
-            moments,
-        }
+        Adam { config, step: state.step, moments }
     }
 
     /// The state on the host, for a checkpoint.
@@ -214,16 +198,13 @@ impl LayerGrads {
             .into_iter()
             .map(|layer| {
                 let w = layer.weight.val();
-                let weight = w
-                    .grad(grads)
-                    .unwrap_or_else(|| w.clone().inner().zeros_like());
+                let weight = w.grad(grads).unwrap_or_else(|| w.clone().inner().zeros_like());
                 let bias = layer
                     .bias
                     .as_ref()
                     .map(|b| {
                         let b = b.val();
-                        b.grad(grads)
-                            .unwrap_or_else(|| b.clone().inner().zeros_like())
+                        b.grad(grads).unwrap_or_else(|| b.clone().inner().zeros_like())
                     })
                     .expect("every SAR-Net layer has a bias");
                 LayerGrads { weight, bias }

@@ -103,9 +103,7 @@ pub fn synthetic_batch(batch: usize, points: usize, seed: u64) -> HostBatch {
 /// Runs the benchmark.
 pub fn bench_train(opts: &BenchOptions) -> Result<BenchReport> {
     if opts.batch == 0 || opts.steps == 0 || opts.infer_runs == 0 || opts.points < 32 {
-        return Err(Error::Invalid(
-            "bench needs batch, steps and runs ≥ 1 and points ≥ 32".into(),
-        ));
+        return Err(Error::Invalid("bench needs batch, steps and runs ≥ 1 and points ≥ 32".into()));
     }
     let devices = opts.backend.training_devices(&opts.devices)?;
     let device = devices[0].clone();
@@ -203,18 +201,12 @@ pub fn torch_comparison(ours: &BenchReport, torch: serde_json::Value) -> Result<
             / value("train_samples_per_second")?,
         infer_ms_per_instance: value("infer_ms_per_instance")? / ours.infer_ms_per_instance,
     };
-    Ok(TorchComparison {
-        sarnet: ours.clone(),
-        torch,
-        ratio,
-    })
+    Ok(TorchComparison { sarnet: ours.clone(), torch, ratio })
 }
 
 fn sync_all(devices: &[burn::tensor::Device]) -> Result<()> {
     for device in devices {
-        device
-            .sync()
-            .map_err(|e| Error::Invalid(format!("device error on {device:?}: {e:?}")))?;
+        device.sync().map_err(|e| Error::Invalid(format!("device error on {device:?}: {e:?}")))?;
     }
     Ok(())
 }

@@ -151,11 +151,7 @@ impl Checkpoint {
         let model = weights_from_safetensors(&st, "model.", path)?;
         let m = weights_from_safetensors(&st, "adam.m.", path)?;
         let v = weights_from_safetensors(&st, "adam.v.", path)?;
-        let adam = AdamHostState {
-            step: meta.adam_step,
-            m,
-            v,
-        };
+        let adam = AdamHostState { step: meta.adam_step, m, v };
         Ok(Checkpoint { meta, model, adam })
     }
 }

@@ -14,6 +14,7 @@ use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 
 use super::log::{EpochRecord, LossRecord};
+use crate::metrics::plots::{draw_legend, FONT};
 use crate::model::error::{Error, Result};
 use crate::model::storage::write_atomic;
 
@@ -23,9 +24,25 @@ pub const CURVES_SIZE: (u32, u32) = (1280, 480);
 /// The file name inside the run folder.
 pub const CURVES_FILE: &str = "curves.png";
 
-const FONT: &str = "sarnet-sans";
-
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// Draws the grid and axes of a per-epoch panel: epochs along x, `$y_desc`
+/// along y with its labels written by `$y_format`.
+macro_rules! draw_epoch_mesh {
+    ($chart:expr, $y_desc:expr, $y_format:expr) => {
+        $chart
+            .configure_mesh()
+            .x_desc("epoch")
+            .y_desc($y_desc)
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
+            .x_labels(10)
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter($y_format)
+            .light_line_style(RGBColor(245, 245, 245))
+            .draw()
+    };
+}
 type DrawResult = std::result::Result<(), String>;
 
 fn register_fonts() {
@@ -104,14 +121,8 @@ fn sci(v: &f64) -> String {
 fn draw_losses(area: &Area, log: &[EpochRecord]) -> DrawResult {
     let s = |e: &dyn std::fmt::Display| e.to_string();
     let all = log.iter().flat_map(|r| {
-        let val = r
-            .val
-            .iter()
-            .flat_map(|v| (0..5).map(move |k| loss_value(v, k)));
-        (0..5)
-            .map(|k| loss_value(&r.train, k))
-            .chain(val)
-            .collect::<Vec<_>>()
+        let val = r.val.iter().flat_map(|v| (0..5).map(move |k| loss_value(v, k)));
+        (0..5).map(|k| loss_value(&r.train, k)).chain(val).collect::<Vec<_>>()
     });
     let mut chart = ChartBuilder::on(area)
         .caption("Losses", (FONT, 22))
@@ -120,18 +131,7 @@ fn draw_losses(area: &Area, log: &[EpochRecord]) -> DrawResult {
         .y_label_area_size(56)
         .build_cartesian_2d(x_range(log), log_range(all).log_scale())
         .map_err(|e| s(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("epoch")
-        .y_desc("loss (log scale)")
-        .label_style((FONT, 13))
-        .axis_desc_style((FONT, 14))
-        .x_labels(10)
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.3}"))
-        .light_line_style(RGBColor(245, 245, 245))
-        .draw()
-        .map_err(|e| s(&e))?;
+    draw_epoch_mesh!(chart, "loss (log scale)", &|v| format!("{v:.3}")).map_err(|e| s(&e))?;
     let has_val = log.iter().any(|r| r.val.is_some());
     for (k, (name, color)) in LOSSES.iter().enumerate() {
         let width = if k == 0 { 3 } else { 2 };
@@ -149,12 +149,7 @@ fn draw_losses(area: &Area, log: &[EpochRecord]) -> DrawResult {
         if has_val {
             let val = points(log, |r| r.val.map(|v| loss_value(&v, k)));
             chart
-                .draw_series(DashedLineSeries::new(
-                    val.clone(),
-                    6,
-                    4,
-                    color.stroke_width(width),
-                ))
+                .draw_series(DashedLineSeries::new(val.clone(), 6, 4, color.stroke_width(width)))
                 .map_err(|e| s(&e))?
                 .label(format!("val {name}"))
                 .legend(move |(x, y)| {
@@ -165,14 +160,7 @@ fn draw_losses(area: &Area, log: &[EpochRecord]) -> DrawResult {
                 .map_err(|e| s(&e))?;
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .label_font((FONT, 12))
-        .draw()
-        .map_err(|e| s(&e))?;
+    draw_legend!(chart, SeriesLabelPosition::UpperRight, 12).map_err(|e| s(&e))?;
     Ok(())
 }
 
@@ -180,35 +168,18 @@ fn draw_rates(area: &Area, log: &[EpochRecord]) -> DrawResult {
     let s = |e: &dyn std::fmt::Display| e.to_string();
     let lr_color = RGBColor(148, 103, 189);
     let sps_color = RGBColor(140, 86, 75);
-    let sps_max = log
-        .iter()
-        .map(|r| r.samples_per_second)
-        .filter(|v| v.is_finite())
-        .fold(0.0, f64::max);
+    let sps_max =
+        log.iter().map(|r| r.samples_per_second).filter(|v| v.is_finite()).fold(0.0, f64::max);
     let mut chart = ChartBuilder::on(area)
         .caption("Learning rate and throughput", (FONT, 22))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(56)
         .right_y_label_area_size(56)
-        .build_cartesian_2d(
-            x_range(log),
-            log_range(log.iter().map(|r| r.lr)).log_scale(),
-        )
+        .build_cartesian_2d(x_range(log), log_range(log.iter().map(|r| r.lr)).log_scale())
         .map_err(|e| s(&e))?
         .set_secondary_coord(x_range(log), 0.0..(sps_max * 1.15).max(1e-6));
-    chart
-        .configure_mesh()
-        .x_desc("epoch")
-        .y_desc("learning rate (log scale)")
-        .label_style((FONT, 13))
-        .axis_desc_style((FONT, 14))
-        .x_labels(10)
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&sci)
-        .light_line_style(RGBColor(245, 245, 245))
-        .draw()
-        .map_err(|e| s(&e))?;
+    draw_epoch_mesh!(chart, "learning rate (log scale)", &sci).map_err(|e| s(&e))?;
     chart
         .configure_secondary_axes()
         .y_desc("samples/s")
@@ -230,12 +201,7 @@ fn draw_rates(area: &Area, log: &[EpochRecord]) -> DrawResult {
         .map_err(|e| s(&e))?;
     let sps = points(log, |r| Some(r.samples_per_second));
     chart
-        .draw_secondary_series(DashedLineSeries::new(
-            sps.clone(),
-            6,
-            4,
-            sps_color.stroke_width(2),
-        ))
+        .draw_secondary_series(DashedLineSeries::new(sps.clone(), 6, 4, sps_color.stroke_width(2)))
         .map_err(|e| s(&e))?
         .label("samples/s (right axis)")
         .legend(move |(x, y)| {
@@ -244,14 +210,7 @@ fn draw_rates(area: &Area, log: &[EpochRecord]) -> DrawResult {
     chart
         .draw_secondary_series(sps.iter().map(|&p| Circle::new(p, 2, sps_color.filled())))
         .map_err(|e| s(&e))?;
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .label_font((FONT, 12))
-        .draw()
-        .map_err(|e| s(&e))?;
+    draw_legend!(chart, SeriesLabelPosition::UpperRight, 12).map_err(|e| s(&e))?;
     Ok(())
 }
 

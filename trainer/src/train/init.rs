@@ -125,6 +125,16 @@ pub fn kaiming_init(seed: u64) -> HostWeights {
 mod tests {
     use super::*;
 
+    /// The weights of seed 3, checked to repeat for that seed, differ for
+    /// another and count every parameter.
+    fn seeded(init: Init) -> HostWeights {
+        let a = init.weights(3);
+        assert_eq!(a, init.weights(3));
+        assert_ne!(a, init.weights(4));
+        assert_eq!(a.num_params(), crate::model::PARAMETER_COUNT);
+        a
+    }
+
     /// Root mean square of `values` (the std of a zero-mean draw).
     fn rms(values: &[f32]) -> f64 {
         (values.iter().map(|v| (*v as f64).powi(2)).sum::<f64>() / values.len() as f64).sqrt()
@@ -132,34 +142,21 @@ mod tests {
 
     #[test]
     fn torch_init_is_seeded_and_bounded_by_one_over_sqrt_fan_in() {
-        let a = Init::Torch.weights(3);
-        assert_eq!(a, Init::Torch.weights(3));
-        assert_ne!(a, Init::Torch.weights(4));
-        assert_eq!(a.num_params(), crate::model::PARAMETER_COUNT);
+        let a = seeded(Init::Torch);
         for (spec, layer) in a.iter() {
             let bound = 1.0 / (spec.d_in as f32).sqrt();
-            assert!(layer
-                .weight
-                .iter()
-                .chain(&layer.bias)
-                .all(|v| v.abs() <= bound));
+            assert!(layer.weight.iter().chain(&layer.bias).all(|v| v.abs() <= bound));
         }
         // The big deformation.0 layer: U(±b) has std b/√3.
         let (spec, layer) = a.iter().max_by_key(|(s, _)| s.d_in * s.d_out).unwrap();
         let std = rms(&layer.weight);
         let expected = 1.0 / (3.0 * spec.d_in as f64).sqrt();
-        assert!(
-            (std / expected - 1.0).abs() < 0.01,
-            "std {std}, expected {expected}"
-        );
+        assert!((std / expected - 1.0).abs() < 0.01, "std {std}, expected {expected}");
     }
 
     #[test]
     fn kaiming_init_has_he_hidden_layers_and_zero_output_layers() {
-        let a = Init::Kaiming.weights(3);
-        assert_eq!(a, Init::Kaiming.weights(3));
-        assert_ne!(a, Init::Kaiming.weights(4));
-        assert_eq!(a.num_params(), crate::model::PARAMETER_COUNT);
+        let a = seeded(Init::Kaiming);
         let outputs: Vec<_> = a.iter().filter(|(s, _)| is_output_layer(s)).collect();
         assert_eq!(outputs.len(), 4, "deformation, sym, vote, reg_size");
         for (spec, layer) in a.iter() {
@@ -170,11 +167,7 @@ mod tests {
                 assert_eq!(std, 0.0, "{}", spec.key);
             } else if layer.weight.len() > 10_000 {
                 let expected = (2.0 / spec.d_in as f64).sqrt();
-                assert!(
-                    (std / expected - 1.0).abs() < 0.03,
-                    "{}: std {std}",
-                    spec.key
-                );
+                assert!((std / expected - 1.0).abs() < 0.03, "{}: std {std}", spec.key);
             }
         }
     }
@@ -184,11 +177,7 @@ mod tests {
         for init in [Init::Reference, Init::Torch, Init::Kaiming] {
             assert_eq!(init.name().parse::<Init>().unwrap(), init);
         }
-        assert!("xavier"
-            .parse::<Init>()
-            .unwrap_err()
-            .to_string()
-            .contains("--init"));
+        assert!("xavier".parse::<Init>().unwrap_err().to_string().contains("--init"));
         assert_eq!(Init::default(), Init::Reference);
     }
 }

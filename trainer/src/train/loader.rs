@@ -99,9 +99,7 @@ impl HostBatch {
             }
             batch.template.extend(template.iter().flatten());
             let rotation = data::rotation_rows(&sample);
-            batch
-                .sa_targets
-                .extend(sa_targets(&rotation, template, category.index()));
+            batch.sa_targets.extend(sa_targets(&rotation, template, category.index()));
             batch.categories.push(category.index());
             batch.center.extend_from_slice(&sample.center);
             batch.size.extend_from_slice(&sample.size);
@@ -173,12 +171,8 @@ impl BatchStream {
         workers: usize,
     ) -> Self {
         let workers_n = workers.max(1);
-        let chunks: Arc<Vec<Vec<usize>>> = Arc::new(
-            order
-                .chunks(batch_size.max(1))
-                .map(<[usize]>::to_vec)
-                .collect(),
-        );
+        let chunks: Arc<Vec<Vec<usize>>> =
+            Arc::new(order.chunks(batch_size.max(1)).map(<[usize]>::to_vec).collect());
         let total = chunks.len();
         let mut receivers = Vec::with_capacity(workers_n);
         let mut handles = Vec::with_capacity(workers_n);
@@ -197,12 +191,7 @@ impl BatchStream {
             }));
             receivers.push(rx);
         }
-        BatchStream {
-            receivers,
-            workers: handles,
-            next: 0,
-            total,
-        }
+        BatchStream { receivers, workers: handles, next: 0, total }
     }
 
     /// Number of batches in the pass.

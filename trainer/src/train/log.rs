@@ -26,13 +26,7 @@ pub struct LossRecord {
 impl LossRecord {
     /// From `[total, sa, sc, oc, os]`.
     pub fn from_array(v: [f64; 5]) -> Self {
-        LossRecord {
-            total: v[0],
-            sa: v[1],
-            sc: v[2],
-            oc: v[3],
-            os: v[4],
-        }
+        LossRecord { total: v[0], sa: v[1], sc: v[2], oc: v[3], os: v[4] }
     }
 }
 

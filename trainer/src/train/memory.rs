@@ -13,13 +13,9 @@
 /// `MALLOC_TRIM_THRESHOLD_`). Returns whether it changed them; does nothing on other C
 /// libraries. Call it early, before the work starts.
 pub fn keep_freed_memory() -> bool {
-    let user_set = [
-        "GLIBC_TUNABLES",
-        "MALLOC_MMAP_THRESHOLD_",
-        "MALLOC_TRIM_THRESHOLD_",
-    ]
-    .iter()
-    .any(|name| std::env::var_os(name).is_some());
+    let user_set = ["GLIBC_TUNABLES", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_"]
+        .iter()
+        .any(|name| std::env::var_os(name).is_some());
     !user_set && raise_thresholds()
 }
 

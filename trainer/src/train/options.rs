@@ -94,9 +94,7 @@ impl TrainOptions {
         }
         if let Some(lr) = self.lr {
             if !(lr.is_finite() && lr > 0.0) {
-                return Err(Error::Invalid(format!(
-                    "--lr must be a positive number, got {lr}"
-                )));
+                return Err(Error::Invalid(format!("--lr must be a positive number, got {lr}")));
             }
         }
         Ok(())

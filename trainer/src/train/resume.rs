@@ -53,10 +53,7 @@ pub(super) fn resume_from(
     if log.len() as u64 != done {
         return Err(Error::format(
             log_path,
-            format!(
-                "holds {} epochs before the checkpoint after epoch {done}",
-                log.len()
-            ),
+            format!("holds {} epochs before the checkpoint after epoch {done}", log.len()),
         ));
     }
     let model = checkpoint.model.to_model(device);

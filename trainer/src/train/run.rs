@@ -62,10 +62,8 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
     };
     std::fs::create_dir_all(opts.out.join("checkpoints")).map_err(Error::io(&opts.out))?;
     write_templates(&opts.out, &train_set)?;
-    let schedule = StepLr {
-        step_epochs: opts.lr_step_epochs,
-        ..StepLr::reference(opts.batch, opts.lr)
-    };
+    let schedule =
+        StepLr { step_epochs: opts.lr_step_epochs, ..StepLr::reference(opts.batch, opts.lr) };
     let identity = RunIdentity {
         batch: opts.batch,
         points: opts.points,
@@ -98,23 +96,15 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
 
     for epoch in start_epoch..opts.epochs {
         let lr = schedule.lr(epoch);
-        let spec = BatchSpec {
-            points: opts.points,
-            seed: opts.seed,
-            epoch,
-            resample: opts.resample,
-        };
+        let spec =
+            BatchSpec { points: opts.points, seed: opts.seed, epoch, resample: opts.resample };
         let order = epoch_order(opts.seed, epoch, train_set.len());
         let start = Instant::now();
         let mut sums = [0.0f64; 5];
         let mut samples = 0usize;
-        for batch in BatchStream::start(
-            Arc::clone(&train_set),
-            order,
-            opts.batch,
-            spec,
-            opts.workers,
-        ) {
+        for batch in
+            BatchStream::start(Arc::clone(&train_set), order, opts.batch, spec, opts.workers)
+        {
             let batch = batch?;
             let (next, values) = train_step(model, &mut adam, &batch, micro_batch, lr, &devices);
             model = next;
@@ -172,10 +162,7 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
                     adam_step: adam.steps(),
                     adam: AdamConfig::default(),
                     scheduler: schedule,
-                    rng: RngState {
-                        seed: opts.seed,
-                        next_epoch: done,
-                    },
+                    rng: RngState { seed: opts.seed, next_epoch: done },
                     run: identity.clone(),
                 },
                 model: HostWeights::from_model(&model),

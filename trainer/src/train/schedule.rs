@@ -15,11 +15,7 @@ pub struct StepLr {
 impl StepLr {
     /// The reference schedule for `batch`, or starting at `lr` when given.
     pub fn reference(batch: usize, lr: Option<f64>) -> Self {
-        StepLr {
-            lr0: lr.unwrap_or(1e-4 * batch as f64 / 8.0),
-            step_epochs: 4,
-            gamma: 0.75,
-        }
+        StepLr { lr0: lr.unwrap_or(1e-4 * batch as f64 / 8.0), step_epochs: 4, gamma: 0.75 }
     }
 
     /// The learning rate of 0-based `epoch`.

@@ -81,10 +81,8 @@ pub fn batch_gradients(
     let main = devices.first().expect("at least one device");
     let b = batch.len();
     let micro = micro.clamp(1, b.max(1));
-    let chunks: Vec<(usize, usize)> = (0..b)
-        .step_by(micro)
-        .map(|start| (start, (start + micro).min(b)))
-        .collect();
+    let chunks: Vec<(usize, usize)> =
+        (0..b).step_by(micro).map(|start| (start, (start + micro).min(b))).collect();
 
     let mut values = [0.0f32; 5];
     let mut grads: Option<Vec<LayerGrads>> = None;
@@ -111,11 +109,7 @@ pub fn batch_gradients(
                 .iter()
                 .enumerate()
                 .map(|(d, device)| {
-                    let replica = if d == 0 {
-                        model.clone()
-                    } else {
-                        model.clone().fork(device)
-                    };
+                    let replica = if d == 0 { model.clone() } else { model.clone().fork(device) };
                     let mine: Vec<(usize, (usize, usize))> = chunks
                         .iter()
                         .copied()

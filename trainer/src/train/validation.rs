@@ -57,21 +57,12 @@ pub fn dataset_losses(
     check_points(set, points)?;
     let plain = model.valid();
     let device = device.clone().inner();
-    let spec = BatchSpec {
-        points,
-        seed,
-        epoch: 0,
-        resample: false,
-    };
+    let spec = BatchSpec { points, seed, epoch: 0, resample: false };
     let mut sums = [0.0f64; 5];
     let mut samples = 0usize;
-    for host in BatchStream::start(
-        Arc::clone(set),
-        (0..set.len()).collect(),
-        batch.max(1),
-        spec,
-        workers,
-    ) {
+    for host in
+        BatchStream::start(Arc::clone(set), (0..set.len()).collect(), batch.max(1), spec, workers)
+    {
         let host = host?;
         let input = host.input(&device);
         let targets = host.targets(&device);
@@ -82,9 +73,7 @@ pub fn dataset_losses(
         }
         samples += host.len();
     }
-    Ok(LossRecord::from_array(
-        sums.map(|s| s / samples.max(1) as f64),
-    ))
+    Ok(LossRecord::from_array(sums.map(|s| s / samples.max(1) as f64)))
 }
 
 pub(super) fn check_points(set: &DatasetReader, points: usize) -> Result<()> {

@@ -83,14 +83,10 @@ pub fn build(opts: &BuildOptions) -> Result<BuildSummary, DatasetError> {
         }
     }
     let (index, count) = opts.shard;
-    let mine: Vec<usize> = (0..plan.files)
-        .filter(|k| k % count as usize == index as usize)
-        .collect();
-    let pending: Vec<usize> = mine
-        .iter()
-        .copied()
-        .filter(|&k| !opts.out.join(shard_file_name(k)).is_file())
-        .collect();
+    let mine: Vec<usize> =
+        (0..plan.files).filter(|k| k % count as usize == index as usize).collect();
+    let pending: Vec<usize> =
+        mine.iter().copied().filter(|&k| !opts.out.join(shard_file_name(k)).is_file()).collect();
     let mut summary = BuildSummary {
         out: opts.out.clone(),
         files_total: plan.files,
@@ -111,30 +107,16 @@ pub fn build(opts: &BuildOptions) -> Result<BuildSummary, DatasetError> {
         let mut renderer = DepthRenderer::new()?;
         summary.adapter = Some(renderer.context().describe());
         let models = load_models(&plan, opts, &pending, &mut renderer)?;
-        let table = renderer.upload(&plane_mesh(
-            [0.0; 3],
-            [0.0, 1.0, 0.0],
-            opts.config.scene.table_size_m,
-        ));
+        let table =
+            renderer.upload(&plane_mesh([0.0; 3], [0.0, 1.0, 0.0], opts.config.scene.table_size_m));
         summary.setup_seconds = start.elapsed().as_secs_f64();
-        let total_images: u64 = pending
-            .iter()
-            .map(|&k| plan.images_of(k).count() as u64)
-            .sum();
+        let total_images: u64 = pending.iter().map(|&k| plan.images_of(k).count() as u64).sum();
         let bar = progress_bar(opts.progress, total_images, "images");
         let run_start = Instant::now();
         for &k in &pending {
-            let scene = FileScene {
-                plan: &plan,
-                opts,
-                models: &models,
-                table: &table,
-            };
-            let progress = Progress {
-                bar: &bar,
-                samples_before: summary.samples_written,
-                run_start,
-            };
+            let scene = FileScene { plan: &plan, opts, models: &models, table: &table };
+            let progress =
+                Progress { bar: &bar, samples_before: summary.samples_written, run_start };
             let out = build_file(&scene, k, &mut renderer, &progress)?;
             summary.files_built += 1;
             summary.images_rendered += out.images;

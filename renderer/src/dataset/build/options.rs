@@ -89,9 +89,7 @@ impl BuildOptions {
         }
         let (lo, hi) = self.objects_per_image;
         if lo == 0 || lo > hi || hi > 254 {
-            return bad(format!(
-                "--objects-per-image {lo}..{hi}: need 1 <= min <= max <= 254"
-            ));
+            return bad(format!("--objects-per-image {lo}..{hi}: need 1 <= min <= max <= 254"));
         }
         let (index, count) = self.shard;
         if count == 0 || index >= count {

@@ -59,9 +59,7 @@ pub(super) fn build_file(
     renderer: &mut DepthRenderer,
     progress: &Progress,
 ) -> Result<FileOutcome, DatasetError> {
-    let FileScene {
-        plan, opts, models, ..
-    } = *scene;
+    let FileScene { plan, opts, models, .. } = *scene;
     let images = plan.images_of(k);
     let first = images.start;
     let plans: Vec<(Vec<ModelKey>, ImagePlan)> = images
@@ -81,16 +79,11 @@ pub(super) fn build_file(
     let requests = frame_requests(scene, &plans);
     let most = plans.len() * opts.objects_per_image.1 as usize;
     let acc = Accumulator::new(opts.config.instance.points, most, progress.samples_before);
-    let folder = Mutex::new(Folder {
-        acc,
-        ready: (0..plans.len()).map(|_| None).collect(),
-    });
+    let folder = Mutex::new(Folder { acc, ready: (0..plans.len()).map(|_| None).collect() });
     let process = |j: usize, frame: Frame| process_frame(scene, k, first, j, &plans[j], frame);
 
     let (tx, rx) = mpsc::sync_channel::<(usize, Frame)>(FRAMES_IN_FLIGHT);
-    let outputs = Outputs {
-        nocs: opts.keep_images,
-    };
+    let outputs = Outputs { nocs: opts.keep_images };
     let rendered = std::thread::scope(|threads| {
         let render = threads.spawn(move || {
             renderer.render_batch(&requests, outputs, |j, frame| {
@@ -225,15 +218,7 @@ fn process_frame(
     let mut out = ImageOutput::default();
     out.skipped[SkipReason::Unplaced as usize] = plan.unplaced as u64;
     let intrinsics = config.intrinsics();
-    let samples = extract_frame(
-        &frame,
-        &depth,
-        &intrinsics,
-        &instances,
-        config,
-        opts.seed,
-        image,
-    );
+    let samples = extract_frame(&frame, &depth, &intrinsics, &instances, config, opts.seed, image);
     for (n, r) in samples.into_iter().enumerate() {
         match r {
             Ok(s) => out.samples.push((s, chosen[plan.objects[n].slot])),
@@ -278,9 +263,5 @@ fn write_file(
         sidecar_sha256: sha256_bytes(sidecar.as_bytes()),
     };
     write_shard(&opts.out.join(shard_file_name(k)), &acc.columns, &meta)?;
-    Ok(FileOutcome {
-        images,
-        samples: acc.columns.len() as u64,
-        skipped: acc.skipped,
-    })
+    Ok(FileOutcome { images, samples: acc.columns.len() as u64, skipped: acc.skipped })
 }

@@ -53,14 +53,7 @@ impl Plan {
         for c in catalogue.categories() {
             templates.insert(c, Self::template(opts, c)?);
         }
-        Ok(Plan {
-            catalogue,
-            pools,
-            images: opts.images,
-            images_per_file,
-            files,
-            templates,
-        })
+        Ok(Plan { catalogue, pools, images: opts.images, images_per_file, files, templates })
     }
 
     /// The template file's bytes and where they came from.
@@ -72,12 +65,7 @@ impl Plan {
             let bytes = std::fs::read(&path).map_err(|e| DatasetError::io(&path, e))?;
             return Ok((bytes, path.display().to_string()));
         }
-        let model = template_model(
-            &opts.source,
-            c,
-            opts.config.procedural.pool_size,
-            &opts.lists,
-        )?;
+        let model = template_model(&opts.source, c, opts.config.procedural.pool_size, &opts.lists)?;
         let mesh = model.load(opts.up_axis)?;
         let t = &opts.config.templates;
         let points = template_from_mesh(&mesh, c, n, t.surface_samples, t.sampling_seed);
@@ -113,12 +101,7 @@ impl Plan {
             noise: opts.noise,
             keep_images: opts.keep_images,
             up_axis: opts.up_axis,
-            models: self
-                .catalogue
-                .by_category
-                .iter()
-                .map(|(c, m)| (*c, m.len()))
-                .collect(),
+            models: self.catalogue.by_category.iter().map(|(c, m)| (*c, m.len())).collect(),
             model_selection: self.catalogue.selection.clone(),
             template_points: opts.template_points,
             templates: entries,

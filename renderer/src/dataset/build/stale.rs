@@ -7,18 +7,12 @@ use std::path::Path;
 /// Removes temporary files a killed run left for shard file k (its own
 /// files only, so parallel shard runs in one folder are untouched).
 pub(super) fn remove_stale_temp_files(out: &Path, k: usize) -> Result<(), DatasetError> {
-    let prefixes = [
-        format!(".{}.tmp", shard_file_name(k)),
-        format!(".{}.tmp", sidecar_file_name(k)),
-    ];
-    remove_matching(out, |name| {
-        prefixes.iter().any(|p| name.starts_with(p.as_str()))
-    })?;
+    let prefixes =
+        [format!(".{}.tmp", shard_file_name(k)), format!(".{}.tmp", sidecar_file_name(k))];
+    remove_matching(out, |name| prefixes.iter().any(|p| name.starts_with(p.as_str())))?;
     let images = image_folder(out, k);
     if images.is_dir() {
-        remove_matching(&images, |name| {
-            name.starts_with('.') && name.contains(".tmp")
-        })?;
+        remove_matching(&images, |name| name.starts_with('.') && name.contains(".tmp"))?;
     }
     Ok(())
 }
@@ -29,10 +23,7 @@ fn remove_matching(dir: &Path, matches: impl Fn(&str) -> bool) -> Result<(), Dat
         let entry = entry.map_err(|e| DatasetError::io(dir, e))?;
         if entry.file_name().to_str().is_some_and(&matches) {
             std::fs::remove_file(entry.path()).map_err(|e| {
-                DatasetError::io(
-                    &entry.path(),
-                    format!("cannot remove stale temporary file: {e}"),
-                )
+                DatasetError::io(&entry.path(), format!("cannot remove stale temporary file: {e}"))
             })?;
         }
     }

@@ -71,12 +71,7 @@ const fn spec(
     per_point: bool,
     tail: &'static [usize],
 ) -> TensorSpec {
-    TensorSpec {
-        name,
-        dtype,
-        per_point,
-        tail,
-    }
+    TensorSpec { name, dtype, per_point, tail }
 }
 
 /// The tensors of a shard in file order (four-byte types first, so every
@@ -123,10 +118,7 @@ pub struct Columns {
 impl Columns {
     /// Empty columns for samples of `points_per_sample` points.
     pub fn new(points_per_sample: usize) -> Columns {
-        Columns {
-            points_per_sample,
-            ..Default::default()
-        }
+        Columns { points_per_sample, ..Default::default() }
     }
 
     /// Empty columns with room for `samples` samples.
@@ -188,9 +180,7 @@ impl Columns {
         let v3 = |v: &[f32], j: usize| -> [f32; 3] { [v[3 * j], v[3 * j + 1], v[3 * j + 2]] };
         Sample {
             points: (0..p).map(|j| v3(&self.points[3 * p * i..], j)).collect(),
-            sym_points: (0..p)
-                .map(|j| v3(&self.sym_points[3 * p * i..], j))
-                .collect(),
+            sym_points: (0..p).map(|j| v3(&self.sym_points[3 * p * i..], j)).collect(),
             rotation: std::array::from_fn(|r| v3(&self.rotation[9 * i..], r)),
             center: v3(&self.center, i),
             size: v3(&self.size, i),

@@ -80,10 +80,7 @@ impl BuildParams {
                 let short = |v: &serde_json::Value| {
                     let s = v.to_string();
                     if s.len() > 60 {
-                        format!(
-                            "{}…",
-                            &s[..s.char_indices().nth(57).map_or(s.len(), |c| c.0)]
-                        )
+                        format!("{}…", &s[..s.char_indices().nth(57).map_or(s.len(), |c| c.0)])
                     } else {
                         s
                     }
@@ -210,9 +207,8 @@ pub fn claim_build_dir(dir: &Path, params: &BuildParams) -> Result<BuildParams, 
 /// naming the missing files when the build is incomplete.
 pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
     let build = read_build(dir)?;
-    let missing: Vec<usize> = (0..build.files)
-        .filter(|&k| !dir.join(shard_file_name(k)).is_file())
-        .collect();
+    let missing: Vec<usize> =
+        (0..build.files).filter(|&k| !dir.join(shard_file_name(k)).is_file()).collect();
     if !missing.is_empty() {
         let list: Vec<String> = missing.iter().take(10).map(|k| k.to_string()).collect();
         let more = if missing.len() > 10 {
@@ -285,13 +281,7 @@ pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
             sidecar_sha256: sidecar_sha,
         });
     }
-    let manifest = Manifest {
-        build,
-        samples,
-        category_counts,
-        skipped,
-        shards,
-    };
+    let manifest = Manifest { build, samples, category_counts, skipped, shards };
     if manifest.build.keep_images {
         let list: String = (0..manifest.build.images)
             .map(|i| kept_image_line(manifest.build.images_per_file, i) + "\n")
@@ -307,13 +297,13 @@ pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::sample::Sample;
+    use super::super::sample_set::write_sample_set;
     use super::*;
 
     #[test]
     fn a_build_of_another_generator_version_is_not_resumed() {
-        use crate::dataset::format::sample::Sample;
-        use crate::dataset::format::sample_set::write_sample_set;
-        let dir = tempfile::tempdir().unwrap();
+        let dir = tempfile::tempdir().expect("a temporary folder");
         let sample = Sample {
             points: vec![[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]],
             sym_points: vec![[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]],
@@ -325,12 +315,7 @@ mod tests {
             category: 0,
             nocs_scale: 0.2,
             extents: [0.5; 3],
-            pose_cv: [
-                [1.0, 0.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0, 0.0],
-                [0.0, 0.0, 1.0, 1.0],
-                [0.0; 4],
-            ],
+            pose_cv: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0], [0.0; 4]],
             handle_visible: 1,
             num_valid: 2,
             image_index: 0,
@@ -338,10 +323,7 @@ mod tests {
         };
         let t = BTreeMap::from([(Category::Bottle, vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])]);
         let m = write_sample_set(dir.path(), "test", &[sample], 1, &t).unwrap();
-        assert_eq!(
-            m.build.generator_version,
-            crate::dataset::format::GENERATOR_VERSION
-        );
+        assert_eq!(m.build.generator_version, crate::dataset::format::GENERATOR_VERSION);
         // The same parameters claim the folder again (a resume) ...
         claim_build_dir(dir.path(), &m.build).unwrap();
         // ... but a build.json written before the version was recorded does not.
@@ -351,9 +333,7 @@ mod tests {
         old.as_object_mut().unwrap().remove("generator_version");
         std::fs::write(&path, serde_json::to_vec(&old).unwrap()).unwrap();
         assert_eq!(read_build(dir.path()).unwrap().generator_version, 0);
-        let e = claim_build_dir(dir.path(), &m.build)
-            .unwrap_err()
-            .to_string();
+        let e = claim_build_dir(dir.path(), &m.build).unwrap_err().to_string();
         assert!(e.contains("generator_version: 0 vs 1"), "{e}");
     }
 

@@ -29,10 +29,7 @@ pub struct MetaLine<'a> {
 
 /// The CAMERA-style depth encoding: RGB8 with R = low byte, G = high byte.
 pub fn encode_depth_rgb(depth_m: &[f32]) -> Vec<u8> {
-    depth_to_mm(depth_m)
-        .iter()
-        .flat_map(|&mm| [(mm & 0xff) as u8, (mm >> 8) as u8, 0])
-        .collect()
+    depth_to_mm(depth_m).iter().flat_map(|&mm| [(mm & 0xff) as u8, (mm >> 8) as u8, 0]).collect()
 }
 
 /// The CAMERA depth value that means "no depth" (NOCS writes it for
@@ -120,11 +117,7 @@ mod tests {
             mask: vec![1, MASK_BACKGROUND],
             nocs: Some(vec![10, 20, 30, 40, 50, 60]),
         };
-        let objects = [MetaLine {
-            instance_id: 1,
-            category: Category::Mug,
-            model_id: "abc",
-        }];
+        let objects = [MetaLine { instance_id: 1, category: Category::Mug, model_id: "abc" }];
         write_image_files(dir.path(), "0003", &frame, &frame.depth, &objects).unwrap();
         let d = read_png(&dir.path().join("0003_depth.png")).unwrap();
         assert_eq!(d.channels, 3);

@@ -33,10 +33,7 @@ impl DatasetReader {
         let manifest = read_manifest(dir)?;
         let manifest_path = dir.join(super::MANIFEST_FILE);
         if manifest.shards.is_empty() {
-            return Err(DatasetError::invalid(
-                &manifest_path,
-                "the manifest lists no shards",
-            ));
+            return Err(DatasetError::invalid(&manifest_path, "the manifest lists no shards"));
         }
         let mut shards = Vec::with_capacity(manifest.shards.len());
         let mut starts = vec![0];
@@ -46,21 +43,14 @@ impl DatasetReader {
             if shard.len() != entry.samples {
                 return Err(DatasetError::invalid(
                     &path,
-                    format!(
-                        "holds {} samples, the manifest says {}",
-                        shard.len(),
-                        entry.samples
-                    ),
+                    format!("holds {} samples, the manifest says {}", shard.len(), entry.samples),
                 ));
             }
             starts.push(starts[starts.len() - 1] + shard.len());
             shards.push(shard);
         }
         let stored_points = shards[0].points_per_sample();
-        if let Some(s) = shards
-            .iter()
-            .find(|s| s.points_per_sample() != stored_points)
-        {
+        if let Some(s) = shards.iter().find(|s| s.points_per_sample() != stored_points) {
             return Err(DatasetError::invalid(
                 &s.path,
                 format!(
@@ -82,10 +72,7 @@ impl DatasetReader {
                     ),
                 ));
             }
-            templates.insert(
-                *category,
-                read_template(&path, manifest.build.template_points)?,
-            );
+            templates.insert(*category, read_template(&path, manifest.build.template_points)?);
         }
         Ok(DatasetReader {
             dir: dir.to_path_buf(),

@@ -43,10 +43,7 @@ pub type SkipCounts = BTreeMap<String, u64>;
 
 /// Zero counts for every reason.
 pub fn empty_skip_counts() -> SkipCounts {
-    SkipReason::ALL
-        .iter()
-        .map(|r| (r.name().to_string(), 0))
-        .collect()
+    SkipReason::ALL.iter().map(|r| (r.name().to_string(), 0)).collect()
 }
 
 /// One training sample, as stored (see `dataset::shard` for the tensors).

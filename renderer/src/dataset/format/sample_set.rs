@@ -35,15 +35,8 @@ pub fn write_sample_set(
     if samples.is_empty() || per_file == 0 {
         return bad("a sample set needs samples and at least one sample a file".into());
     }
-    if let Some((i, _)) = samples
-        .iter()
-        .enumerate()
-        .find(|(i, s)| s.image_index as usize != *i)
-    {
-        return bad(format!(
-            "sample {i} has image_index {}",
-            samples[i].image_index
-        ));
+    if let Some((i, _)) = samples.iter().enumerate().find(|(i, s)| s.image_index as usize != *i) {
+        return bad(format!("sample {i} has image_index {}", samples[i].image_index));
     }
     let template_points = templates.values().next().map_or(0, Vec::len);
     let points = samples[0].points.len();

@@ -58,10 +58,7 @@ pub struct SidecarLine {
 fn header(columns: &Columns, meta: &ShardMeta) -> Vec<u8> {
     let mut map = serde_json::Map::new();
     let meta_json = serde_json::to_string(meta).expect("metadata serializes");
-    map.insert(
-        "__metadata__".into(),
-        serde_json::json!({ "sarnet": meta_json }),
-    );
+    map.insert("__metadata__".into(), serde_json::json!({ "sarnet": meta_json }));
     let (s, p) = (columns.len(), columns.points_per_sample);
     let mut offset = 0;
     for t in &TENSORS {
@@ -103,10 +100,7 @@ pub fn write_shard(
     let header = header(columns, meta);
     let mut digest = String::new();
     write_atomic(path, |w| {
-        let mut h = Hashing {
-            inner: w,
-            hash: Sha256::new(),
-        };
+        let mut h = Hashing { inner: w, hash: Sha256::new() };
         h.write_all(&(header.len() as u64).to_le_bytes())?;
         h.write_all(&header)?;
         for t in &TENSORS {
@@ -201,10 +195,7 @@ mod tests {
         let st = f.tensors().unwrap();
         assert_eq!(st.len(), 15);
         assert_eq!(st.tensor("pose_cv").unwrap().shape(), &[3, 4, 4]);
-        assert_eq!(
-            format!("{:?}", st.tensor("image_index").unwrap().dtype()),
-            "U32"
-        );
+        assert_eq!(format!("{:?}", st.tensor("image_index").unwrap().dtype()), "U32");
         // Same samples, same bytes.
         let again = dir.path().join("again.safetensors");
         assert_eq!(write_shard(&again, &c, &meta).unwrap(), sha);
@@ -214,13 +205,8 @@ mod tests {
         assert_eq!(ShardFile::open(&empty).unwrap().columns().unwrap().len(), 0);
         // Garbage is named.
         std::fs::write(dir.path().join("bad.safetensors"), b"12345678junk").unwrap();
-        let e = ShardFile::open(&dir.path().join("bad.safetensors"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("bad.safetensors") && e.contains("not a safetensors file"),
-            "{e}"
-        );
+        let e = ShardFile::open(&dir.path().join("bad.safetensors")).unwrap_err().to_string();
+        assert!(e.contains("bad.safetensors") && e.contains("not a safetensors file"), "{e}");
     }
 
     #[test]

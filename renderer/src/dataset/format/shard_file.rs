@@ -47,18 +47,14 @@ impl ShardFile {
             let st = safetensors::SafeTensors::deserialize(&map)
                 .map_err(|e| bad(format!("not a safetensors file: {e}")))?;
             let shape_of = |name: &str, axis: usize| -> Result<usize, DatasetError> {
-                let v = st
-                    .tensor(name)
-                    .map_err(|e| bad(format!("tensor {name}: {e}")))?;
+                let v = st.tensor(name).map_err(|e| bad(format!("tensor {name}: {e}")))?;
                 Ok(v.shape().get(axis).copied().unwrap_or(0))
             };
             let s = shape_of("radius", 0)?;
             let p = shape_of("points", 1)?;
             let mut offsets = [0usize; TENSORS.len()];
             for (t, offset) in TENSORS.iter().zip(&mut offsets) {
-                let v = st
-                    .tensor(t.name)
-                    .map_err(|e| bad(format!("tensor {}: {e}", t.name)))?;
+                let v = st.tensor(t.name).map_err(|e| bad(format!("tensor {}: {e}", t.name)))?;
                 let shape = t.shape(s, p);
                 let dtype = format!("{:?}", v.dtype());
                 if dtype != t.dtype.name() || v.shape() != shape.as_slice() {
@@ -73,13 +69,7 @@ impl ShardFile {
             }
             (s, p, offsets)
         };
-        Ok(ShardFile {
-            path: path.to_path_buf(),
-            map,
-            samples,
-            points,
-            offsets,
-        })
+        Ok(ShardFile { path: path.to_path_buf(), map, samples, points, offsets })
     }
 
     /// [`ShardFile::open`], after checking the file's SHA-256 against the
@@ -127,13 +117,9 @@ impl ShardFile {
         let (_, md) = safetensors::SafeTensors::read_metadata(&self.map).map_err(|e| {
             DatasetError::invalid(&self.path, format!("not a safetensors file: {e}"))
         })?;
-        let text = md
-            .metadata()
-            .as_ref()
-            .and_then(|m| m.get("sarnet"))
-            .ok_or_else(|| {
-                DatasetError::invalid(&self.path, "no sarnet metadata: not a sarnet shard")
-            })?;
+        let text = md.metadata().as_ref().and_then(|m| m.get("sarnet")).ok_or_else(|| {
+            DatasetError::invalid(&self.path, "no sarnet metadata: not a sarnet shard")
+        })?;
         serde_json::from_str(text)
             .map_err(|e| DatasetError::invalid(&self.path, format!("bad sarnet metadata: {e}")))
     }
@@ -150,10 +136,7 @@ impl ShardFile {
     /// The 4-byte values of tensor `t` for samples `first..first + count`.
     fn words<T>(&self, t: usize, first: usize, count: usize, le: fn([u8; 4]) -> T) -> Vec<T> {
         debug_assert_eq!(TENSORS[t].dtype.width(), 4);
-        self.raw(t, first, count)
-            .chunks_exact(4)
-            .map(|x| le([x[0], x[1], x[2], x[3]]))
-            .collect()
+        self.raw(t, first, count).chunks_exact(4).map(|x| le([x[0], x[1], x[2], x[3]])).collect()
     }
 
     /// Samples `first..first + count` as columns.
@@ -199,17 +182,11 @@ impl ShardFile {
             ));
         }
         let s = self.columns_of(i, 1).sample(0);
-        let bad = |message: String| DatasetError::Sample {
-            path: self.path.clone(),
-            sample: i,
-            message,
-        };
+        let bad =
+            |message: String| DatasetError::Sample { path: self.path.clone(), sample: i, message };
         let fields: [(&str, Vec<f32>); 10] = [
             ("points", s.points.iter().flatten().copied().collect()),
-            (
-                "sym_points",
-                s.sym_points.iter().flatten().copied().collect(),
-            ),
+            ("sym_points", s.sym_points.iter().flatten().copied().collect()),
             ("rotation", s.rotation.iter().flatten().copied().collect()),
             ("center", s.center.to_vec()),
             ("size", s.size.to_vec()),
@@ -228,16 +205,10 @@ impl ShardFile {
             }
         }
         if Category::from_index(usize::from(s.category)).is_none() {
-            return Err(bad(format!(
-                "`category` is {}; categories are 0..=5",
-                s.category
-            )));
+            return Err(bad(format!("`category` is {}; categories are 0..=5", s.category)));
         }
         if s.radius <= 0.0 {
-            return Err(bad(format!(
-                "`radius` is {}; it must be positive",
-                s.radius
-            )));
+            return Err(bad(format!("`radius` is {}; it must be positive", s.radius)));
         }
         Ok(s)
     }

@@ -19,10 +19,7 @@ pub fn template_file_name(category: Category, n: usize) -> String {
 
 /// Text of a template file: one `v x y z` line a point.
 pub fn template_obj_text(points: &[[f32; 3]]) -> String {
-    points
-        .iter()
-        .map(|p| format!("v {} {} {}\n", p[0], p[1], p[2]))
-        .collect()
+    points.iter().map(|p| format!("v {} {} {}\n", p[0], p[1], p[2])).collect()
 }
 
 /// Reads a template file (`v x y z` lines; other lines ignored) and checks
@@ -38,29 +35,18 @@ pub fn read_template(path: &Path, n: usize) -> Result<Vec<[f32; 3]>, DatasetErro
         }
         let xyz: Vec<f32> = f.take(3).filter_map(|s| s.parse().ok()).collect();
         if xyz.len() != 3 || !xyz.iter().all(|v| v.is_finite()) {
-            return Err(DatasetError::invalid(
-                path,
-                format!("line {}: expected 'v x y z'", i + 1),
-            ));
+            return Err(DatasetError::invalid(path, format!("line {}: expected 'v x y z'", i + 1)));
         }
         points.push([xyz[0], xyz[1], xyz[2]]);
     }
     if points.len() != n {
-        return Err(DatasetError::invalid(
-            path,
-            format!("{} points, expected {n}", points.len()),
-        ));
+        return Err(DatasetError::invalid(path, format!("{} points, expected {n}", points.len())));
     }
     let c: [f64; 3] =
         std::array::from_fn(|a| points.iter().map(|p| f64::from(p[a])).sum::<f64>() / n as f64);
     let r = points
         .iter()
-        .map(|p| {
-            (0..3)
-                .map(|a| (f64::from(p[a]) - c[a]).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
+        .map(|p| (0..3).map(|a| (f64::from(p[a]) - c[a]).powi(2)).sum::<f64>().sqrt())
         .fold(0.0, f64::max);
     if c.iter().any(|v| v.abs() > 1e-3) || (r - 1.0).abs() > 1e-3 {
         return Err(DatasetError::invalid(
@@ -117,11 +103,7 @@ mod tests {
     fn reference_templates_read_and_bad_files_are_named() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/template_FPS");
         let mug = template_path(&dir, Category::Mug, 36);
-        assert!(
-            mug.is_file(),
-            "reference template missing: {}",
-            mug.display()
-        );
+        assert!(mug.is_file(), "reference template missing: {}", mug.display());
         let k = read_template(&mug, 36).unwrap();
         // The mug template's handle reaches x = +0.94 (SARNET_SPEC.md §1.2).
         let xmax = k.iter().map(|p| p[0]).fold(f32::MIN, f32::max);
@@ -134,14 +116,8 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         let bad = tmp.path().join("x.obj");
         std::fs::write(&bad, "v 1 2\n").unwrap();
-        assert!(read_template(&bad, 1)
-            .unwrap_err()
-            .to_string()
-            .contains("line 1"));
+        assert!(read_template(&bad, 1).unwrap_err().to_string().contains("line 1"));
         std::fs::write(&bad, template_obj_text(&[[2.0, 0.0, 0.0], [4.0, 0.0, 0.0]])).unwrap();
-        assert!(read_template(&bad, 2)
-            .unwrap_err()
-            .to_string()
-            .contains("not normalized"));
+        assert!(read_template(&bad, 2).unwrap_err().to_string().contains("not normalized"));
     }
 }

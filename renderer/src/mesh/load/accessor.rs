@@ -81,14 +81,15 @@ fn component(ty: DataType, normalized: bool, b: &[u8]) -> f32 {
 /// The bytes of a buffer view, checked against its buffer.
 fn view_bytes<'b>(view: &::gltf::buffer::View, buffers: &'b [Vec<u8>]) -> Result<&'b [u8], String> {
     let buffer = view.buffer().index();
-    let data = buffers
-        .get(buffer)
-        .ok_or_else(|| format!("buffer {buffer} is not loaded"))?;
+    let data = buffers.get(buffer).ok_or_else(|| format!("buffer {buffer} is not loaded"))?;
     let (start, len) = (view.offset(), view.length());
-    start
-        .checked_add(len)
-        .and_then(|end| data.get(start..end))
-        .ok_or_else(|| format!("buffer view {} spans bytes {start}..{start}+{len} but buffer {buffer} has {} bytes", view.index(), data.len()))
+    start.checked_add(len).and_then(|end| data.get(start..end)).ok_or_else(|| {
+        format!(
+            "buffer view {} spans bytes {start}..{start}+{len} but buffer {buffer} has {} bytes",
+            view.index(),
+            data.len()
+        )
+    })
 }
 
 /// The byte range of `count` elements of `size` bytes every `stride` bytes
@@ -131,16 +132,8 @@ fn read<T: Clone>(
                     "byteStride {stride} is smaller than its {size}-byte elements"
                 ));
             }
-            let data = elements(
-                view_bytes(&view, buffers)?,
-                acc.offset(),
-                stride,
-                size,
-                count,
-            )?;
-            (0..count)
-                .map(|i| elem(&data[i * stride..i * stride + size]))
-                .collect()
+            let data = elements(view_bytes(&view, buffers)?, acc.offset(), stride, size, count)?;
+            (0..count).map(|i| elem(&data[i * stride..i * stride + size])).collect()
         }
         None if count > max_elements => {
             return Err(format!(
@@ -159,22 +152,12 @@ fn read<T: Clone>(
         };
         let istride = indices.view().stride().unwrap_or(isize_).max(isize_);
         let vstride = values.view().stride().unwrap_or(size).max(size);
-        let idata = elements(
-            view_bytes(&indices.view(), buffers)?,
-            indices.offset(),
-            istride,
-            isize_,
-            n,
-        )
-        .map_err(|e| format!("sparse indices: {e}"))?;
-        let vdata = elements(
-            view_bytes(&values.view(), buffers)?,
-            values.offset(),
-            vstride,
-            size,
-            n,
-        )
-        .map_err(|e| format!("sparse values: {e}"))?;
+        let idata =
+            elements(view_bytes(&indices.view(), buffers)?, indices.offset(), istride, isize_, n)
+                .map_err(|e| format!("sparse indices: {e}"))?;
+        let vdata =
+            elements(view_bytes(&values.view(), buffers)?, values.offset(), vstride, size, n)
+                .map_err(|e| format!("sparse values: {e}"))?;
         for k in 0..n {
             let i = unsigned(&idata[k * istride..k * istride + isize_]) as usize;
             let slot = out

@@ -30,12 +30,8 @@ const MAX_NODE_VISITS: usize = 1_000_000;
 const MAX_DEPTH: usize = 512;
 
 type Mat4 = [[f64; 4]; 4];
-const IDENTITY: Mat4 = [
-    [1.0, 0.0, 0.0, 0.0],
-    [0.0, 1.0, 0.0, 0.0],
-    [0.0, 0.0, 1.0, 0.0],
-    [0.0, 0.0, 0.0, 1.0],
-];
+const IDENTITY: Mat4 =
+    [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
 
 /// Loads a glTF or GLB file (`bytes` is the whole file).
 pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<LoadedMesh, MeshError> {
@@ -53,12 +49,7 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
     // Count before reading anything large.
     let mut triangles = 0usize;
     for (mesh, _) in &instances {
-        for prim in doc
-            .meshes()
-            .nth(*mesh)
-            .into_iter()
-            .flat_map(|m| m.primitives())
-        {
+        for prim in doc.meshes().nth(*mesh).into_iter().flat_map(|m| m.primitives()) {
             triangles = triangles.saturating_add(primitive_triangles(&prim));
         }
     }
@@ -101,10 +92,7 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
         } else {
             " (no triangle primitives in the scene)".to_owned()
         };
-        return Err(MeshError::NoTriangles {
-            path: path.to_path_buf(),
-            detail,
-        });
+        return Err(MeshError::NoTriangles { path: path.to_path_buf(), detail });
     }
     finish(path, FORMAT, merged, warnings, parts, 0, opts)
 }
@@ -116,9 +104,7 @@ fn split_container(path: &Path, bytes: &[u8]) -> Result<(Vec<u8>, Option<Vec<u8>
         return Ok((bytes.to_vec(), None));
     }
     let word = |i: usize| {
-        bytes
-            .get(i..i + 4)
-            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+        bytes.get(i..i + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
     };
     let (Some(version), Some(length)) = (word(4), word(8)) else {
         return Err(bad(format!(
@@ -127,9 +113,7 @@ fn split_container(path: &Path, bytes: &[u8]) -> Result<(Vec<u8>, Option<Vec<u8>
         )));
     };
     if version != 2 {
-        return Err(bad(format!(
-            "unsupported GLB version {version} (expected 2)"
-        )));
+        return Err(bad(format!("unsupported GLB version {version} (expected 2)")));
     }
     if length < 20 {
         return Err(bad(format!(
@@ -155,10 +139,7 @@ fn validate(path: &Path, root: &json::Root, warnings: &mut Vec<String>) -> Resul
     // attribute unchecked (a panic), so check that reference first.
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, prim) in mesh.primitives.iter().enumerate() {
-            if let Some(a) = prim
-                .attributes
-                .get(&Checked::Valid(json::mesh::Semantic::Positions))
-            {
+            if let Some(a) = prim.attributes.get(&Checked::Valid(json::mesh::Semantic::Positions)) {
                 if a.value() >= root.accessors.len() {
                     return Err(malformed(path, FORMAT, format!(
                         "invalid document: meshes[{m}].primitives[{p}] POSITION refers to accessor {} but there are {}",
@@ -170,11 +151,9 @@ fn validate(path: &Path, root: &json::Root, warnings: &mut Vec<String>) -> Resul
         }
     }
     let mut errors = Vec::new();
-    root.validate(
-        root,
-        json::Path::new,
-        &mut |p: &dyn Fn() -> json::Path, e: Error| errors.push((p(), e)),
-    );
+    root.validate(root, json::Path::new, &mut |p: &dyn Fn() -> json::Path, e: Error| {
+        errors.push((p(), e))
+    });
     for ext in &root.extensions_required {
         if json::extensions::ENABLED_EXTENSIONS.contains(&ext.as_str()) {
             continue;
@@ -200,21 +179,10 @@ fn validate(path: &Path, root: &json::Root, warnings: &mut Vec<String>) -> Resul
     if errors.is_empty() {
         return Ok(());
     }
-    let shown: Vec<String> = errors
-        .iter()
-        .take(5)
-        .map(|(p, e)| format!("{p}: {e}"))
-        .collect();
-    let more = if errors.len() > 5 {
-        format!(" (and {} more)", errors.len() - 5)
-    } else {
-        String::new()
-    };
-    Err(malformed(
-        path,
-        FORMAT,
-        format!("invalid document: {}{more}", shown.join("; ")),
-    ))
+    let shown: Vec<String> = errors.iter().take(5).map(|(p, e)| format!("{p}: {e}")).collect();
+    let more =
+        if errors.len() > 5 { format!(" (and {} more)", errors.len() - 5) } else { String::new() };
+    Err(malformed(path, FORMAT, format!("invalid document: {}{more}", shown.join("; "))))
 }
 
 /// Resolves a non-data URI relative to the file's folder. Err for a URI
@@ -268,9 +236,7 @@ fn load_buffers(
         let i = buffer.index();
         let data = match buffer.source() {
             ::gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
-                bad(format!(
-                    "buffer {i} has no uri and there is no (unused) GLB BIN chunk"
-                ))
+                bad(format!("buffer {i} has no uri and there is no (unused) GLB BIN chunk"))
             })?,
             ::gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
                 ::gltf::buffer::Data::from_source(::gltf::buffer::Source::Uri(uri), None)
@@ -333,37 +299,26 @@ fn instances(
 ) -> Result<Vec<(usize, Mat4)>, MeshError> {
     let mut roots: Vec<usize> = match doc.default_scene() {
         Some(scene) => scene.nodes().map(|n| n.index()).collect(),
-        None => doc
-            .scenes()
-            .flat_map(|s| s.nodes().map(|n| n.index()).collect::<Vec<_>>())
-            .collect(),
+        None => {
+            doc.scenes().flat_map(|s| s.nodes().map(|n| n.index()).collect::<Vec<_>>()).collect()
+        }
     };
     if doc.scenes().len() == 0 {
         let mut is_child = vec![false; doc.nodes().len()];
-        doc.nodes()
-            .flat_map(|n| n.children())
-            .for_each(|c| is_child[c.index()] = true);
+        doc.nodes().flat_map(|n| n.children()).for_each(|c| is_child[c.index()] = true);
         roots = (0..is_child.len()).filter(|&i| !is_child[i]).collect();
         if doc.meshes().len() > 0 {
-            warnings.push(format!(
-                "{}: no scene; using all root nodes",
-                path.display()
-            ));
+            warnings.push(format!("{}: no scene; using all root nodes", path.display()));
         }
     }
     let mut seen = vec![false; doc.nodes().len()];
     roots.retain(|&r| !std::mem::replace(&mut seen[r], true));
 
     let nodes: Vec<::gltf::Node> = doc.nodes().collect();
-    let mut walk = Walk {
-        nodes: &nodes,
-        on_path: vec![false; nodes.len()],
-        visits: 0,
-        out: Vec::new(),
-    };
+    let mut walk =
+        Walk { nodes: &nodes, on_path: vec![false; nodes.len()], visits: 0, out: Vec::new() };
     for r in roots {
-        walk.visit(r, &IDENTITY, 0)
-            .map_err(|m| malformed(path, FORMAT, m))?;
+        walk.visit(r, &IDENTITY, 0).map_err(|m| malformed(path, FORMAT, m))?;
     }
     Ok(walk.out)
 }
@@ -380,9 +335,7 @@ impl Walk<'_, '_> {
     fn visit(&mut self, index: usize, parent: &Mat4, depth: usize) -> Result<(), String> {
         self.visits += 1;
         if self.visits > MAX_NODE_VISITS || depth > MAX_DEPTH {
-            return Err(format!(
-                "node hierarchy is too large or too deep (at node {index})"
-            ));
+            return Err(format!("node hierarchy is too large or too deep (at node {index})"));
         }
         if self.on_path[index] {
             return Err(format!("node hierarchy has a cycle through node {index}"));
@@ -406,34 +359,15 @@ impl Walk<'_, '_> {
 fn local_matrix(t: ::gltf::scene::Transform) -> Mat4 {
     match t {
         ::gltf::scene::Transform::Matrix { matrix } => matrix.map(|c| c.map(f64::from)),
-        ::gltf::scene::Transform::Decomposed {
-            translation: t,
-            rotation: r,
-            scale: s,
-        } => {
+        ::gltf::scene::Transform::Decomposed { translation: t, rotation: r, scale: s } => {
             let [x, y, z, w] = r.map(f64::from);
             let n = (x * x + y * y + z * z + w * w).sqrt();
-            let (x, y, z, w) = if n > 0.0 {
-                (x / n, y / n, z / n, w / n)
-            } else {
-                (0.0, 0.0, 0.0, 1.0)
-            };
+            let (x, y, z, w) =
+                if n > 0.0 { (x / n, y / n, z / n, w / n) } else { (0.0, 0.0, 0.0, 1.0) };
             let r = [
-                [
-                    1.0 - 2.0 * (y * y + z * z),
-                    2.0 * (x * y + z * w),
-                    2.0 * (x * z - y * w),
-                ],
-                [
-                    2.0 * (x * y - z * w),
-                    1.0 - 2.0 * (x * x + z * z),
-                    2.0 * (y * z + x * w),
-                ],
-                [
-                    2.0 * (x * z + y * w),
-                    2.0 * (y * z - x * w),
-                    1.0 - 2.0 * (x * x + y * y),
-                ],
+                [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + z * w), 2.0 * (x * z - y * w)],
+                [2.0 * (x * y - z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + x * w)],
+                [2.0 * (x * z + y * w), 2.0 * (y * z - x * w), 1.0 - 2.0 * (x * x + y * y)],
             ];
             let s = s.map(f64::from);
             let mut m = IDENTITY;
@@ -514,10 +448,7 @@ fn decode_mesh(
             None => format!("mesh {} primitive {}", mesh.index(), prim.index()),
         };
         let mode = prim.mode();
-        if !matches!(
-            mode,
-            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-        ) {
+        if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
             warnings.push(format!(
                 "{}: {name}: {mode:?} skipped (only triangles are used)",
                 path.display()
@@ -525,10 +456,7 @@ fn decode_mesh(
             continue;
         }
         let Some(pos) = prim.get(&Semantic::Positions) else {
-            warnings.push(format!(
-                "{}: {name}: no POSITION attribute, skipped",
-                path.display()
-            ));
+            warnings.push(format!("{}: {name}: no POSITION attribute, skipped", path.display()));
             continue;
         };
         let bad = |what: &str, i: usize, m: String| {
@@ -576,9 +504,9 @@ fn assemble(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
                 }
             })
             .collect(),
-        Mode::TriangleFan => (0..idx.len().saturating_sub(2))
-            .map(|i| [idx[i + 1], idx[i + 2], idx[0]])
-            .collect(),
+        Mode::TriangleFan => {
+            (0..idx.len().saturating_sub(2)).map(|i| [idx[i + 1], idx[i + 2], idx[0]]).collect()
+        }
         _ => Vec::new(),
     }
 }
@@ -589,14 +517,8 @@ mod tests {
 
     #[test]
     fn strips_and_fans_follow_the_spec() {
-        assert_eq!(
-            assemble(Mode::TriangleStrip, &[0, 1, 2, 3]),
-            vec![[0, 1, 2], [1, 3, 2]]
-        );
-        assert_eq!(
-            assemble(Mode::TriangleFan, &[0, 1, 2, 3]),
-            vec![[1, 2, 0], [2, 3, 0]]
-        );
+        assert_eq!(assemble(Mode::TriangleStrip, &[0, 1, 2, 3]), vec![[0, 1, 2], [1, 3, 2]]);
+        assert_eq!(assemble(Mode::TriangleFan, &[0, 1, 2, 3]), vec![[1, 2, 0], [2, 3, 0]]);
         assert_eq!(assemble(Mode::Triangles, &[0, 1, 2, 3]), vec![[0, 1, 2]]);
         assert!(assemble(Mode::TriangleFan, &[0, 1]).is_empty());
     }

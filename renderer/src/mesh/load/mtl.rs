@@ -85,10 +85,8 @@ pub(super) fn material_warnings(obj_path: &Path, mtllibs: &[(usize, String)]) ->
                     &mut seen,
                     &mut warnings,
                 ),
-                Err(e) => warnings.push(format!(
-                    "{obj}: cannot read material library {}: {e}",
-                    lib.display()
-                )),
+                Err(e) => warnings
+                    .push(format!("{obj}: cannot read material library {}: {e}", lib.display())),
             }
         }
     }
@@ -139,10 +137,7 @@ mod tests {
             texture_file(&["-s", "1", "2", "3", "-bm", "0.5", "my", "tex.png"]).as_deref(),
             Some("my tex.png")
         );
-        assert_eq!(
-            texture_file(&["-o", "0.5", "a.jpg"]).as_deref(),
-            Some("a.jpg")
-        );
+        assert_eq!(texture_file(&["-o", "0.5", "a.jpg"]).as_deref(), Some("a.jpg"));
         assert_eq!(texture_file(&["-clamp", "on"]), None);
         assert!(
             is_texture_statement("map_Kd")

@@ -15,11 +15,7 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
 
     if scan.vertices == 0 && scan.faces == 0 {
         if let Some((line, keyword)) = &scan.first_unknown {
-            let what = if not_utf8 {
-                " (and it is not UTF-8 text)"
-            } else {
-                ""
-            };
+            let what = if not_utf8 { " (and it is not UTF-8 text)" } else { "" };
             return Err(malformed(
                 path,
                 "OBJ",
@@ -28,10 +24,7 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
         }
     }
     if not_utf8 {
-        warnings.push(format!(
-            "{}: not valid UTF-8; invalid bytes were replaced",
-            path.display()
-        ));
+        warnings.push(format!("{}: not valid UTF-8; invalid bytes were replaced", path.display()));
     }
     if scan.triangles > opts.max_triangles {
         return Err(MeshError::TooManyTriangles {
@@ -62,10 +55,7 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
             (v, 0) => format!(" ({v} vertices but no faces)"),
             (_, f) => format!(" ({f} faces, all with fewer than three vertices)"),
         };
-        return Err(MeshError::NoTriangles {
-            path: path.to_path_buf(),
-            detail,
-        });
+        return Err(MeshError::NoTriangles { path: path.to_path_buf(), detail });
     }
 
     let mut mesh = TriMesh::default();
@@ -80,14 +70,8 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
             ));
         }
         let part = TriMesh::new(
-            m.positions
-                .chunks_exact(3)
-                .map(|p| [p[0], p[1], p[2]])
-                .collect(),
-            m.indices
-                .chunks_exact(3)
-                .map(|t| [t[0], t[1], t[2]])
-                .collect(),
+            m.positions.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
+            m.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
         );
         if part.num_triangles() > 0 {
             parts += 1;
@@ -95,16 +79,7 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
         }
     }
     warnings.extend(mtl::material_warnings(path, &scan.mtllibs));
-    finish(
-        path,
-        "OBJ",
-        mesh,
-        warnings,
-        parts,
-        scan.degenerate_faces,
-        opts,
-    )
-    .map_err(|e| match e {
+    finish(path, "OBJ", mesh, warnings, parts, scan.degenerate_faces, opts).map_err(|e| match e {
         MeshError::NonFiniteVertex { path, index, value } => {
             // tobj renumbers vertices; report the file's own vertex.
             let index = find_non_finite_vertex(&text, value).unwrap_or(index);
@@ -136,17 +111,11 @@ fn hide_lines<'a>(text: &'a str, lines: &[usize]) -> Cow<'a, str> {
 /// coordinates equal the non-finite `value` (NaN matching NaN).
 fn find_non_finite_vertex(text: &str, value: [f32; 3]) -> Option<usize> {
     let same = |a: f32, b: f32| a == b || (a.is_nan() && b.is_nan());
-    text.lines()
-        .filter(|l| l.split_whitespace().next() == Some("v"))
-        .position(|l| {
-            let c: Vec<f32> = l
-                .split_whitespace()
-                .skip(1)
-                .take(3)
-                .filter_map(|w| w.parse().ok())
-                .collect();
-            c.len() == 3 && c.iter().zip(value).all(|(&a, b)| same(a, b))
-        })
+    text.lines().filter(|l| l.split_whitespace().next() == Some("v")).position(|l| {
+        let c: Vec<f32> =
+            l.split_whitespace().skip(1).take(3).filter_map(|w| w.parse().ok()).collect();
+        c.len() == 3 && c.iter().zip(value).all(|(&a, b)| same(a, b))
+    })
 }
 
 /// tobj's error with the first line that explains it, when one is found.
@@ -206,9 +175,6 @@ mod tests {
     fn finds_file_vertex_of_nan() {
         let t = "v 0 0 0\nvn 0 0 1\nv 1 inf 0\nv NaN 0 0\n";
         assert_eq!(find_non_finite_vertex(t, [f32::NAN, 0.0, 0.0]), Some(2));
-        assert_eq!(
-            find_non_finite_vertex(t, [1.0, f32::INFINITY, 0.0]),
-            Some(1)
-        );
+        assert_eq!(find_non_finite_vertex(t, [1.0, f32::INFINITY, 0.0]), Some(1));
     }
 }

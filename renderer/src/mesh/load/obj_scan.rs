@@ -103,12 +103,7 @@ pub(super) fn scan(path: &Path, text: &str) -> Result<ObjScan, MeshError> {
             "vt" => kinds[1].defined += 1,
             "vn" => kinds[2].defined += 1,
             "l" => s.lines_to_hide.push(n),
-            "usemtl"
-                if line
-                    .split_once(' ')
-                    .map_or("", |(_, r)| r.trim())
-                    .is_empty() =>
-            {
+            "usemtl" if line.split_once(' ').map_or("", |(_, r)| r.trim()).is_empty() => {
                 s.lines_to_hide.push(n)
             }
             "mtllib" => {
@@ -164,9 +159,7 @@ fn check_token(token: &str, line: usize, kinds: &mut [Kind; 3]) -> Result<(), St
     let names = NAMES;
     for (k, part) in token.split('/').enumerate() {
         if k >= 3 {
-            return Err(format!(
-                "face vertex '{token}' has more than three '/'-separated indices"
-            ));
+            return Err(format!("face vertex '{token}' has more than three '/'-separated indices"));
         }
         if part.is_empty() {
             if k == 0 {
@@ -174,9 +167,8 @@ fn check_token(token: &str, line: usize, kinds: &mut [Kind; 3]) -> Result<(), St
             }
             continue;
         }
-        let x: isize = part
-            .parse()
-            .map_err(|_| format!("cannot parse face index '{part}' in '{token}'"))?;
+        let x: isize =
+            part.parse().map_err(|_| format!("cannot parse face index '{part}' in '{token}'"))?;
         let kind = &mut kinds[k];
         if x == 0 {
             if k == 0 {
