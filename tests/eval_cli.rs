@@ -288,3 +288,38 @@ fn eval_writes_results_metrics_and_errors() {
         std::fs::read(out2.join("instances.jsonl")).unwrap()
     );
 }
+
+#[test]
+fn eval_needs_templates_only_for_the_categories_a_set_holds() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A config whose only category is the bottle: the set lists one template.
+    let mut config: serde_json::Value =
+        serde_json::from_str(sarnet_renderer::dataset::config::DEFAULT_CONFIG_JSON).unwrap();
+    for c in ["bowl", "camera", "can", "laptop", "mug"] {
+        config["categories"][c]["weight"] = serde_json::json!(0.0);
+    }
+    std::fs::write(tmp.path().join("bottles.json"), config.to_string()).unwrap();
+    run_ok(sarnet(tmp.path()).args(procedural_build(
+        "val",
+        "3",
+        "5",
+        &["--config", "bottles.json", "--quiet"],
+    )));
+    let set = data::open(&tmp.path().join("ds")).unwrap();
+    assert_eq!(set.templates().keys().copied().collect::<Vec<_>>(), [Category::Bottle]);
+    run_ok(sarnet(tmp.path()).args([
+        "eval",
+        "--untrained",
+        "0",
+        "--data",
+        "ds",
+        "--out",
+        "eval",
+        "--points",
+        "64",
+        "--quiet",
+    ]));
+    let lines = std::fs::read_to_string(tmp.path().join("eval/instances.jsonl")).unwrap();
+    assert_eq!(lines.lines().count(), set.len());
+    assert!(lines.lines().all(|l| l.contains("\"category\":\"bottle\"")), "{lines}");
+}
