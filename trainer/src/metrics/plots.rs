@@ -35,6 +35,15 @@ macro_rules! draw_legend {
     };
 }
 pub(crate) use draw_legend;
+
+/// The legend mark of a line series: a `length`-pixel stroke of `color`.
+pub(crate) fn legend_line(
+    color: RGBColor,
+    width: u32,
+    length: i32,
+) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + length, y)], color.stroke_width(width))
+}
 const PANEL: (u32, u32) = (640, 480);
 
 /// Which curve a panel shows.
@@ -194,9 +203,7 @@ fn draw_panel(area: &Area, result: &EvalResult, panel: Panel) -> std::result::Re
             .draw_series(LineSeries::new(series(result, curves, panel), color.stroke_width(2)))
             .map_err(|e| s(&e))?
             .label(cr.class.name())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
+            .legend(legend_line(color, 2, 18));
     }
     if let Some(mean) = &result.mean {
         chart

@@ -14,7 +14,7 @@ use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 
 use super::log::{EpochRecord, LossRecord};
-use crate::metrics::plots::{draw_legend, FONT};
+use crate::metrics::plots::{draw_legend, legend_line, FONT};
 use crate::model::error::{Error, Result};
 use crate::model::storage::write_atomic;
 
@@ -140,9 +140,7 @@ fn draw_losses(area: &Area, log: &[EpochRecord]) -> DrawResult {
             .draw_series(LineSeries::new(train.clone(), color.stroke_width(width)))
             .map_err(|e| s(&e))?
             .label(format!("train {name}"))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(width))
-            });
+            .legend(legend_line(*color, width, 18));
         chart
             .draw_series(train.iter().map(|&p| Circle::new(p, 2, color.filled())))
             .map_err(|e| s(&e))?;
@@ -152,9 +150,7 @@ fn draw_losses(area: &Area, log: &[EpochRecord]) -> DrawResult {
                 .draw_series(DashedLineSeries::new(val.clone(), 6, 4, color.stroke_width(width)))
                 .map_err(|e| s(&e))?
                 .label(format!("val {name}"))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 7, y)], color.stroke_width(width))
-                });
+                .legend(legend_line(*color, width, 7));
             chart
                 .draw_series(val.iter().map(|&p| Cross::new(p, 3, color.stroke_width(1))))
                 .map_err(|e| s(&e))?;
@@ -193,9 +189,7 @@ fn draw_rates(area: &Area, log: &[EpochRecord]) -> DrawResult {
         .draw_series(LineSeries::new(lr.clone(), lr_color.stroke_width(2)))
         .map_err(|e| s(&e))?
         .label("learning rate")
-        .legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 18, y)], lr_color.stroke_width(2))
-        });
+        .legend(legend_line(lr_color, 2, 18));
     chart
         .draw_series(lr.iter().map(|&p| Circle::new(p, 2, lr_color.filled())))
         .map_err(|e| s(&e))?;
@@ -204,9 +198,7 @@ fn draw_rates(area: &Area, log: &[EpochRecord]) -> DrawResult {
         .draw_secondary_series(DashedLineSeries::new(sps.clone(), 6, 4, sps_color.stroke_width(2)))
         .map_err(|e| s(&e))?
         .label("samples/s (right axis)")
-        .legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 7, y)], sps_color.stroke_width(2))
-        });
+        .legend(legend_line(sps_color, 2, 7));
     chart
         .draw_secondary_series(sps.iter().map(|&p| Circle::new(p, 2, sps_color.filled())))
         .map_err(|e| s(&e))?;
