@@ -40,6 +40,32 @@ pub fn write_atomic(
     result.map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))
 }
 
+/// Whether `name` is a temporary name of [`write_atomic`]: `.NAME.tmpPID-N`.
+pub fn is_temp_name(name: &str) -> bool {
+    let Some(rest) = name.strip_prefix('.') else { return false };
+    let Some((_, tail)) = rest.rsplit_once(".tmp") else { return false };
+    let mut parts = tail.splitn(2, '-');
+    let digits =
+        |s: Option<&str>| s.is_some_and(|s| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()));
+    digits(parts.next()) && digits(parts.next())
+}
+
+/// Removes the temporary files a killed writer left in `dir` (regular files
+/// with [`is_temp_name`] names; nothing else is touched). Returns how many.
+pub fn remove_stale_temp_files(dir: &Path) -> io::Result<usize> {
+    let mut removed = 0;
+    for entry in std::fs::read_dir(dir)? {
+        let entry = entry?;
+        let stale =
+            entry.file_type()?.is_file() && entry.file_name().to_str().is_some_and(is_temp_name);
+        if stale {
+            std::fs::remove_file(entry.path())?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
 /// The error of a failed atomic write without the path it starts with, for
 /// callers whose own error type names the path.
 pub fn without_path(path: &Path, e: io::Error) -> io::Error {
@@ -66,6 +92,11 @@ mod tests {
         write_bytes_atomic(&p, b"one").unwrap();
         write_bytes_atomic(&p, b"two").unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"two");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        assert!(is_temp_name(".epoch-0002.safetensors.tmp4242-7"));
+        assert!(!is_temp_name("epoch-0002.safetensors") && !is_temp_name(".a.tmp12"));
+        std::fs::write(dir.path().join(".a.txt.tmp99-0"), b"half").unwrap();
+        assert_eq!(remove_stale_temp_files(dir.path()).unwrap(), 1);
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
         let err = write_bytes_atomic(&dir.path().join("missing/b.txt"), b"x").unwrap_err();
         assert!(err.to_string().contains("missing/b.txt"), "{err}");

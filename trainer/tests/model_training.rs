@@ -197,6 +197,16 @@ fn a_run_folder_with_checkpoints_needs_resume() {
     other.resume = true;
     let err = train(&other, |_| {}).unwrap_err().to_string();
     assert!(err.contains("epoch-0001.safetensors") && err.contains("same options"), "{err}");
+    // A resume removes what a killed run left half-written (#12: kill -9 left a 55 MB
+    // temporary checkpoint forever), and nothing else.
+    let stale = run.join("checkpoints/.epoch-0002.safetensors.tmp4242-0");
+    std::fs::write(&stale, b"half a checkpoint").unwrap();
+    let mut resumed = options(&data, &run, 2, 4, 32);
+    resumed.resume = true;
+    train(&resumed, |_| {}).unwrap();
+    assert!(!stale.exists());
+    assert!(run.join("checkpoints/epoch-0001.safetensors").is_file());
+    assert!(run.join("checkpoints/epoch-0002.safetensors").is_file());
 }
 
 fn expect_error(data: &Path, out: &Path, needles: &[&str]) {

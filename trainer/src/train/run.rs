@@ -26,6 +26,7 @@ use crate::data::{self, sampling::epoch_order};
 use crate::model::error::{Error, Result};
 use crate::model::file::save_model;
 use crate::model::weights::HostWeights;
+use sarnet_renderer::atomic_file::remove_stale_temp_files;
 use std::path::PathBuf;
 
 /// What a finished [`train`] call did.
@@ -77,6 +78,10 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
 
     let (mut model, mut adam, start_epoch, mut log) = match latest_checkpoint(&opts.out)? {
         Some((_, path)) if opts.resume => {
+            // What a killed run was writing (a checkpoint, the log, the curves).
+            for dir in [opts.out.clone(), opts.out.join("checkpoints")] {
+                remove_stale_temp_files(&dir).map_err(Error::io(&dir))?;
+            }
             resume_from(&path, &identity, &schedule, &log_path, &device)?
         }
         Some((_, path)) => {
