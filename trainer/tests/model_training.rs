@@ -207,6 +207,12 @@ fn a_run_folder_with_checkpoints_needs_resume() {
     assert!(!stale.exists());
     assert!(run.join("checkpoints/epoch-0001.safetensors").is_file());
     assert!(run.join("checkpoints/epoch-0002.safetensors").is_file());
+    // --resume of a folder whose checkpoints are gone is an error, not a fresh start.
+    let log = std::fs::read(run.join("log.jsonl")).unwrap();
+    std::fs::remove_dir_all(run.join("checkpoints")).unwrap();
+    let err = train(&resumed, |_| {}).unwrap_err().to_string();
+    assert!(err.contains("holds no checkpoint"), "{err}");
+    assert_eq!(std::fs::read(run.join("log.jsonl")).unwrap(), log, "the run was touched");
 }
 
 fn expect_error(data: &Path, out: &Path, needles: &[&str]) {

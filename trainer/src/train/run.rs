@@ -61,6 +61,14 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
         }
         None => None,
     };
+    if opts.resume && latest_checkpoint(&opts.out)?.is_none() {
+        return Err(Error::Invalid(format!(
+            "--resume: {} holds no checkpoint (checkpoints/ is missing or empty); nothing to \
+             continue, and starting over would overwrite the run: train without --resume into \
+             a new --out",
+            opts.out.display()
+        )));
+    }
     std::fs::create_dir_all(opts.out.join("checkpoints")).map_err(Error::io(&opts.out))?;
     write_templates(&opts.out, &train_set)?;
     let schedule =
