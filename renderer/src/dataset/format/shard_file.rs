@@ -181,22 +181,23 @@ impl ShardFile {
                 format!("sample {i} does not exist ({} samples)", self.samples),
             ));
         }
-        let s = self.columns_of(i, 1).sample(0);
+        let c = self.columns_of(i, 1);
         let bad =
             |message: String| DatasetError::Sample { path: self.path.clone(), sample: i, message };
-        let fields: [(&str, Vec<f32>); 10] = [
-            ("points", s.points.iter().flatten().copied().collect()),
-            ("sym_points", s.sym_points.iter().flatten().copied().collect()),
-            ("rotation", s.rotation.iter().flatten().copied().collect()),
-            ("center", s.center.to_vec()),
-            ("size", s.size.to_vec()),
-            ("centroid", s.centroid.to_vec()),
-            ("radius", vec![s.radius]),
-            ("nocs_scale", vec![s.nocs_scale]),
-            ("extents", s.extents.to_vec()),
-            ("pose_cv", s.pose_cv.iter().flatten().copied().collect()),
+        // Checked on the decoded columns, before they are regrouped into points.
+        let fields: [(&str, &[f32]); 10] = [
+            ("points", &c.points),
+            ("sym_points", &c.sym_points),
+            ("rotation", &c.rotation),
+            ("center", &c.center),
+            ("size", &c.size),
+            ("centroid", &c.centroid),
+            ("radius", &c.radius),
+            ("nocs_scale", &c.nocs_scale),
+            ("extents", &c.extents),
+            ("pose_cv", &c.pose_cv),
         ];
-        for (name, values) in &fields {
+        for (name, values) in fields {
             if let Some(j) = values.iter().position(|v| !v.is_finite()) {
                 return Err(bad(format!(
                     "`{name}` has a non-finite value ({}) at flat index {j}",
@@ -204,6 +205,7 @@ impl ShardFile {
                 )));
             }
         }
+        let s = c.sample(0);
         if Category::from_index(usize::from(s.category)).is_none() {
             return Err(bad(format!("`category` is {}; categories are 0..=5", s.category)));
         }
