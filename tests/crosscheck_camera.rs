@@ -95,8 +95,8 @@ fn write_case(dir: &Path, c: &Case) {
 /// Checks one renderer's output of a case; returns the largest plane depth
 /// error in mm and in units of the bound.
 fn check(dir: &Path, c: &Case, who: &str) -> (f64, f64) {
-    let depth = read_depth_exr(&dir.join("depth.exr")).unwrap();
-    let mask = read_png(&dir.join("mask.png")).unwrap();
+    let depth = read_depth_exr(&dir.join("depth.exr"), None).unwrap();
+    let mask = read_png(&dir.join("mask.png"), None).unwrap();
     let (w, h) = (c.k[0] as u32, c.k[1] as u32);
     assert_eq!(
         (depth.width, depth.height, mask.width, mask.height),

@@ -92,7 +92,7 @@ fn compare_depth_reports_the_known_differences() {
     assert_eq!(s["median"].as_f64(), Some(0.0));
     assert!(r["signed_mean_mm"].as_f64().unwrap() > 0.0);
     assert_eq!(r["pass"], json!(false));
-    let png = read_png(&out.join("diff.png")).unwrap();
+    let png = read_png(&out.join("diff.png"), None).unwrap();
     assert_eq!((png.width, png.height, png.channels), (W, H, 3));
     let px =
         |x: u32, y: u32| &png.samples[((y * W + x) * 3) as usize..((y * W + x) * 3 + 3) as usize];

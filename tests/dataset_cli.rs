@@ -193,7 +193,7 @@ fn check_and_preview_a_finished_build() {
             .arg("--ply")
             .arg(&ply),
     );
-    let img = read_png(&png).unwrap();
+    let img = read_png(&png, None).unwrap();
     assert_eq!((img.width, img.height, img.channels), (960, 480, 3));
     assert!(img.samples.iter().any(|&v| v != 255), "the preview is blank");
     let text = std::fs::read_to_string(&ply).unwrap();
@@ -245,14 +245,21 @@ fn keep_images_writes_nocs_camera_files_and_leaves_the_samples_alone() {
     let root = fresh("dataset_cli_images");
     run_ok(sarnet(&root).args(build_args(&["--keep-images"])));
     let ds = root.join("ds");
+    // The samples and sidecars are the same; only the build id in the shard metadata
+    // differs (it covers every parameter, --keep-images included).
     for k in 0..6 {
-        for name in [format!("shard-{k:05}.safetensors"), format!("shard-{k:05}.jsonl")] {
-            assert!(
-                std::fs::read(ds.join(&name)).unwrap()
-                    == std::fs::read(reference.join(&name)).unwrap(),
-                "{name} changed with --keep-images"
-            );
-        }
+        let name = format!("shard-{k:05}.jsonl");
+        assert!(
+            std::fs::read(ds.join(&name)).unwrap() == std::fs::read(reference.join(&name)).unwrap(),
+            "{name} changed with --keep-images"
+        );
+        let name = format!("shard-{k:05}.safetensors");
+        let open = |dir: &std::path::Path| ShardFile::open(&dir.join(&name)).unwrap();
+        assert!(
+            open(&ds).columns().unwrap() == open(reference).columns().unwrap(),
+            "{name}: samples changed with --keep-images"
+        );
+        assert_ne!(open(&ds).meta().unwrap().build_id, open(reference).meta().unwrap().build_id);
     }
     let list = std::fs::read_to_string(ds.join("images/list.txt")).unwrap();
     assert_eq!(list.lines().count(), 12);
@@ -261,9 +268,9 @@ fn keep_images_writes_nocs_camera_files_and_leaves_the_samples_alone() {
     let c = ShardFile::open(&ds.join("shard-00000.safetensors")).unwrap().columns().unwrap();
     let s = c.sample(0);
     assert_eq!(s.image_index, 0);
-    let depth = read_png(&ds.join("images/00000/0000_depth.png")).unwrap();
-    let mask = read_png(&ds.join("images/00000/0000_mask.png")).unwrap();
-    let coord = read_png(&ds.join("images/00000/0000_coord.png")).unwrap();
+    let depth = read_png(&ds.join("images/00000/0000_depth.png"), None).unwrap();
+    let mask = read_png(&ds.join("images/00000/0000_mask.png"), None).unwrap();
+    let coord = read_png(&ds.join("images/00000/0000_coord.png"), None).unwrap();
     assert_eq!((depth.channels, mask.channels, coord.channels), (3, 1, 3));
     let k = sarnet_renderer::Intrinsics::preset("camera").unwrap();
     let f = |x: f32| f64::from(x);
@@ -438,4 +445,85 @@ fn help_explains_every_build_option() {
     }
     let out = run_ok(sarnet(Path::new(".")).args(["dataset", "config"]));
     assert!(String::from_utf8_lossy(&out.stdout).contains("\"sym_operator\""));
+}
+
+/// `build_args` with another seed.
+fn build_args_seed(seed: &str, extra: &[&str]) -> Vec<String> {
+    let mut a = build_args(extra);
+    let i = a.iter().position(|s| s == "--seed").expect("--seed");
+    a[i + 1] = seed.to_string();
+    a
+}
+
+/// #12 rows: a second writer of the same task stops at once naming the holder; a damaged
+/// finished shard of an unfinished build is rebuilt, not accepted; a shard of another build
+/// is refused by merge; `build.json` of another build is never overwritten.
+#[test]
+fn second_writers_damaged_and_foreign_shards_are_refused() {
+    let reference = reference();
+    let root = fresh("dataset_cli_writers");
+    let ds = root.join("ds");
+    std::fs::create_dir_all(&ds).unwrap();
+    {
+        // This test process holds the lock of the unsharded task.
+        let _held = sarnet_renderer::output_lock::OutputLock::acquire(
+            &ds,
+            Some("shard-0-of-1"),
+            "dataset build (test holder)",
+        )
+        .unwrap();
+        let out = run(sarnet(&root).args(build_args(&[])));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "built beside a holder");
+        assert!(
+            err.contains("another sarnet run is writing here")
+                && err.contains(&format!("PID {}", std::process::id()))
+                && err.contains("dataset build (test holder)"),
+            "{err}"
+        );
+        // Another shard task of the same build is not blocked by it.
+        run_ok(sarnet(&root).args(build_args(&["--shard", "0/2"])));
+    }
+    // Another seed into the same folder is refused by build.json, which stays.
+    let build_json = std::fs::read(ds.join("build.json")).unwrap();
+    let out = run(sarnet(&root).args(build_args_seed("8", &["--shard", "1/2"])));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("seed: 7 vs 8"), "{err}");
+    assert_eq!(std::fs::read(ds.join("build.json")).unwrap(), build_json);
+
+    // A flipped byte in a finished shard: the rerun says so and builds it again.
+    let shard = ds.join("shard-00002.safetensors");
+    let mut bytes = std::fs::read(&shard).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x10;
+    std::fs::write(&shard, &bytes).unwrap();
+    let out = run_ok(sarnet(&root).args(build_args(&["--shard", "0/2"])));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("shard-00002.safetensors: SHA-256") && err.contains("building it again"),
+        "{err}"
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["files_built"], 1, "{summary}");
+
+    // Shards 1, 3, 5 from a build with another seed, copied in whole (records included).
+    let other = fresh("dataset_cli_writers_other");
+    run_ok(sarnet(&other).args(build_args_seed("8", &["--shard", "1/2"])));
+    for k in [1, 3, 5] {
+        for ext in ["safetensors", "jsonl", "sha256"] {
+            let name = format!("shard-{k:05}.{ext}");
+            std::fs::copy(other.join("ds").join(&name), ds.join(&name)).unwrap();
+        }
+    }
+    let out = run(sarnet(&root).args(["dataset", "merge", "--out", "ds"]));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("shard-00001.safetensors: written by another build"),
+        "{err}"
+    );
+    assert!(!ds.join("manifest.json").exists());
+    // The right shards, then the merge gives the single build's bytes.
+    run_ok(sarnet(&root).args(build_args(&["--shard", "1/2"])));
+    run_ok(sarnet(&root).args(["dataset", "merge", "--out", "ds"]));
+    assert_same_tree(&ds, reference);
 }

@@ -145,12 +145,12 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
     assert_eq!(json["category"], category);
     let pose = json["pose_cv"].as_array().unwrap();
     assert_eq!(pose[3], serde_json::json!([0.0, 0.0, 0.0, 1.0]));
-    let png = sarnet_renderer::image_io::read_png(&overlay).unwrap();
+    let png = sarnet_renderer::image_io::read_png(&overlay, None).unwrap();
     assert_eq!((png.width, png.height, png.channels), (640, 480, 3));
 
     // The cloud predict builds, through the library, against the stored one.
     let (w, h, depth_m) = {
-        let d = sarnet_renderer::image_io::read_png(Path::new(&depth)).unwrap();
+        let d = sarnet_renderer::image_io::read_png(Path::new(&depth), None).unwrap();
         let m: Vec<f32> = d
             .samples
             .chunks_exact(3)
@@ -158,7 +158,8 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
             .collect();
         (d.width as usize, d.height as usize, m)
     };
-    let ids: Vec<u16> = sarnet_renderer::image_io::read_png(Path::new(&mask)).unwrap().samples;
+    let ids: Vec<u16> =
+        sarnet_renderer::image_io::read_png(Path::new(&mask), None).unwrap().samples;
     let image =
         sarnet_trainer::eval::DepthAndMask { width: w, height: h, depth_m: &depth_m, mask: &ids };
     let camera = set.intrinsics();

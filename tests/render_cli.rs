@@ -76,10 +76,10 @@ fn output_files_agree_with_each_other_and_the_poses() {
     render(&tabletop(), &out, &[]);
     let meta: Meta =
         serde_json::from_slice(&std::fs::read(out.join("meta.json")).unwrap()).unwrap();
-    let depth = read_depth_exr(&out.join("depth.exr")).unwrap();
-    let mm = read_png(&out.join("depth.png")).unwrap();
-    let mask = read_png(&out.join("mask.png")).unwrap();
-    let coord = read_png(&out.join("coord.png")).unwrap();
+    let depth = read_depth_exr(&out.join("depth.exr"), None).unwrap();
+    let mm = read_png(&out.join("depth.png"), None).unwrap();
+    let mask = read_png(&out.join("mask.png"), None).unwrap();
+    let coord = read_png(&out.join("coord.png"), None).unwrap();
     let k = meta.camera;
     assert_eq!((depth.width, depth.height), (640, 480));
     assert_eq!((mask.channels, coord.channels, mm.channels), (1, 3, 1));
@@ -170,8 +170,8 @@ fn nearer_objects_occlude_farther_ones() {
     let scene = write_scene(dir.path(), &format!("{far},{near}"));
     let out = dir.path().join("out");
     render(&scene, &out, &[]);
-    let depth = read_depth_exr(&out.join("depth.exr")).unwrap();
-    let mask = read_png(&out.join("mask.png")).unwrap();
+    let depth = read_depth_exr(&out.join("depth.exr"), None).unwrap();
+    let mask = read_png(&out.join("mask.png"), None).unwrap();
     let centre = (240 * 640 + 320) as usize;
     assert_eq!(mask.samples[centre], 2, "the near bottle covers the image centre");
     let (mut near_px, mut far_px) = (0, 0);
@@ -266,4 +266,36 @@ fn model_lists_are_written_from_a_shapenet_root() {
     assert_eq!(bottle, "ryeoryeon_bottle\n");
     assert_eq!(std::fs::read_to_string(out.join("bowl_train.txt")).unwrap(), "ryeoryeon_bowl\n");
     assert_eq!(std::fs::read_to_string(out.join("bowl_val.txt")).unwrap(), "");
+}
+
+/// A render replaces its folder whole (#12: a second render with `--no-coord`, or one cut
+/// short, left a mix of two renders), and never a folder holding other files.
+#[test]
+fn a_render_folder_never_mixes_two_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    render(&tabletop(), &out, &[]);
+    assert!(out.join("coord.png").is_file());
+    let first_meta = std::fs::read(out.join("meta.json")).unwrap();
+    run_ok(render_cmd(&tabletop(), &out).arg("--no-coord"));
+    assert!(!out.join("coord.png").exists(), "coord.png of the first render is left");
+    assert_eq!(std::fs::read(out.join("meta.json")).unwrap(), first_meta);
+    // Nothing staged is left beside it.
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, vec!["out".to_string()]);
+    // A folder with a file render does not write is not replaced.
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let o = render_cmd(&tabletop(), &out).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("notes.txt"), "{err}");
+    assert!(out.join("notes.txt").is_file() && out.join("depth.exr").is_file());
+    // An --out that is a file is named as such.
+    let file = dir.path().join("file");
+    std::fs::write(&file, "x").unwrap();
+    let o = render_cmd(&tabletop(), &file).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("exists and is not a folder"), "{err}");
 }

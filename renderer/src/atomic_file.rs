@@ -1,8 +1,10 @@
 //! Atomic file writes, for every file sarnet writes: data goes to a
 //! temporary file in the target's directory, is flushed to disk, then
 //! renamed over the target, so a crash never leaves a half-written file
-//! under the final name. Temporary names carry the process id and a
-//! counter, so concurrent writers never share one.
+//! under the final name. Temporary names carry the process id and a random
+//! number (no one can guess them in advance), and a temporary file is
+//! created exclusively without following links: a link or file planted
+//! under that name is never written through.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
@@ -21,11 +23,9 @@ pub fn write_atomic(
     let name = path
         .file_name()
         .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"))?;
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let tmp = dir.join(format!(".{}.tmp{}-{n}", name.to_string_lossy(), std::process::id()));
+    let (file, tmp) = create_temp(dir, &name.to_string_lossy())
+        .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
     let result = (|| {
-        let file = File::create(&tmp)?;
         {
             let mut w = BufWriter::new(&file);
             write(&mut w)?;
@@ -38,6 +38,38 @@ pub fn write_atomic(
         let _ = std::fs::remove_file(&tmp);
     }
     result.map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))
+}
+
+/// A number no other process can predict: the standard library's random
+/// hash keys (seeded from the OS) mixed with a counter.
+fn unpredictable() -> u64 {
+    use std::hash::{BuildHasher, Hasher};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u64(COUNTER.fetch_add(1, Ordering::Relaxed));
+    h.finish()
+}
+
+/// Creates `.NAME.tmpPID-RANDOM` in `dir` exclusively (`O_EXCL`), not
+/// following a link (`O_NOFOLLOW`), trying new names if one exists.
+fn create_temp(dir: &Path, name: &str) -> io::Result<(File, std::path::PathBuf)> {
+    let mut options = std::fs::OpenOptions::new();
+    options.write(true).create_new(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NOFOLLOW).mode(0o666);
+    }
+    let mut last = None;
+    for _ in 0..16 {
+        let tmp = dir.join(format!(".{name}.tmp{}-{}", std::process::id(), unpredictable()));
+        match options.open(&tmp) {
+            Ok(f) => return Ok((f, tmp)),
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => last = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| io::Error::other("no free temporary name")))
 }
 
 /// Whether `name` is a temporary name of [`write_atomic`]: `.NAME.tmpPID-N`.
@@ -76,6 +108,30 @@ pub fn without_path(path: &Path, e: io::Error) -> io::Error {
     }
 }
 
+/// Writes `bytes` to `path` only if no file of that name exists, atomically
+/// (written under a temporary name, then hard-linked to `path`, which fails
+/// if it exists). Returns false, writing nothing, when it existed.
+pub fn write_new_atomic(path: &Path, bytes: &[u8]) -> io::Result<bool> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let with_path = |e: io::Error| io::Error::new(e.kind(), format!("{}: {e}", path.display()));
+    let (mut file, tmp) = create_temp(dir, &name).map_err(with_path)?;
+    let result = (|| {
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        match std::fs::hard_link(&tmp, path) {
+            Ok(()) => Ok(true),
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => Ok(false),
+            Err(e) => Err(e),
+        }
+    })();
+    let _ = std::fs::remove_file(&tmp);
+    result.map_err(with_path)
+}
+
 /// Writes bytes atomically.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_atomic(path, |w| w.write_all(bytes))
@@ -98,7 +154,38 @@ mod tests {
         std::fs::write(dir.path().join(".a.txt.tmp99-0"), b"half").unwrap();
         assert_eq!(remove_stale_temp_files(dir.path()).unwrap(), 1);
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        let q = dir.path().join("new.json");
+        assert!(write_new_atomic(&q, b"first").unwrap());
+        assert!(!write_new_atomic(&q, b"second").unwrap());
+        assert_eq!(std::fs::read(&q).unwrap(), b"first");
+        std::fs::remove_file(&q).unwrap();
         let err = write_bytes_atomic(&dir.path().join("missing/b.txt"), b"x").unwrap_err();
         assert!(err.to_string().contains("missing/b.txt"), "{err}");
+    }
+
+    /// A link under the target's name is replaced, never written through,
+    /// and two temporary names of one process differ unpredictably.
+    #[cfg(unix)]
+    #[test]
+    fn links_are_never_followed() {
+        let dir = tempfile::tempdir().unwrap();
+        let victim = dir.path().join("victim.txt");
+        std::fs::write(&victim, b"keep").unwrap();
+        let target = dir.path().join("depth.exr");
+        std::os::unix::fs::symlink(&victim, &target).unwrap();
+        write_bytes_atomic(&target, b"new").unwrap();
+        assert_eq!(std::fs::read(&victim).unwrap(), b"keep");
+        assert!(!std::fs::symlink_metadata(&target).unwrap().file_type().is_symlink());
+        assert_eq!(std::fs::read(&target).unwrap(), b"new");
+        let (a, pa) = create_temp(dir.path(), "x").unwrap();
+        let (b, pb) = create_temp(dir.path(), "x").unwrap();
+        drop((a, b));
+        assert_ne!(pa, pb);
+        assert!(is_temp_name(pa.file_name().unwrap().to_str().unwrap()));
+        // An existing name is never opened again.
+        std::os::unix::fs::symlink(&victim, dir.path().join(".y.tmp1-1")).unwrap();
+        let mut o = std::fs::OpenOptions::new();
+        o.write(true).create_new(true);
+        assert!(o.open(dir.path().join(".y.tmp1-1")).is_err());
     }
 }

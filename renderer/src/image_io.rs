@@ -4,8 +4,53 @@
 //! All writes are atomic.
 
 use crate::atomic_file::{write_atomic, write_bytes_atomic};
+use crate::input_file::open_regular;
 use std::io;
 use std::path::Path;
+
+/// The longest image side a reader accepts where no size is expected.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
+/// The most bytes the decoded samples of one image file may take.
+pub const MAX_DECODED_BYTES: u64 = 1 << 30;
+
+/// Checks the size an image file's header declares before anything is
+/// decoded: exactly `expected` (e.g. the camera's image size) when given,
+/// else both sides at most [`MAX_IMAGE_SIDE`]; and `decoded_bytes` at most
+/// [`MAX_DECODED_BYTES`].
+pub fn check_image_size(
+    path: &Path,
+    width: u64,
+    height: u64,
+    decoded_bytes: u64,
+    expected: Option<(u32, u32)>,
+) -> io::Result<()> {
+    match expected {
+        Some((w, h)) if (width, height) != (u64::from(w), u64::from(h)) => {
+            return Err(invalid(path, format!("the image is {width}x{height}, expected {w}x{h}")))
+        }
+        None if width > u64::from(MAX_IMAGE_SIDE) || height > u64::from(MAX_IMAGE_SIDE) => {
+            return Err(invalid(
+                path,
+                format!(
+                    "the header declares a {width}x{height} image; sides above \
+                     {MAX_IMAGE_SIDE} pixels are refused"
+                ),
+            ))
+        }
+        _ => {}
+    }
+    if decoded_bytes > MAX_DECODED_BYTES {
+        return Err(invalid(
+            path,
+            format!(
+                "decoding would take {decoded_bytes} bytes, more than the {MAX_DECODED_BYTES} \
+                 allowed for one image"
+            ),
+        ));
+    }
+    Ok(())
+}
 
 /// The EXR channel that holds depth.
 pub const DEPTH_CHANNEL: &str = "Z";
@@ -52,17 +97,32 @@ pub struct DepthImage {
 }
 
 /// Reads depth from an EXR: the channel named `Z` (also `*.Z`, `*.Depth.Z`
-/// or `Depth`, as other renderers name it) of any part/layer.
-pub fn read_depth_exr(path: &Path) -> io::Result<DepthImage> {
+/// or `Depth`, as other renderers name it) of any part/layer. The headers
+/// are read and checked first ([`check_image_size`]: every part `expected`
+/// or at most [`MAX_IMAGE_SIDE`], all parts together at most
+/// [`MAX_DECODED_BYTES`]); only then are pixels decoded.
+pub fn read_depth_exr(path: &Path, expected: Option<(u32, u32)>) -> io::Result<DepthImage> {
     use exr::prelude::*;
+    let cannot = |e: exr::error::Error| invalid(path, format!("cannot read EXR: {e}"));
+    let meta =
+        exr::meta::MetaData::read_from_buffered(io::BufReader::new(open_regular(path)?), false)
+            .map_err(cannot)?;
+    let mut decoded = 0u64;
+    for header in meta.headers.iter() {
+        let (w, h) = (header.layer_size.width() as u64, header.layer_size.height() as u64);
+        let per_pixel: u64 =
+            header.channels.list.iter().map(|c| c.sample_type.bytes_per_sample() as u64).sum();
+        decoded = decoded.saturating_add(w.saturating_mul(h).saturating_mul(per_pixel + 4));
+        check_image_size(path, w, h, decoded, expected)?;
+    }
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
         .all_channels()
         .all_layers()
         .all_attributes()
-        .from_file(path)
-        .map_err(|e| invalid(path, format!("cannot read EXR: {e}")))?;
+        .from_buffered(io::BufReader::new(open_regular(path)?))
+        .map_err(cannot)?;
     let mut names = Vec::new();
     for layer in &image.layer_data {
         for ch in &layer.channel_data.list {
@@ -143,13 +203,18 @@ pub struct PngImage {
     pub samples: Vec<u16>,
 }
 
-/// Reads an 8- or 16-bit PNG of any colour type (palettes expanded).
-pub fn read_png(path: &Path) -> io::Result<PngImage> {
-    let file = std::fs::File::open(path).map_err(|e| invalid(path, e))?;
+/// Reads an 8- or 16-bit PNG of any colour type (palettes expanded). The
+/// header's size is checked ([`check_image_size`] against `expected`)
+/// before any pixel is decoded.
+pub fn read_png(path: &Path, expected: Option<(u32, u32)>) -> io::Result<PngImage> {
+    let file = open_regular(path)?;
     let mut dec = png::Decoder::new(io::BufReader::new(file));
     dec.set_transformations(png::Transformations::EXPAND);
     let mut reader = dec.read_info().map_err(|e| invalid(path, format!("not a PNG: {e}")))?;
+    let (w, h) = (u64::from(reader.info().width), u64::from(reader.info().height));
     let size = reader.output_buffer_size().ok_or_else(|| invalid(path, "image too large"))?;
+    // The buffer, then the samples widened to u16.
+    check_image_size(path, w, h, size as u64 * 3, expected)?;
     let mut buf = vec![0; size];
     let info =
         reader.next_frame(&mut buf).map_err(|e| invalid(path, format!("corrupt PNG: {e}")))?;
@@ -177,16 +242,54 @@ mod tests {
             (0..12).map(|i| if i % 5 == 0 { 0.0 } else { 0.3 + i as f32 * 0.123_456_7 }).collect();
         let p = dir.path().join("depth.exr");
         write_depth_exr(&p, 4, 3, &depth).unwrap();
-        let back = read_depth_exr(&p).unwrap();
+        let back = read_depth_exr(&p, Some((4, 3))).unwrap();
         assert_eq!((back.width, back.height), (4, 3));
         assert_eq!(back.depth, depth);
         let mm = depth_to_mm(&depth);
         assert_eq!(mm[1], 423);
         let q = dir.path().join("depth.png");
         write_png_u16(&q, 4, 3, &mm).unwrap();
-        let png = read_png(&q).unwrap();
+        let png = read_png(&q, None).unwrap();
         assert_eq!(png.channels, 1);
         assert_eq!(png.samples, mm.to_vec());
-        assert!(read_depth_exr(&q).unwrap_err().to_string().contains("depth.png"));
+        assert!(read_depth_exr(&q, None).unwrap_err().to_string().contains("depth.png"));
+        let e = read_png(&q, Some((3, 4))).unwrap_err().to_string();
+        assert!(e.contains("depth.png: the image is 4x3, expected 3x4"), "{e}");
+        let e = read_depth_exr(&p, Some((640, 480))).unwrap_err().to_string();
+        assert!(e.contains("depth.exr: the image is 4x3, expected 640x480"), "{e}");
+    }
+
+    /// An EXR of a few hundred bytes whose header declares 1e6 x 1e6 pixels is refused
+    /// from its header, naming the file (#12: it aborted allocating 4 TB).
+    #[test]
+    fn an_exr_header_declaring_a_huge_image_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("huge.exr");
+        write_depth_exr(&p, 4, 3, &[0.5; 12]).unwrap();
+        let mut bytes = std::fs::read(&p).unwrap();
+        let key = b"dataWindow\0box2i\0";
+        let at = bytes.windows(key.len()).position(|w| w == key).unwrap() + key.len() + 4;
+        for (i, v) in [0i32, 0, 999_999, 999_999].iter().enumerate() {
+            bytes[at + 4 * i..at + 4 * i + 4].copy_from_slice(&v.to_le_bytes());
+        }
+        std::fs::write(&p, &bytes).unwrap();
+        let e = read_depth_exr(&p, None).unwrap_err().to_string();
+        assert!(e.contains("huge.exr") && e.contains("1000000x1000000"), "{e}");
+    }
+
+    /// A 20000 x 20000 PNG (a few hundred kB: one flat colour) is refused
+    /// from its header, before 1.6 GB of pixels would be decoded.
+    #[test]
+    fn oversized_headers_are_refused_before_decoding() {
+        let dir = tempfile::tempdir().unwrap();
+        let q = dir.path().join("big.png");
+        let side = 20_000u32;
+        write_png_gray8(&q, side, side, &vec![7u8; (side * side) as usize]).unwrap();
+        let t = std::time::Instant::now();
+        let e = read_png(&q, None).unwrap_err().to_string();
+        assert!(e.contains("big.png: the header declares a 20000x20000 image"), "{e}");
+        let e = read_png(&q, Some((640, 480))).unwrap_err().to_string();
+        assert!(e.contains("the image is 20000x20000, expected 640x480"), "{e}");
+        assert!(t.elapsed().as_secs_f64() < 2.0, "decoded before refusing");
     }
 }

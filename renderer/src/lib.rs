@@ -8,6 +8,9 @@
 //! * [`normalisation`]: the centroid / max-radius frame of a cloud;
 //! * [`bbox`]: the NOCS box corners and edges;
 //! * [`atomic_file`]: how every file is written;
+//! * [`output_lock`]: one writer per output folder;
+//! * [`staged_dir`]: multi-file outputs published whole;
+//! * [`input_file`]: how every file is opened for reading (regular files, bounded, confined);
 //! * [`dataset::format`]: the dataset folder (samples, shards, manifest,
 //!   templates, NOCS image files) and its reader;
 //! * [`sensor_images`]: depth, mask and colour images read for prediction.
@@ -30,11 +33,14 @@ pub mod frames;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod image_io;
+pub mod input_file;
 pub mod mesh;
 pub mod normalisation;
+pub mod output_lock;
 pub mod procedural;
 pub mod scene;
 pub mod sensor_images;
+pub mod staged_dir;
 
 pub use camera::Intrinsics;
 pub use category::Category;

@@ -343,28 +343,46 @@ fn garbage_obj_is_malformed() {
         (0..4096u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
     let binary = write(dir.path(), "binary.obj", &bytes);
     load_err(&binary, &opts(), &["malformed OBJ"]);
-    let bad_v = write(dir.path(), "bad_v.obj", "v 0 0 0\nv 1 banana 0\nv 0 1 0\nf 1 2 3\n");
-    load_err(&bad_v, &opts(), &["malformed OBJ", "position parse error", "line 2"]);
-    let bad_f = write(dir.path(), "bad_f.obj", format!("{TRI}f 1 2 x\n"));
-    load_err(&bad_f, &opts(), &["malformed OBJ", "line 4", "cannot parse face index 'x'"]);
-    let empty_f = write(dir.path(), "empty_f.obj", format!("{TRI}f\n"));
-    load_err(&empty_f, &opts(), &["line 4", "face without vertices"]);
+    assert_obj_errors(&[
+        (
+            "bad_v.obj",
+            "v 0 0 0\nv 1 banana 0\nv 0 1 0\nf 1 2 3\n".to_string(),
+            &["malformed OBJ", "position parse error", "line 2"],
+        ),
+        (
+            "bad_f.obj",
+            format!("{TRI}f 1 2 x\n"),
+            &["malformed OBJ", "line 4", "cannot parse face index 'x'"],
+        ),
+        ("empty_f.obj", format!("{TRI}f\n"), &["line 4", "face without vertices"]),
+    ]);
+}
+
+/// Writes each `(file name, OBJ text, needles)` case and asserts that loading it fails
+/// with a message holding every needle.
+fn assert_obj_errors(cases: &[(&str, String, &[&str])]) {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, text, needles) in cases {
+        load_err(&write(dir.path(), name, text), &opts(), needles);
+    }
 }
 
 #[test]
 fn obj_face_index_out_of_range() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = write(dir.path(), "oob.obj", format!("{TRI}f 1 2 3\nf 1 2 9\n"));
-    load_err(
-        &p,
-        &opts(),
-        &["malformed OBJ", "line 5", "vertex index 9 is out of range", "3 vertices"],
-    );
-    let zero = write(dir.path(), "zero.obj", format!("{TRI}f 0 1 2\n"));
-    load_err(&zero, &opts(), &["line 4", "index 0"]);
-    // Texture and normal indices are checked too (tobj would index with them).
-    let vt = write(dir.path(), "vt.obj", format!("{TRI}vt 0 0\nf 1/1 2/1 3/5\n"));
-    load_err(&vt, &opts(), &["line 5", "texture coordinate index 5 is out of range"]);
+    assert_obj_errors(&[
+        (
+            "oob.obj",
+            format!("{TRI}f 1 2 3\nf 1 2 9\n"),
+            &["malformed OBJ", "line 5", "vertex index 9 is out of range", "3 vertices"],
+        ),
+        ("zero.obj", format!("{TRI}f 0 1 2\n"), &["line 4", "index 0"]),
+        // Texture and normal indices are checked too (tobj would index with them).
+        (
+            "vt.obj",
+            format!("{TRI}vt 0 0\nf 1/1 2/1 3/5\n"),
+            &["line 5", "texture coordinate index 5 is out of range"],
+        ),
+    ]);
 }
 
 #[test]
@@ -372,21 +390,30 @@ fn obj_negative_index_beyond_vertex_count() {
     let dir = tempfile::tempdir().unwrap();
     let ok = write(dir.path(), "rel.obj", format!("{TRI}f -3 -2 -1\n"));
     assert_eq!(load(&ok).mesh.num_triangles(), 1);
-    let p = write(dir.path(), "neg.obj", format!("{TRI}f -1 -2 -9\n"));
-    load_err(
-        &p,
-        &opts(),
-        &["malformed OBJ", "line 4", "relative face vertex index -9 is out of range"],
-    );
-    // A relative texture index before the first vt overflows tobj's index
-    // arithmetic (a panic in debug builds) unless caught first.
-    let vt = write(dir.path(), "neg_vt.obj", format!("{TRI}vt 0 0\nf 1/-1 2/-1 3/-7\n"));
-    load_err(&vt, &opts(), &["line 5", "relative face texture coordinate index -7"]);
-    let vn = write(dir.path(), "neg_vn.obj", format!("{TRI}vn 0 0 1\nf 1//-1 2//-1 3//-2\n"));
-    load_err(&vn, &opts(), &["line 5", "relative face normal index -2"]);
-    let huge =
-        write(dir.path(), "huge.obj", format!("{TRI}vt 0 0\nf 1/9223372036854775807 2/1 3/1\n"));
-    load_err(&huge, &opts(), &["line 5", "out of range"]);
+    assert_obj_errors(&[
+        (
+            "neg.obj",
+            format!("{TRI}f -1 -2 -9\n"),
+            &["malformed OBJ", "line 4", "relative face vertex index -9 is out of range"],
+        ),
+        // A relative texture index before the first vt overflows tobj's index
+        // arithmetic (a panic in debug builds) unless caught first.
+        (
+            "neg_vt.obj",
+            format!("{TRI}vt 0 0\nf 1/-1 2/-1 3/-7\n"),
+            &["line 5", "relative face texture coordinate index -7"],
+        ),
+        (
+            "neg_vn.obj",
+            format!("{TRI}vn 0 0 1\nf 1//-1 2//-1 3//-2\n"),
+            &["line 5", "relative face normal index -2"],
+        ),
+        (
+            "huge.obj",
+            format!("{TRI}vt 0 0\nf 1/9223372036854775807 2/1 3/1\n"),
+            &["line 5", "out of range"],
+        ),
+    ]);
 }
 
 #[test]
@@ -1095,4 +1122,51 @@ fn list_errors_name_the_file() {
     assert!(e.to_string().contains("camera_train.txt") && e.to_string().contains("line 2"), "{e}");
     assert_eq!("val".parse::<Split>().unwrap(), Split::Val);
     assert_eq!(Split::Train.name(), "train");
+}
+
+/// External files named inside a model are read only as regular files inside the model's
+/// folder (#12: `/dev/zero` or a FIFO hung with unbounded memory, `/etc/passwd` was read).
+#[test]
+fn external_files_stay_inside_the_model_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("model");
+    std::fs::create_dir_all(&model).unwrap();
+    let (a, n) = Asset::unit_triangle();
+    assert!(std::process::Command::new("mkfifo")
+        .arg(model.join("fifo.bin"))
+        .status()
+        .unwrap()
+        .success());
+    let cases = [
+        ("dev_zero", "/dev/zero", "absolute path"),
+        ("dev_zero_up", "../../../../dev/zero", "'..'"),
+        ("passwd", "/etc/passwd", "absolute path"),
+        ("file_uri", "file:///etc/passwd", "absolute file URI"),
+        ("up", "../other/buffer.bin", "'..'"),
+        ("fifo", "fifo.bin", "a FIFO, expected a regular file"),
+    ];
+    for (name, uri, needle) in cases {
+        let doc = a.document(Some(uri.to_string()), &[n]);
+        let p = write(&model, &format!("{name}.gltf"), serde_json::to_vec(&doc).unwrap());
+        let start = std::time::Instant::now();
+        load_err(&p, &opts(), &["buffer 0", needle]);
+        assert!(start.elapsed().as_secs_f64() < 5.0, "{name}: blocked");
+    }
+    // A buffer file longer than its byteLength is read up to byteLength only.
+    let mut long = a.bin.clone();
+    long.extend(std::iter::repeat_n(0u8, 1 << 20));
+    write(&model, "long.bin", &long);
+    let doc = a.document(Some("long.bin".into()), &[n]);
+    let p = write(&model, "long.gltf", serde_json::to_vec(&doc).unwrap());
+    assert_eq!(load(&p).mesh.num_triangles(), 1);
+    // A material library outside the folder is not read; the mesh loads with a warning.
+    let obj = write(&model, "shadow.obj", format!("mtllib /etc/shadow\n{TRI}f 1 2 3\n"));
+    let m = load(&obj);
+    assert!(
+        m.warnings.iter().any(|w| w.contains("not read") && w.contains("absolute path")),
+        "{:?}",
+        m.warnings
+    );
+    let obj = write(&model, "up.obj", format!("mtllib ../../x.mtl\n{TRI}f 1 2 3\n"));
+    assert!(load(&obj).warnings.iter().any(|w| w.contains("'..'")));
 }

@@ -1,9 +1,9 @@
 //! `sarnet render`: one scene file to image files.
 
-use anyhow::Context;
 use clap::Args;
 use sarnet_renderer::gpu::{DepthRenderer, Outputs};
-use sarnet_renderer::scene::LoadedScene;
+use sarnet_renderer::scene::{LoadedScene, RENDER_FILES};
+use sarnet_renderer::staged_dir::StagedDir;
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -31,7 +31,10 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     }
     let mut renderer = DepthRenderer::new()?;
     let rendered = loaded.render(&mut renderer, Outputs { nocs: !a.no_coord })?;
-    rendered.write(&a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    // Staged: the folder is replaced whole, never a mix of two renders.
+    let staged = StagedDir::new(&a.out, &format!("render --out {}", a.out.display()))?;
+    rendered.write(staged.path())?;
+    staged.publish(|name| RENDER_FILES.contains(&name))?;
     for o in &rendered.meta.objects {
         if o.visible_pixels == 0 {
             eprintln!("note: object {} ({}) is not visible in the image", o.id, o.category);

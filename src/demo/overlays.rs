@@ -30,9 +30,9 @@ pub(super) fn draw_overlays(
         if !depth_path.is_file() {
             continue;
         }
-        let depth = read_depth_m(&depth_path)?;
+        let depth = read_depth_m(&depth_path, Some((camera.width, camera.height)))?;
         let mask_path = PathBuf::from(format!("{}_mask.png", stem.display()));
-        let mask = read_mask(&mask_path)?.values;
+        let mask = read_mask(&mask_path, Some((depth.width, depth.height)))?.values;
         let mut picture =
             Picture::from_depth_masked(depth.width, depth.height, &depth.values, |i| {
                 mask.get(i).is_some_and(|&m| m != u16::from(MASK_BACKGROUND))

@@ -32,11 +32,11 @@ impl DepthMap {
     /// Reads `depth.exr` (channel `Z` of any part) and, if given, an 8-bit
     /// single-channel mask PNG of the same size.
     pub fn read(depth: &Path, mask: Option<&Path>) -> Result<DepthMap, CompareError> {
-        let d = image_io::read_depth_exr(depth)?;
+        let d = image_io::read_depth_exr(depth, None)?;
         let mask = match mask {
             None => None,
             Some(p) => {
-                let png = image_io::read_png(p)?;
+                let png = image_io::read_png(p, None)?;
                 if png.channels != 1 || png.samples.iter().any(|&s| s > 255) {
                     return Err(CompareError::Invalid {
                         path: p.to_path_buf(),

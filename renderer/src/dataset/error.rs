@@ -24,6 +24,9 @@ pub enum DatasetError {
     /// A file exists but its content is wrong (bad format, another build).
     #[error("{path}: {message}")]
     Invalid { path: PathBuf, message: String },
+    /// The output folder is held by another run, or is not a folder.
+    #[error(transparent)]
+    Lock(#[from] crate::output_lock::LockError),
     /// A sample of a shard breaks an invariant.
     #[error("{path}: sample {sample}: {message}")]
     Sample { path: PathBuf, sample: usize, message: String },

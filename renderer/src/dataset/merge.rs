@@ -4,7 +4,10 @@
 
 use super::format::hash::sha256_file;
 use super::format::manifest::{finalize, read_build, BuildParams, Manifest};
-use super::format::{image_folder, shard_file_name, sidecar_file_name, BUILD_FILE};
+use super::format::shard::recorded_checksum;
+use super::format::{
+    checksum_file_name, image_folder, shard_file_name, sidecar_file_name, BUILD_FILE,
+};
 use super::DatasetError;
 use std::path::{Path, PathBuf};
 
@@ -12,6 +15,17 @@ use std::path::{Path, PathBuf};
 /// `out/manifest.json`. With no inputs, `out` itself holds the shards.
 /// Files already in `out` must be identical to the inputs' copies.
 pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<Manifest, DatasetError> {
+    if inputs.is_empty() && !out.join(BUILD_FILE).is_file() {
+        return Err(DatasetError::invalid(
+            &out.join(BUILD_FILE),
+            "not found and no input folders given",
+        ));
+    }
+    let _lock = crate::output_lock::lock_output_dir(
+        out,
+        None,
+        &format!("dataset merge --out {}", out.display()),
+    )?;
     let mut builds: Vec<(PathBuf, BuildParams)> = Vec::new();
     for dir in inputs {
         builds.push((dir.clone(), read_build(dir)?));
@@ -64,9 +78,15 @@ pub fn merge(out: &Path, inputs: &[PathBuf]) -> Result<Manifest, DatasetError> {
                     }
                 }
             }
-            // The sidecar first: a shard file that exists is complete.
+            // In the order a build writes them: a shard is finished once its
+            // checksum record is there (finalize checks the record, the bytes
+            // and the build id of every shard).
+            if recorded_checksum(dir, k).is_none() {
+                continue;
+            }
             copy_or_compare(&dir.join(sidecar_file_name(k)), &out.join(sidecar_file_name(k)))?;
             copy_or_compare(&shard, &out.join(shard_file_name(k)))?;
+            copy_or_compare(&dir.join(checksum_file_name(k)), &out.join(checksum_file_name(k)))?;
         }
     }
     finalize(out)
@@ -91,18 +111,14 @@ fn copy_or_compare(from: &Path, to: &Path) -> Result<(), DatasetError> {
     copy_atomic(from, to)
 }
 
-/// Copies a file through a temporary name in the target folder.
+/// Copies a regular file through an exclusive temporary file in the target folder.
 fn copy_atomic(from: &Path, to: &Path) -> Result<(), DatasetError> {
-    let name = to.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = to.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    let result = (|| {
-        std::fs::copy(from, &tmp)?;
-        std::fs::File::open(&tmp)?.sync_all()?;
-        std::fs::rename(&tmp, to)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(DatasetError::io(to, format!("cannot copy from {}: {e}", from.display())));
-    }
-    Ok(())
+    let mut source = crate::input_file::open_regular(from)
+        .map_err(|e| DatasetError::io(to, format!("cannot copy: {e}")))?;
+    crate::atomic_file::write_atomic(to, |w| std::io::copy(&mut source, w).map(|_| ())).map_err(
+        |e| {
+            let e = crate::atomic_file::without_path(to, e);
+            DatasetError::io(to, format!("cannot copy from {}: {e}", from.display()))
+        },
+    )
 }

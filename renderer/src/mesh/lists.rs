@@ -154,9 +154,12 @@ pub fn write_lists(dir: &Path, lists: &BTreeMap<(Category, Split), Vec<String>>)
 /// the file.
 pub fn read_list(dir: &Path, category: Category, split: Split) -> Result<Vec<String>, LayoutError> {
     let path = list_path(dir, category, split);
-    let text = std::fs::read_to_string(&path).map_err(|e| match e.kind() {
+    let text = crate::input_file::read_text(&path).map_err(|e| match e.kind() {
         io::ErrorKind::NotFound => LayoutError::ListNotFound { path: path.clone() },
-        _ => LayoutError::Io { path: path.clone(), message: e.to_string() },
+        _ => LayoutError::Io {
+            path: path.clone(),
+            message: crate::atomic_file::without_path(&path, e).to_string(),
+        },
     })?;
     let mut ids = Vec::new();
     for (i, line) in text.lines().enumerate() {

@@ -118,9 +118,14 @@ pub fn load_normalized(path: &Path, opts: &LoadOptions) -> Result<NormalizedMesh
 
 /// Reads a whole file, mapping a missing file to [`MeshError::NotFound`].
 fn read_file(path: &Path) -> Result<Vec<u8>, MeshError> {
-    std::fs::read(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => MeshError::NotFound { path: path.to_path_buf() },
-        _ => MeshError::Io { path: path.to_path_buf(), message: e.to_string() },
+    crate::input_file::read_regular(path, crate::input_file::MAX_BINARY_FILE_BYTES).map_err(|e| {
+        match e.kind() {
+            std::io::ErrorKind::NotFound => MeshError::NotFound { path: path.to_path_buf() },
+            _ => MeshError::Io {
+                path: path.to_path_buf(),
+                message: crate::atomic_file::without_path(path, e).to_string(),
+            },
+        }
     })
 }
 

@@ -153,8 +153,10 @@ pub struct Scene {
 impl Scene {
     /// Reads and validates a scene file.
     pub fn read(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError::Read { path: path.to_path_buf(), message: e.to_string() })?;
+        let text = crate::input_file::read_text(path).map_err(|e| SceneError::Read {
+            path: path.to_path_buf(),
+            message: crate::atomic_file::without_path(path, e).to_string(),
+        })?;
         let scene: Scene = serde_json::from_str(&text)
             .map_err(|e| SceneError::Parse { path: path.to_path_buf(), message: e.to_string() })?;
         scene
@@ -250,5 +252,19 @@ mod tests {
         assert!(bad.validate().unwrap_err().contains("determinant"));
         bad.objects[0].rotation[0][1] = 0.3;
         assert!(bad.validate().unwrap_err().contains("orthonormal"));
+    }
+
+    /// A scene saved with a UTF-8 byte-order mark reads (#12: "expected value at line 1
+    /// column 1"); invalid UTF-8 is named as such.
+    #[test]
+    fn a_byte_order_mark_is_accepted_and_bad_text_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("scene.json");
+        std::fs::write(&p, "\u{feff}{\"camera\": {\"preset\": \"camera\"}, \"objects\": []}")
+            .unwrap();
+        assert!(Scene::read(&p).unwrap().objects.is_empty());
+        std::fs::write(&p, b"{\"camera\": \xff}").unwrap();
+        let e = Scene::read(&p).unwrap_err().to_string();
+        assert!(e.contains("scene.json") && e.contains("not UTF-8"), "{e}");
     }
 }

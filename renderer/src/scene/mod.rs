@@ -11,4 +11,6 @@ pub use file::{CameraSpec, Plane, Scene, SceneError, SceneObject};
 pub use load::{model_matrix, parse_procedural, plane_mesh};
 pub use load::{LoadedObject, LoadedScene};
 #[cfg(feature = "gpu")]
-pub use render::{render_scene_to_dir, ObjectMeta, RenderSceneError, RenderedScene, SceneMeta};
+pub use render::{
+    render_scene_to_dir, ObjectMeta, RenderSceneError, RenderedScene, SceneMeta, RENDER_FILES,
+};

@@ -141,6 +141,10 @@ pub enum RenderSceneError {
     Io(#[from] std::io::Error),
 }
 
+/// Every file [`RenderedScene::write`] may write.
+pub const RENDER_FILES: [&str; 5] =
+    ["depth.exr", "depth.png", "mask.png", "coord.png", "meta.json"];
+
 impl RenderedScene {
     /// Writes `depth.exr`, `depth.png`, `mask.png`, `coord.png` (when the
     /// NOCS map was rendered) and `meta.json` into `dir` (created).

@@ -4,9 +4,12 @@
 #![allow(dead_code)]
 
 mod file_tree;
+mod synthetic;
 
 #[allow(unused_imports)]
 pub use file_tree::{files, tree};
+#[allow(unused_imports)]
+pub use synthetic::{synthetic_sample, synthetic_set, POINTS};
 
 use nalgebra::Vector3;
 use sarnet_renderer::dataset::format::manifest::read_manifest;

@@ -83,27 +83,19 @@ pub fn predict_files(req: &PredictRequest) -> anyhow::Result<Prediction> {
         bail!("--points must be between {MIN_PIXELS} and {MAX_PREDICT_POINTS}, got {}", req.points);
     }
     let k = req.intrinsics;
-    let depth = read_depth_m(&req.depth)?;
+    // Every image must have the camera's size, checked from its header
+    // before anything is decoded.
+    let size = Some((k.width, k.height));
+    let camera = || {
+        format!(
+            "the intrinsics are for {}x{} images (give width,height,fx,fy,cx,cy for another \
+             camera)",
+            k.width, k.height
+        )
+    };
+    let depth = read_depth_m(&req.depth, size).with_context(camera)?;
     let (w, h) = (depth.width, depth.height);
-    let mask = read_mask(&req.mask)?;
-    if (mask.width, mask.height) != (w, h) {
-        bail!(
-            "{}: mask is {}x{}, the depth image {} is {w}x{h}",
-            req.mask.display(),
-            mask.width,
-            mask.height,
-            req.depth.display()
-        );
-    }
-    if (k.width, k.height) != (w, h) {
-        bail!(
-            "{}: depth image is {w}x{h}, the intrinsics are for {}x{} (give \
-             width,height,fx,fy,cx,cy)",
-            req.depth.display(),
-            k.width,
-            k.height
-        );
-    }
+    let mask = read_mask(&req.mask, size).with_context(camera)?;
     let template_dir = match &req.templates {
         Some(d) => d.clone(),
         None => req.model.parent().map(Path::to_path_buf).unwrap_or_default(),
@@ -143,15 +135,7 @@ pub fn predict_files(req: &PredictRequest) -> anyhow::Result<Prediction> {
     if let Some(path) = &req.overlay {
         let mut picture = match &req.color {
             Some(c) => {
-                let rgb = read_color(c)?;
-                if (rgb.width, rgb.height) != (w, h) {
-                    bail!(
-                        "{}: colour image is {}x{}, the depth image is {w}x{h}",
-                        c.display(),
-                        rgb.width,
-                        rgb.height
-                    );
-                }
+                let rgb = read_color(c, size).with_context(camera)?;
                 Picture { width: w, height: h, rgb: rgb.values }
             }
             None => {

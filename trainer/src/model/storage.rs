@@ -52,7 +52,9 @@ compile_error!("sarnet-trainer reads and writes little-endian tensor files only"
 
 /// Reads a whole file, naming it in the error.
 pub fn read_file(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(Error::io(path))
+    use sarnet_renderer::{atomic_file::without_path, input_file};
+    input_file::read_regular(path, input_file::MAX_BINARY_FILE_BYTES)
+        .map_err(|e| Error::io(path)(without_path(path, e)))
 }
 
 /// Parses safetensors bytes, naming `path` in the error.

@@ -31,15 +31,18 @@ pub use options::BuildOptions;
 use super::error::write_error;
 use super::format::manifest::{claim_build_dir, finalize, Manifest};
 use super::format::sample::{empty_skip_counts, SkipCounts};
+use super::format::shard::{recorded_checksum, verify_finished_shard};
 use super::format::{shard_file_name, TEMPLATE_DIR};
 use super::DatasetError;
 use crate::atomic_file::write_bytes_atomic;
 use crate::gpu::DepthRenderer;
+use crate::output_lock::lock_output_dir;
 use crate::scene::plane_mesh;
 use models::load_models;
 use pipeline::{build_file, FileScene, Progress};
 use plan::Plan;
 use progress::progress_bar;
+use rayon::prelude::*;
 use stale::remove_stale_temp_files;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -70,10 +73,16 @@ pub struct BuildSummary {
 pub fn build(opts: &BuildOptions) -> Result<BuildSummary, DatasetError> {
     let start = Instant::now();
     let plan = Plan::new(opts)?;
-    std::fs::create_dir_all(&opts.out)
-        .map_err(|e| DatasetError::io(&opts.out, format!("cannot create: {e}")))?;
+    // One lock per shard task: the N tasks of a `--shard I/N` build write
+    // side by side; a second copy of one task stops here, naming the first.
+    let (index, count) = opts.shard;
+    let _lock = lock_output_dir(
+        &opts.out,
+        Some(&format!("shard-{index}-of-{count}")),
+        &format!("dataset build --shard {index}/{count} --out {}", opts.out.display()),
+    )?;
     let (params, template_files) = plan.params(opts);
-    claim_build_dir(&opts.out, &params)?;
+    let build_id = claim_build_dir(&opts.out, &params)?.build_id();
     for (name, text) in &template_files {
         let path = opts.out.join(TEMPLATE_DIR).join(name);
         std::fs::create_dir_all(path.parent().unwrap_or(&opts.out))
@@ -82,11 +91,9 @@ pub fn build(opts: &BuildOptions) -> Result<BuildSummary, DatasetError> {
             write_bytes_atomic(&path, text).map_err(|e| write_error(&path, e))?;
         }
     }
-    let (index, count) = opts.shard;
     let mine: Vec<usize> =
         (0..plan.files).filter(|k| k % count as usize == index as usize).collect();
-    let pending: Vec<usize> =
-        mine.iter().copied().filter(|&k| !opts.out.join(shard_file_name(k)).is_file()).collect();
+    let pending = unfinished_files(&opts.out, &mine, &build_id);
     let mut summary = BuildSummary {
         out: opts.out.clone(),
         files_total: plan.files,
@@ -114,7 +121,13 @@ pub fn build(opts: &BuildOptions) -> Result<BuildSummary, DatasetError> {
         let bar = progress_bar(opts.progress, total_images, "images");
         let run_start = Instant::now();
         for &k in &pending {
-            let scene = FileScene { plan: &plan, opts, models: &models, table: &table };
+            let scene = FileScene {
+                plan: &plan,
+                opts,
+                models: &models,
+                table: &table,
+                build_id: &build_id,
+            };
             let progress =
                 Progress { bar: &bar, samples_before: summary.samples_written, run_start };
             let out = build_file(&scene, k, &mut renderer, &progress)?;
@@ -140,4 +153,24 @@ pub fn build(opts: &BuildOptions) -> Result<BuildSummary, DatasetError> {
     }
     summary.total_seconds = start.elapsed().as_secs_f64();
     Ok(summary)
+}
+
+/// The files of `mine` still to build. A finished file (its checksum record
+/// written) is re-verified: its bytes against the SHA-256 recorded when it
+/// was written and its build id against this build; one that fails is
+/// built again, and said so. A file without a record was interrupted.
+fn unfinished_files(out: &std::path::Path, mine: &[usize], build_id: &str) -> Vec<usize> {
+    let check = |&k: &usize| {
+        if !out.join(shard_file_name(k)).is_file() || recorded_checksum(out, k).is_none() {
+            return true;
+        }
+        match verify_finished_shard(out, k, build_id) {
+            Ok(()) => false,
+            Err(why) => {
+                eprintln!("warning: {why}; building it again");
+                true
+            }
+        }
+    };
+    mine.par_iter().filter(|k| check(k)).copied().collect()
 }

@@ -12,16 +12,11 @@ use super::accumulate::{Accumulator, FileOutcome, ImageOutput};
 use super::models::Models;
 use super::options::BuildOptions;
 use super::plan::Plan;
-use crate::atomic_file::write_bytes_atomic;
-use crate::dataset::error::write_error;
 use crate::dataset::extract::{extract_frame, InstanceSpec};
-use crate::dataset::format::hash::sha256_bytes;
 use crate::dataset::format::nocs_files::{write_image_files, MetaLine};
 use crate::dataset::format::sample::SkipReason;
-use crate::dataset::format::shard::{sidecar_text, write_shard, ShardMeta};
-use crate::dataset::format::{
-    image_folder, image_stem, shard_file_name, sidecar_file_name, FORMAT_VERSION,
-};
+use crate::dataset::format::shard::{write_shard_files, ShardInfo};
+use crate::dataset::format::{image_folder, image_stem};
 use crate::dataset::geometry::to_rows;
 use crate::dataset::noise::DepthSource;
 use crate::dataset::scene_plan::{place, ImagePlan, ModelKey};
@@ -43,6 +38,8 @@ pub(super) struct FileScene<'a> {
     pub opts: &'a BuildOptions,
     pub models: &'a Models,
     pub table: &'a GpuMesh,
+    /// Recorded in every shard file.
+    pub build_id: &'a str,
 }
 
 /// The run's progress bar and what it has counted before this file.
@@ -116,7 +113,7 @@ pub(super) fn build_file(
             plans.len()
         )));
     }
-    write_file(opts, k, first, plans.len() as u64, acc)
+    write_file(scene, k, first, plans.len() as u64, acc)
 }
 
 /// Finished images waiting to be folded, and the fold so far.
@@ -241,27 +238,21 @@ fn process_frame(
     Ok(out)
 }
 
-/// Writes the sidecar, then the shard file (a file that exists is complete).
+/// Writes the shard's files (sidecar, shard, checksum record).
 fn write_file(
-    opts: &BuildOptions,
+    scene: &FileScene,
     k: usize,
     first: u64,
     images: u64,
     acc: Accumulator,
 ) -> Result<FileOutcome, DatasetError> {
-    let sidecar = sidecar_text(&acc.sidecar);
-    let sidecar_path = opts.out.join(sidecar_file_name(k));
-    write_bytes_atomic(&sidecar_path, sidecar.as_bytes())
-        .map_err(|e| write_error(&sidecar_path, e))?;
-    let meta = ShardMeta {
-        format_version: FORMAT_VERSION,
+    let info = ShardInfo {
         file_index: k,
         first_image: first,
         images,
-        samples: acc.columns.len(),
         skipped: acc.skipped.clone(),
-        sidecar_sha256: sha256_bytes(sidecar.as_bytes()),
+        build_id: scene.build_id.to_string(),
     };
-    write_shard(&opts.out.join(shard_file_name(k)), &acc.columns, &meta)?;
+    write_shard_files(&scene.opts.out, info, &acc.columns, &acc.sidecar)?;
     Ok(FileOutcome { images, samples: acc.columns.len() as u64, skipped: acc.skipped })
 }

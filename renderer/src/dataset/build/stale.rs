@@ -1,14 +1,19 @@
 //! Temporary files that a killed run left behind.
 
-use crate::dataset::format::{image_folder, shard_file_name, sidecar_file_name};
+use crate::dataset::format::{
+    checksum_file_name, image_folder, shard_file_name, sidecar_file_name,
+};
 use crate::dataset::DatasetError;
 use std::path::Path;
 
 /// Removes temporary files a killed run left for shard file k (its own
 /// files only, so parallel shard runs in one folder are untouched).
 pub(super) fn remove_stale_temp_files(out: &Path, k: usize) -> Result<(), DatasetError> {
-    let prefixes =
-        [format!(".{}.tmp", shard_file_name(k)), format!(".{}.tmp", sidecar_file_name(k))];
+    let prefixes = [
+        format!(".{}.tmp", shard_file_name(k)),
+        format!(".{}.tmp", sidecar_file_name(k)),
+        format!(".{}.tmp", checksum_file_name(k)),
+    ];
     remove_matching(out, |name| prefixes.iter().any(|p| name.starts_with(p.as_str())))?;
     let images = image_folder(out, k);
     if images.is_dir() {

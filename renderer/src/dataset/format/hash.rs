@@ -12,7 +12,8 @@ pub fn hex(digest: &[u8]) -> String {
 
 /// SHA-256 (hex) of a file, read in blocks.
 pub fn sha256_file(path: &Path) -> Result<String, DatasetError> {
-    let mut f = std::fs::File::open(path).map_err(|e| DatasetError::io(path, e))?;
+    let mut f = crate::input_file::open_regular(path)
+        .map_err(|e| DatasetError::io(path, crate::atomic_file::without_path(path, e)))?;
     let mut h = Sha256::new();
     std::io::copy(&mut f, &mut h).map_err(|e| DatasetError::io(path, e))?;
     Ok(hex(&h.finalize()))

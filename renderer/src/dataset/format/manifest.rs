@@ -8,6 +8,7 @@
 
 use super::hash::sha256_file;
 use super::sample::{empty_skip_counts, SkipCounts};
+use super::shard::{recorded_checksum, verify_finished_shard};
 use super::shard_file::ShardFile;
 use super::{
     kept_image_line, shard_file_name, sidecar_file_name, BUILD_FILE, IMAGE_DIR, MANIFEST_FILE,
@@ -67,6 +68,15 @@ pub struct BuildParams {
 }
 
 impl BuildParams {
+    /// The build's identity: SHA-256 of its `build.json` text with the
+    /// command line left out (every `--shard` task of a build shares it).
+    /// Every shard file records it; resume and merge check it.
+    pub fn build_id(&self) -> String {
+        let mut p = self.clone();
+        p.command_line.clear();
+        super::hash::sha256_bytes(to_json_text(&p).as_bytes())
+    }
+
     /// Names of the fields that differ from `other`, the command line aside.
     pub fn differences(&self, other: &BuildParams) -> Vec<String> {
         let a = serde_json::to_value(self).expect("params serialize");
@@ -149,11 +159,11 @@ pub fn to_json_text<T: Serialize>(v: &T) -> String {
 /// Reads `DIR/build.json`.
 pub fn read_build(dir: &Path) -> Result<BuildParams, DatasetError> {
     let path = dir.join(BUILD_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| match e.kind() {
+    let text = crate::input_file::read_text(&path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => {
             DatasetError::invalid(&path, "not found: not a sarnet dataset folder")
         }
-        _ => DatasetError::io(&path, e),
+        _ => DatasetError::io(&path, crate::atomic_file::without_path(&path, e)),
     })?;
     let params: BuildParams = serde_json::from_str(&text)
         .map_err(|e| DatasetError::invalid(&path, format!("bad build description: {e}")))?;
@@ -174,12 +184,76 @@ pub fn read_build(dir: &Path) -> Result<BuildParams, DatasetError> {
 /// Reads `DIR/manifest.json`.
 pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
     let path = dir.join(MANIFEST_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| match e.kind() {
+    let text = crate::input_file::read_text(&path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => DatasetError::invalid(&path, "not found: the dataset is unfinished (run the remaining shards, then sarnet dataset merge)"),
-        _ => DatasetError::io(&path, e),
+        _ => DatasetError::io(&path, crate::atomic_file::without_path(&path, e)),
     })?;
-    serde_json::from_str(&text)
-        .map_err(|e| DatasetError::invalid(&path, format!("bad manifest: {e}")))
+    let manifest: Manifest = serde_json::from_str(&text)
+        .map_err(|e| DatasetError::invalid(&path, format!("bad manifest: {e}")))?;
+    manifest.verify(dir).map_err(|m| DatasetError::invalid(&path, m))?;
+    Ok(manifest)
+}
+
+impl Manifest {
+    /// The checks every reader of a manifest gets (`check`, `train`, `eval`,
+    /// `merge`, `export`): shard `k` is `shard-NNNNN` covering images
+    /// `[k·M, (k+1)·M)`, each listed once and all `files` of them; the sample
+    /// and category totals add up; every named file lies inside `dir`.
+    /// Returns what is wrong, in words.
+    pub fn verify(&self, dir: &Path) -> Result<(), String> {
+        let b = &self.build;
+        if b.images_per_file == 0 || b.files as u64 != b.images.div_ceil(b.images_per_file) {
+            return Err(format!(
+                "{} files of {} images do not cover {} images",
+                b.files, b.images_per_file, b.images
+            ));
+        }
+        if self.shards.len() != b.files {
+            return Err(format!(
+                "lists {} shards, the build has {} files of {} images",
+                self.shards.len(),
+                b.files,
+                b.images_per_file
+            ));
+        }
+        for (k, e) in self.shards.iter().enumerate() {
+            let first = k as u64 * b.images_per_file;
+            let images = b.images_per_file.min(b.images - first);
+            let (file, sidecar) = (shard_file_name(k), sidecar_file_name(k));
+            if e.file != file || e.sidecar != sidecar {
+                return Err(format!(
+                    "shard entry {k} names '{}' and '{}', expected '{file}' and '{sidecar}' \
+                     (each shard listed once, in order)",
+                    e.file, e.sidecar
+                ));
+            }
+            if (e.first_image, e.images) != (first, images) {
+                return Err(format!(
+                    "{file} is listed with images {}..{}, expected {first}..{}",
+                    e.first_image,
+                    e.first_image + e.images,
+                    first + images
+                ));
+            }
+            for name in [&e.file, &e.sidecar] {
+                crate::input_file::confined(dir, name)?;
+            }
+        }
+        let listed: u64 = self.shards.iter().map(|e| e.samples as u64).sum();
+        let counted: u64 = self.category_counts.values().sum();
+        if listed != self.samples || counted != self.samples {
+            return Err(format!(
+                "'samples' is {}, but the shards list {listed} and the category counts add up \
+                 to {counted}",
+                self.samples
+            ));
+        }
+        for (category, t) in &b.templates {
+            crate::input_file::confined(dir, &t.file)
+                .map_err(|why| format!("template of {category}: {why}"))?;
+        }
+        Ok(())
+    }
 }
 
 /// Writes `build.json` for a new build, or checks that an existing one
@@ -187,7 +261,11 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
 /// description on disk.
 pub fn claim_build_dir(dir: &Path, params: &BuildParams) -> Result<BuildParams, DatasetError> {
     let path = dir.join(BUILD_FILE);
-    if path.exists() {
+    // Created exclusively: of two runs starting at once, one writes it and
+    // the other compares against it.
+    let created = crate::atomic_file::write_new_atomic(&path, to_json_text(params).as_bytes())
+        .map_err(|e| write_error(&path, e))?;
+    if !created {
         let old = read_build(dir)?;
         let diff = old.differences(params);
         if !diff.is_empty() {
@@ -198,8 +276,6 @@ pub fn claim_build_dir(dir: &Path, params: &BuildParams) -> Result<BuildParams, 
         }
         return Ok(old);
     }
-    write_bytes_atomic(&path, to_json_text(params).as_bytes())
-        .map_err(|e| write_error(&path, e))?;
     Ok(params.clone())
 }
 
@@ -226,6 +302,7 @@ pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
             ),
         ));
     }
+    let build_id = build.build_id();
     let mut category_counts: BTreeMap<Category, u64> =
         build.models.keys().map(|&c| (c, 0)).collect();
     let mut skipped = empty_skip_counts();
@@ -233,6 +310,9 @@ pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
     let mut samples = 0u64;
     for k in 0..build.files {
         let path = dir.join(shard_file_name(k));
+        verify_finished_shard(dir, k, &build_id).map_err(|m| {
+            DatasetError::invalid(dir, format!("{m}; run the build again to redo that shard"))
+        })?;
         let file = ShardFile::open(&path)?;
         let meta = file.meta()?;
         let first = k as u64 * build.images_per_file;
@@ -277,7 +357,7 @@ pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
             first_image: first,
             images,
             samples: meta.samples,
-            sha256: sha256_file(&path)?,
+            sha256: recorded_checksum(dir, k).unwrap_or_default(),
             sidecar_sha256: sidecar_sha,
         });
     }
@@ -334,7 +414,8 @@ mod tests {
         std::fs::write(&path, serde_json::to_vec(&old).unwrap()).unwrap();
         assert_eq!(read_build(dir.path()).unwrap().generator_version, 0);
         let e = claim_build_dir(dir.path(), &m.build).unwrap_err().to_string();
-        assert!(e.contains("generator_version: 0 vs 1"), "{e}");
+        let want = format!("generator_version: 0 vs {}", crate::dataset::format::GENERATOR_VERSION);
+        assert!(e.contains(&want), "{e}");
     }
 
     #[test]

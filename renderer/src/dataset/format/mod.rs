@@ -43,7 +43,9 @@ pub const FORMAT_VERSION: u32 = 1;
 /// bytes. Bumped whenever the same parameters would give other bytes, so a
 /// build folder written by other code is never resumed or merged into
 /// (`build.json` records it; folders from before it was recorded read as 0).
-pub const GENERATOR_VERSION: u32 = 1;
+/// Version 2: shards record their build id and a checksum record
+/// `shard-NNNNN.sha256` is written beside each.
+pub const GENERATOR_VERSION: u32 = 2;
 /// Most samples one shard file holds.
 pub const MAX_SAMPLES_PER_SHARD: usize = 4096;
 /// Name of the build description file.
@@ -58,6 +60,11 @@ pub const IMAGE_DIR: &str = "images";
 /// File name of shard file `k`: `shard-00000.safetensors`.
 pub fn shard_file_name(k: usize) -> String {
     format!("shard-{k:05}.safetensors")
+}
+
+/// File name of the checksum record of shard file `k`: `shard-00000.sha256`.
+pub fn checksum_file_name(k: usize) -> String {
+    format!("shard-{k:05}.sha256")
 }
 
 /// File name of the sidecar of shard file `k`: `shard-00000.jsonl`.

@@ -119,16 +119,16 @@ mod tests {
         };
         let objects = [MetaLine { instance_id: 1, category: Category::Mug, model_id: "abc" }];
         write_image_files(dir.path(), "0003", &frame, &frame.depth, &objects).unwrap();
-        let d = read_png(&dir.path().join("0003_depth.png")).unwrap();
+        let d = read_png(&dir.path().join("0003_depth.png"), None).unwrap();
         assert_eq!(d.channels, 3);
         // OpenCV BGR: ch[1] = G, ch[2] = R; 256·G + R = 1235 mm.
         let (r, g) = (d.samples[0], d.samples[1]);
         assert_eq!(256 * g + r, 1235);
         assert_eq!(decode_depth_rgb(&d.samples, 3), vec![1.235, 0.0]);
         assert_eq!(&d.samples[3..6], &[0, 0, 0]);
-        let m = read_png(&dir.path().join("0003_mask.png")).unwrap();
+        let m = read_png(&dir.path().join("0003_mask.png"), None).unwrap();
         assert_eq!(m.samples, vec![1, 255]);
-        let c = read_png(&dir.path().join("0003_coord.png")).unwrap();
+        let c = read_png(&dir.path().join("0003_coord.png"), None).unwrap();
         assert_eq!(c.samples, vec![10, 20, 225, 0, 0, 0]);
         let meta = std::fs::read_to_string(dir.path().join("0003_meta.txt")).unwrap();
         assert_eq!(meta, "1 6 03797390 abc\n");

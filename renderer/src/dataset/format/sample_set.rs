@@ -7,9 +7,9 @@ use super::columns::Columns;
 use super::hash::sha256_bytes;
 use super::manifest::{claim_build_dir, finalize, BuildParams, Manifest, TemplateEntry};
 use super::sample::{empty_skip_counts, Sample};
-use super::shard::{sidecar_text, write_shard, ShardMeta, SidecarLine};
+use super::shard::{write_shard_files, ShardInfo, SidecarLine};
 use super::template::{template_file_name, template_obj_text};
-use super::{shard_file_name, sidecar_file_name, FORMAT_VERSION, GENERATOR_VERSION, TEMPLATE_DIR};
+use super::{FORMAT_VERSION, GENERATOR_VERSION, TEMPLATE_DIR};
 use crate::atomic_file::write_bytes_atomic;
 use crate::dataset::config::DatasetConfig;
 use crate::dataset::error::write_error;
@@ -94,20 +94,14 @@ pub fn write_sample_set(
                 mesh: source.to_string(),
             });
         }
-        let sidecar = sidecar_text(&lines);
-        let sidecar_path = dir.join(sidecar_file_name(k));
-        write_bytes_atomic(&sidecar_path, sidecar.as_bytes())
-            .map_err(|e| write_error(&sidecar_path, e))?;
-        let meta = ShardMeta {
-            format_version: FORMAT_VERSION,
+        let info = ShardInfo {
             file_index: k,
             first_image: (k * per_file) as u64,
             images: chunk.len() as u64,
-            samples: chunk.len(),
             skipped: empty_skip_counts(),
-            sidecar_sha256: sha256_bytes(sidecar.as_bytes()),
+            build_id: params.build_id(),
         };
-        write_shard(&dir.join(shard_file_name(k)), &columns, &meta)?;
+        write_shard_files(dir, info, &columns, &lines)?;
     }
     finalize(dir)
 }

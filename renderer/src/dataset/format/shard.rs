@@ -15,9 +15,11 @@
 //! samples.
 
 use super::columns::{Columns, TENSORS};
-use super::hash::hex;
+use super::hash::{hex, sha256_bytes, sha256_file};
 use super::sample::SkipCounts;
+use super::{checksum_file_name, shard_file_name, sidecar_file_name, FORMAT_VERSION};
 use crate::atomic_file::write_atomic;
+use crate::atomic_file::write_bytes_atomic;
 use crate::dataset::error::write_error;
 use crate::dataset::DatasetError;
 use crate::Category;
@@ -40,6 +42,87 @@ pub struct ShardMeta {
     pub skipped: SkipCounts,
     /// SHA-256 (hex) of the sidecar file.
     pub sidecar_sha256: String,
+    /// [`BuildParams::build_id`](super::manifest::BuildParams::build_id) of
+    /// the build that wrote the file (empty in files of generator version 1).
+    #[serde(default)]
+    pub build_id: String,
+}
+
+/// What a shard file records besides its samples and its sidecar.
+#[derive(Debug, Clone)]
+pub struct ShardInfo {
+    pub file_index: usize,
+    pub first_image: u64,
+    pub images: u64,
+    pub skipped: SkipCounts,
+    pub build_id: String,
+}
+
+/// Writes shard file `k` of `dir` whole: the sidecar, then the shard file,
+/// then its checksum record `shard-NNNNN.sha256` (`sha256sum` format), each
+/// atomically. A shard counts as finished only when its record exists and
+/// matches, so an interrupted write is redone. Returns the shard's SHA-256.
+pub fn write_shard_files(
+    dir: &Path,
+    info: ShardInfo,
+    columns: &Columns,
+    lines: &[SidecarLine],
+) -> Result<String, DatasetError> {
+    let k = info.file_index;
+    let sidecar = sidecar_text(lines);
+    let sidecar_path = dir.join(sidecar_file_name(k));
+    write_bytes_atomic(&sidecar_path, sidecar.as_bytes())
+        .map_err(|e| write_error(&sidecar_path, e))?;
+    let meta = ShardMeta {
+        format_version: FORMAT_VERSION,
+        file_index: k,
+        first_image: info.first_image,
+        images: info.images,
+        samples: columns.len(),
+        skipped: info.skipped,
+        sidecar_sha256: sha256_bytes(sidecar.as_bytes()),
+        build_id: info.build_id,
+    };
+    let sha = write_shard(&dir.join(shard_file_name(k)), columns, &meta)?;
+    let record = dir.join(checksum_file_name(k));
+    write_bytes_atomic(&record, format!("{sha}  {}\n", shard_file_name(k)).as_bytes())
+        .map_err(|e| write_error(&record, e))?;
+    Ok(sha)
+}
+
+/// The SHA-256 recorded when shard `k` of `dir` was written, or None when
+/// there is no (readable, well-formed) record: the shard is unfinished.
+pub fn recorded_checksum(dir: &Path, k: usize) -> Option<String> {
+    let text = crate::input_file::read_text(&dir.join(checksum_file_name(k))).ok()?;
+    let (sha, name) = text.trim_end().split_once("  ")?;
+    (name == shard_file_name(k) && sha.len() == 64 && sha.bytes().all(|b| b.is_ascii_hexdigit()))
+        .then(|| sha.to_string())
+}
+
+/// Checks a finished shard `k` of `dir` against its checksum record and
+/// `build_id`: what a resumed build or a merge does before counting it as
+/// done. Returns what is wrong.
+pub fn verify_finished_shard(dir: &Path, k: usize, build_id: &str) -> Result<(), String> {
+    let path = dir.join(shard_file_name(k));
+    let recorded = recorded_checksum(dir, k)
+        .ok_or_else(|| format!("{} has no checksum record", path.display()))?;
+    let sha = sha256_file(&path).map_err(|e| e.to_string())?;
+    if sha != recorded {
+        return Err(format!(
+            "{}: SHA-256 {sha} differs from the {recorded} recorded when it was written",
+            path.display()
+        ));
+    }
+    let meta = super::shard_file::ShardFile::open(&path).and_then(|f| f.meta());
+    let meta = meta.map_err(|e| e.to_string())?;
+    if meta.build_id != build_id {
+        return Err(format!(
+            "{}: written by another build (build id {}, this folder's build.json gives {build_id})",
+            path.display(),
+            if meta.build_id.is_empty() { "none" } else { &meta.build_id }
+        ));
+    }
+    Ok(())
 }
 
 /// One sidecar line: the model behind a sample.
@@ -123,8 +206,10 @@ pub fn sidecar_text(lines: &[SidecarLine]) -> String {
 
 /// Reads a sidecar file.
 pub fn read_sidecar(path: &Path) -> Result<Vec<SidecarLine>, DatasetError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| DatasetError::io(path, format!("cannot read sidecar: {e}")))?;
+    let text = crate::input_file::read_text(path).map_err(|e| {
+        let e = crate::atomic_file::without_path(path, e);
+        DatasetError::io(path, format!("cannot read sidecar: {e}"))
+    })?;
     text.lines()
         .enumerate()
         .map(|(i, l)| {
@@ -182,6 +267,7 @@ mod tests {
             samples: 3,
             skipped: empty_skip_counts(),
             sidecar_sha256: "ab".into(),
+            build_id: "cd".into(),
         };
         let path = dir.path().join(shard_file_name(2));
         let sha = write_shard(&path, &c, &meta).unwrap();

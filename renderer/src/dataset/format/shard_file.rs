@@ -36,8 +36,10 @@ impl ShardFile {
     /// Maps a shard file and checks that it holds every tensor of the
     /// format with its dtype and shape.
     pub fn open(path: &Path) -> Result<ShardFile, DatasetError> {
-        let file = std::fs::File::open(path)
-            .map_err(|e| DatasetError::io(path, format!("cannot open shard: {e}")))?;
+        let file = crate::input_file::open_regular(path).map_err(|e| {
+            let e = crate::atomic_file::without_path(path, e);
+            DatasetError::io(path, format!("cannot open shard: {e}"))
+        })?;
         // SAFETY: the map is read-only; shard files are written once under a
         // temporary name and renamed, never modified in place.
         let map = unsafe { memmap2::Mmap::map(&file) }
@@ -172,7 +174,9 @@ impl ShardFile {
     }
 
     /// Decodes sample `i`, checking that its values can be trained and
-    /// evaluated on: finite numbers, a known category, a positive radius.
+    /// evaluated on: finite numbers, a known category, a positive radius, a
+    /// rotation that is orthonormal with determinant 1 (within 1e-3), and
+    /// `0 < num_valid <= points`.
     /// Errors name the file, the sample and the tensor.
     pub fn sample(&self, i: usize) -> Result<Sample, DatasetError> {
         if i >= self.samples {
@@ -212,6 +216,37 @@ impl ShardFile {
         if s.radius <= 0.0 {
             return Err(bad(format!("`radius` is {}; it must be positive", s.radius)));
         }
+        if let Some(why) = rotation_problem(&s.rotation) {
+            return Err(bad(format!("`rotation` {:?} is not a rotation: {why}", s.rotation)));
+        }
+        if s.num_valid <= 0 || s.num_valid as usize > self.points {
+            return Err(bad(format!(
+                "`num_valid` is {}; it must be in 1..={} (the points a sample stores)",
+                s.num_valid, self.points
+            )));
+        }
         Ok(s)
     }
+}
+
+/// Tolerance of the rotation check (stored as f32, made in f64).
+const ROTATION_TOL: f64 = 1e-3;
+
+/// Why `r` is not a rotation (RᵀR = I and det R = 1 within
+/// [`ROTATION_TOL`]), or None.
+fn rotation_problem(r: &[[f32; 3]; 3]) -> Option<String> {
+    let m = |i: usize, j: usize| f64::from(r[i][j]);
+    for i in 0..3 {
+        for j in 0..3 {
+            let dot: f64 = (0..3).map(|k| m(k, i) * m(k, j)).sum();
+            let want = if i == j { 1.0 } else { 0.0 };
+            if (dot - want).abs() > ROTATION_TOL {
+                return Some(format!("column {i} · column {j} = {dot:.6}, expected {want}"));
+            }
+        }
+    }
+    let det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1))
+        - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0))
+        + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+    ((det - 1.0).abs() > ROTATION_TOL).then(|| format!("determinant {det:.6}, expected 1"))
 }

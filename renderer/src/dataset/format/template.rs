@@ -25,8 +25,10 @@ pub fn template_obj_text(points: &[[f32; 3]]) -> String {
 /// Reads a template file (`v x y z` lines; other lines ignored) and checks
 /// it has `n` points, centroid 0 and max radius 1 (within 1e-3).
 pub fn read_template(path: &Path, n: usize) -> Result<Vec<[f32; 3]>, DatasetError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| DatasetError::io(path, format!("cannot read template: {e}")))?;
+    let text = crate::input_file::read_text(path).map_err(|e| {
+        let e = crate::atomic_file::without_path(path, e);
+        DatasetError::io(path, format!("cannot read template: {e}"))
+    })?;
     let mut points = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let mut f = line.split_whitespace();

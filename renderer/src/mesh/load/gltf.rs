@@ -188,22 +188,20 @@ fn validate(path: &Path, root: &json::Root, warnings: &mut Vec<String>) -> Resul
 /// Resolves a non-data URI relative to the file's folder. Err for a URI
 /// that cannot be a local file.
 fn local_uri(path: &Path, uri: &str) -> Result<PathBuf, String> {
-    let (rest, absolute) = if let Some(r) = uri.strip_prefix("file://") {
-        (r, true)
+    let rest = if uri.starts_with("file://") {
+        return Err(format!(
+            "'{uri}' is an absolute file URI; external files are read only from the model's folder"
+        ));
     } else if let Some(r) = uri.strip_prefix("file:") {
-        (r, true)
+        r
     } else if uri.contains(':') {
         return Err(format!("unsupported URI scheme in '{uri}'"));
     } else {
-        (uri, false)
+        uri
     };
     let decoded =
         percent_decode(rest).ok_or_else(|| format!("invalid percent-encoding in '{uri}'"))?;
-    Ok(if absolute {
-        PathBuf::from(decoded)
-    } else {
-        path.parent().unwrap_or(Path::new("")).join(decoded)
-    })
+    crate::input_file::confined(path.parent().unwrap_or(Path::new("")), &decoded)
 }
 
 /// Decodes `%XX` escapes; None if one is malformed or the result is not UTF-8.
@@ -245,14 +243,18 @@ fn load_buffers(
             }
             ::gltf::buffer::Source::Uri(uri) => {
                 let file = local_uri(path, uri).map_err(|m| bad(format!("buffer {i}: {m}")))?;
-                std::fs::read(&file).map_err(|e| MeshError::Io {
-                    path: path.to_path_buf(),
-                    message: if e.kind() == std::io::ErrorKind::NotFound {
-                        format!("buffer {i} file {} (uri '{uri}') not found", file.display())
-                    } else {
-                        format!("buffer {i} file {}: {e}", file.display())
+                // Never more than the declared length: a device or a huge
+                // file beside the model costs nothing.
+                crate::input_file::read_regular_prefix(&file, buffer.length() as u64).map_err(
+                    |e| MeshError::Io {
+                        path: path.to_path_buf(),
+                        message: if e.kind() == std::io::ErrorKind::NotFound {
+                            format!("buffer {i} file {} (uri '{uri}') not found", file.display())
+                        } else {
+                            format!("buffer {i} (uri '{uri}'): {e}")
+                        },
                     },
-                })?
+                )?
             }
         };
         if data.len() < buffer.length() {

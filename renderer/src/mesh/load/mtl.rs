@@ -44,9 +44,13 @@ fn texture_file(args: &[&str]) -> Option<String> {
     (!name.is_empty()).then_some(name)
 }
 
-/// Resolves a file reference written in `dir`, accepting `\` separators.
-fn resolve(dir: &Path, name: &str) -> PathBuf {
-    dir.join(name.replace('\\', "/"))
+/// The most bytes a material library may have.
+const MAX_MTL_BYTES: u64 = 64 << 20;
+
+/// Resolves a file reference written in `dir`, accepting `\` separators;
+/// a reference that leads out of `dir` is an error (the reason).
+fn resolve(dir: &Path, name: &str) -> Result<PathBuf, String> {
+    crate::input_file::confined(dir, &name.replace('\\', "/"))
 }
 
 /// Warnings (each naming `obj_path`) for material libraries named by
@@ -61,12 +65,20 @@ pub(super) fn material_warnings(obj_path: &Path, mtllibs: &[(usize, String)]) ->
         // One statement may name several libraries separated by spaces,
         // unless the whole argument is one file name with spaces.
         let whole = resolve(dir, arg);
-        let libs: Vec<PathBuf> = if whole.is_file() {
-            vec![whole]
-        } else {
-            arg.split_whitespace().map(|a| resolve(dir, a)).collect()
+        let libs: Vec<Result<PathBuf, String>> = match whole {
+            Ok(p) if p.is_file() => vec![Ok(p)],
+            _ => arg.split_whitespace().map(|a| resolve(dir, a)).collect(),
         };
         for lib in libs {
+            let lib = match lib {
+                Ok(lib) => lib,
+                Err(why) => {
+                    warnings.push(format!(
+                        "{obj}: material library on line {line} not read: {why}; materials are ignored"
+                    ));
+                    continue;
+                }
+            };
             if !seen.insert(lib.clone()) {
                 continue;
             }
@@ -77,7 +89,7 @@ pub(super) fn material_warnings(obj_path: &Path, mtllibs: &[(usize, String)]) ->
                 ));
                 continue;
             }
-            match std::fs::read(&lib) {
+            match crate::input_file::read_regular(&lib, MAX_MTL_BYTES) {
                 Ok(bytes) => texture_warnings(
                     obj_path,
                     &lib,
@@ -85,8 +97,7 @@ pub(super) fn material_warnings(obj_path: &Path, mtllibs: &[(usize, String)]) ->
                     &mut seen,
                     &mut warnings,
                 ),
-                Err(e) => warnings
-                    .push(format!("{obj}: cannot read material library {}: {e}", lib.display())),
+                Err(e) => warnings.push(format!("{obj}: cannot read material library {e}")),
             }
         }
     }
@@ -113,7 +124,15 @@ fn texture_warnings(
         let Some(name) = texture_file(args) else {
             continue;
         };
-        let tex = resolve(dir, &name);
+        let Ok(tex) = resolve(dir, &name) else {
+            out.push(format!(
+                "{}: texture '{name}' ({keyword} on line {} of {}) lies outside the model's folder; ignored",
+                obj_path.display(),
+                i + 1,
+                lib.display()
+            ));
+            continue;
+        };
         if !tex.is_file() && seen.insert(tex.clone()) {
             out.push(format!(
                 "{}: texture {} ({keyword} on line {} of {}) not found; textures are not needed for depth",
