@@ -29,8 +29,7 @@ pub fn run(a: MetricsArgs) -> anyhow::Result<()> {
         iou_mode: if a.nocs_iou { IouMode::NocsBug } else { IouMode::Fixed },
         ..Default::default()
     };
-    let result =
-        metrics::evaluate_file(&a.input, &opts).with_context(|| a.input.display().to_string())?;
+    let result = metrics::evaluate_file(&a.input, &opts)?;
     println!("{}", result.table());
     if let Some(out) = &a.out {
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;

@@ -20,7 +20,7 @@ pub struct TrainArgs {
     /// Epochs to train.
     #[arg(long, default_value_t = 100)]
     epochs: u64,
-    /// Samples per batch.
+    /// Samples per batch (1 to 4096).
     #[arg(long, default_value_t = 32)]
     batch: usize,
     /// Initial learning rate (default 1e-4 · batch / 8, as the reference);
@@ -53,7 +53,7 @@ pub struct TrainArgs {
     /// Write a checkpoint every this many epochs.
     #[arg(long, default_value_t = 2)]
     checkpoint_every: u64,
-    /// Threads preparing batches.
+    /// Threads preparing batches (1 to 256).
     #[arg(long, default_value_t = 2)]
     workers: usize,
 }

@@ -253,3 +253,78 @@ fn forward_file_rejects_bad_inputs_with_the_file_name() {
     forward(&write("ok.safetensors", 32, 5)).unwrap();
     assert!(out.exists());
 }
+
+/// The fixture checkpoint with every storage rewritten as `storage` (a PyTorch storage class
+/// such as `DoubleStorage`), each f32 value re-encoded by `encode`, written to `out`.
+fn checkpoint_stored_as(storage: &str, encode: impl Fn(f32) -> Vec<u8>, out: &Path) {
+    use std::io::{Read, Write};
+    let file = std::fs::File::open(torch_fixture_dir().join("checkpoint.pth")).unwrap();
+    let mut zip = zip::ZipArchive::new(file).unwrap();
+    let mut writer = zip::ZipWriter::new(std::fs::File::create(out).unwrap());
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Stored)
+        .with_alignment(64);
+    for i in 0..zip.len() {
+        let mut entry = zip.by_index(i).unwrap();
+        let name = entry.name().unwrap().to_string();
+        let mut bytes = Vec::new();
+        entry.read_to_end(&mut bytes).unwrap();
+        let bytes = if name.ends_with("data.pkl") {
+            // One GLOBAL opcode names the class; every storage refers to it through the memo.
+            let from = b"ctorch\nFloatStorage\n".as_slice();
+            let at = bytes.windows(from.len()).position(|w| w == from).expect("FloatStorage");
+            let mut b = bytes[..at].to_vec();
+            b.extend_from_slice(format!("ctorch\n{storage}\n").as_bytes());
+            b.extend_from_slice(&bytes[at + from.len()..]);
+            b
+        } else if name.contains("/data/") {
+            bytes
+                .chunks_exact(4)
+                .flat_map(|c| encode(f32::from_le_bytes([c[0], c[1], c[2], c[3]])))
+                .collect()
+        } else {
+            bytes
+        };
+        writer.start_file(name, options).unwrap();
+        writer.write_all(&bytes).unwrap();
+    }
+    writer.finish().unwrap();
+}
+
+/// How a test writes one f32 weight in another storage dtype.
+type Encode = fn(f32) -> Vec<u8>;
+
+/// float64, float16 and bfloat16 storages are converted to f32 (exactly, or within the
+/// type's rounding); an integer storage is refused by name.
+#[test]
+fn import_converts_every_float_storage_dtype_and_refuses_others() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (reference, _) =
+        read_torch_checkpoint(&torch_fixture_dir().join("checkpoint.pth")).unwrap();
+    let flat = |w: &sarnet_trainer::model::HostWeights| -> Vec<f32> {
+        w.layers.iter().flat_map(|l| l.weight.iter().chain(&l.bias).copied()).collect()
+    };
+    let want = flat(&reference);
+    let cases: [(&str, Encode, f32); 3] = [
+        ("DoubleStorage", |v| f64::from(v).to_le_bytes().to_vec(), 0.0),
+        ("HalfStorage", |v| half::f16::from_f32(v).to_le_bytes().to_vec(), 1.0 / 1024.0),
+        ("BFloat16Storage", |v| half::bf16::from_f32(v).to_le_bytes().to_vec(), 1.0 / 128.0),
+    ];
+    for (storage, encode, rel) in cases {
+        let path = tmp.path().join(format!("{storage}.pth"));
+        checkpoint_stored_as(storage, encode, &path);
+        let (weights, report) = read_torch_checkpoint(&path).unwrap();
+        assert_eq!(report.parameters, 4_620_872);
+        let got = flat(&weights);
+        let worst = want
+            .iter()
+            .zip(&got)
+            .map(|(a, b)| (a - b).abs() - rel * a.abs())
+            .fold(f32::MIN, f32::max);
+        assert!(worst <= 1e-7, "{storage}: worst excess error {worst}");
+    }
+    let path = tmp.path().join("long.pth");
+    checkpoint_stored_as("LongStorage", |v| (v as i64).to_le_bytes().to_vec(), &path);
+    let err = read_torch_checkpoint(&path).unwrap_err().to_string();
+    assert!(err.contains("long.pth") && err.contains("is stored as I64"), "{err}");
+}

@@ -197,6 +197,9 @@ fn a_run_folder_with_checkpoints_needs_resume() {
     other.resume = true;
     let err = train(&other, |_| {}).unwrap_err().to_string();
     assert!(err.contains("epoch-0001.safetensors") && err.contains("same options"), "{err}");
+    // The options that differ are named, not dumped (#12: a raw `RunIdentity { … }`).
+    assert!(err.contains("--batch: 4 in the checkpoint, 2 now"), "{err}");
+    assert!(!err.contains("RunIdentity"), "{err}");
     // A resume removes what a killed run left half-written (#12: kill -9 left a 55 MB
     // temporary checkpoint forever), and nothing else.
     let stale = run.join("checkpoints/.epoch-0002.safetensors.tmp4242-0");
@@ -272,4 +275,29 @@ fn png_size(path: &Path) -> (u32, u32) {
 fn sha2_digest(bytes: &[u8]) -> Vec<u8> {
     use sha2::Digest;
     sha2::Sha256::digest(bytes).to_vec()
+}
+
+/// A second `train` into a folder another run is writing stops at once and names the holder
+/// (#12: both runs exited 0 and run A's files were gone); an `--out` that is a file is named.
+#[test]
+fn a_run_folder_has_one_writer() {
+    let (tmp, data) = temp_dataset(1, 4, 40, 5);
+    let run = tmp.path().join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    let held = sarnet_renderer::output_lock::OutputLock::acquire(&run, None, "train (test holder)")
+        .unwrap();
+    let err = train(&options(&data, &run, 1, 4, 32), |_| {}).unwrap_err().to_string();
+    assert!(
+        err.contains("another sarnet run is writing here")
+            && err.contains("train (test holder)")
+            && err.contains(&format!("PID {}", std::process::id())),
+        "{err}"
+    );
+    assert!(!run.join("checkpoints").exists(), "the held folder was written");
+    drop(held);
+    train(&options(&data, &run, 1, 4, 32), |_| {}).unwrap();
+    let file = tmp.path().join("file");
+    std::fs::write(&file, b"x").unwrap();
+    let err = train(&options(&data, &file, 1, 4, 32), |_| {}).unwrap_err().to_string();
+    assert!(err.contains("exists and is not a folder"), "{err}");
 }

@@ -10,14 +10,23 @@ use super::set::SetEvaluation;
 use super::summary::{summarise, ErrorSummary};
 use crate::metrics::{evaluate, write_plots, EvalOptions, EvalResult, IouMode};
 use sarnet_renderer::atomic_file::write_bytes_atomic;
+use sarnet_renderer::staged_dir::StagedDir;
 
-/// Scores an evaluation and writes its files into `out` (created if needed).
+/// Whether `name` is a file an evaluation folder holds.
+pub fn is_evaluation_file(name: &str) -> bool {
+    [".json", ".jsonl", ".png"].iter().any(|ext| name.ends_with(ext))
+}
+
+/// Scores an evaluation and writes its files into `target`, staged: the folder is replaced
+/// whole (see [`StagedDir`]), so it never mixes the files of two evaluations; an existing
+/// folder must hold only evaluation files.
 pub fn write_evaluation(
-    out: &Path,
+    target: &Path,
     evaluation: &SetEvaluation,
     iou_mode: IouMode,
 ) -> anyhow::Result<(EvalResult, ErrorSummary)> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let staged = StagedDir::new(target, &format!("eval --out {}", target.display()))?;
+    let out = staged.path();
     let write = |name: &str, bytes: Vec<u8>| -> anyhow::Result<()> {
         let path = out.join(name);
         write_bytes_atomic(&path, &bytes).context("writing an evaluation file")
@@ -35,5 +44,6 @@ pub fn write_evaluation(
     let result = evaluate(&evaluation.records, &opts)?;
     result.write_metrics_json(&out.join("metrics.json"))?;
     write_plots(out, &result)?;
+    staged.publish(is_evaluation_file)?;
     Ok((result, summary))
 }

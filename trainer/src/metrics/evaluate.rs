@@ -16,7 +16,7 @@
 use super::ap::{accuracy, average_precision, score_order};
 use super::boxes::{evaluation_iou, IouMode};
 use super::errors::{pose_error, PoseError};
-use super::input::{load_records, ImageRecord, Pose4};
+use super::input::{is_failure_marker, load_records, ImageRecord, Pose4};
 use super::matching::{iou_matches, pose_matches};
 use super::{Error, Result, Thresholds};
 use nalgebra::Matrix4;
@@ -272,8 +272,14 @@ fn accumulate(
     for &a in &keep_pred {
         let mut row = Vec::with_capacity(keep_gt.len());
         for &b in &keep_gt {
-            let e = pose_error(&pred_pose[a], &gt_pose[b], symmetric[b])
-                .map_err(|source| Error::Pose { record: r, pred: preds[a], gt: gts[b], source })?;
+            let i = preds[a];
+            let e = if is_failure_marker(&rec.pred_rts[i], &rec.pred_scales[i]) {
+                // Matches no threshold (NaN never compares true).
+                PoseError { degrees: f64::NAN, cm: f64::NAN }
+            } else {
+                pose_error(&pred_pose[a], &gt_pose[b], symmetric[b])
+                    .map_err(|source| Error::Pose { record: r, pred: i, gt: gts[b], source })?
+            };
             row.push(e);
         }
         errors.push(row);

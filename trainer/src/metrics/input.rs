@@ -77,6 +77,40 @@ impl ImageRecord {
                 });
             }
         }
+        for (field, poses) in [("gt_RTs", &self.gt_rts), ("pred_RTs", &self.pred_rts)] {
+            for (i, p) in poses.iter().enumerate() {
+                // The reference evaluator's record of a failed prediction: scored as a
+                // prediction that matches nothing.
+                if field == "pred_RTs" && is_failure_marker(p, &self.pred_scales[i]) {
+                    continue;
+                }
+                if let Some(message) = pose_problem(p) {
+                    return Err(Error::Field { record, field: format!("{field}[{i}]"), message });
+                }
+            }
+        }
+        for (field, scales) in [("gt_scales", &self.gt_scales), ("pred_scales", &self.pred_scales)]
+        {
+            for (i, s) in scales.iter().enumerate() {
+                let positive = field == "pred_scales" || s.iter().all(|v| *v > 0.0);
+                if !s.iter().all(|v| v.is_finite() && *v >= 0.0) || !positive {
+                    return Err(Error::Field {
+                        record,
+                        field: format!("{field}[{i}]"),
+                        message: format!(
+                            "{s:?}: extents must be finite and not negative (GT extents positive)"
+                        ),
+                    });
+                }
+            }
+        }
+        if let Some(i) = self.pred_scores.iter().position(|s| !s.is_finite()) {
+            return Err(Error::Field {
+                record,
+                field: format!("pred_scores[{i}]"),
+                message: format!("{} is not a finite score", self.pred_scores[i]),
+            });
+        }
         for (field, ids) in
             [("gt_class_ids", &self.gt_class_ids), ("pred_class_ids", &self.pred_class_ids)]
         {
@@ -94,10 +128,65 @@ impl ImageRecord {
     }
 }
 
+/// Whether a prediction is the reference's record of a failure: an all-zero pose with
+/// all-zero extents. It is kept and scored as a prediction that matches nothing (as the
+/// reference scores it); any other degenerate pose is refused.
+pub fn is_failure_marker(pose: &Pose4, scales: &[f64; 3]) -> bool {
+    pose.iter().flatten().all(|&v| v == 0.0) && scales.iter().all(|&v| v == 0.0)
+}
+
+/// Tolerance of [`pose_problem`]'s orthogonality check (after the scale is divided out).
+const POSE_ORTHOGONALITY_TOL: f64 = 1e-2;
+
+/// Why `p` is not a pose `[sR | t; 0 0 0 1]` with s > 0 and R a rotation (what the NOCS
+/// metrics assume), or None. An all-zero matrix, which some tools write for a failed
+/// prediction, is refused too: a failed prediction is left out of the record.
+fn pose_problem(p: &Pose4) -> Option<String> {
+    if p.iter().flatten().any(|v| !v.is_finite()) {
+        return Some("has a non-finite entry".into());
+    }
+    if p.iter().flatten().all(|&v| v == 0.0) {
+        return Some(
+            "is all zeros but its pred_scales are not (the reference marks a failed prediction \
+             with zero pose and zero extents; anything else must be a pose)"
+                .into(),
+        );
+    }
+    if p[3] != [0.0, 0.0, 0.0, 1.0] {
+        return Some(format!("bottom row is {:?}, expected [0, 0, 0, 1]", p[3]));
+    }
+    let m = |i: usize, j: usize| p[i][j];
+    let det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1))
+        - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0))
+        + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+    if !(det > 1e-12) {
+        return Some(format!(
+            "the 3x3 part has determinant {det:e}: a scale must be positive and a rotation \
+             proper (no reflection, not degenerate)"
+        ));
+    }
+    let s = det.cbrt();
+    for i in 0..3 {
+        for j in 0..3 {
+            let dot: f64 = (0..3).map(|k| m(k, i) * m(k, j)).sum::<f64>() / (s * s);
+            let want = if i == j { 1.0 } else { 0.0 };
+            if (dot - want).abs() > POSE_ORTHOGONALITY_TOL {
+                return Some(format!(
+                    "the 3x3 part is not a scaled rotation (columns {i} and {j}: {dot:.4} after \
+                     dividing out the scale {s:.4}, expected {want})"
+                ));
+            }
+        }
+    }
+    None
+}
+
 /// Reads and parses an evaluation input file (see [`parse_records`]).
 pub fn load_records(path: &Path) -> Result<Vec<ImageRecord>> {
-    let text = std::fs::read_to_string(path).map_err(crate::model::error::Error::io(path))?;
-    parse_records(&text)
+    use sarnet_renderer::{atomic_file::without_path, input_file::read_text};
+    let text =
+        read_text(path).map_err(|e| crate::model::error::Error::io(path)(without_path(path, e)))?;
+    parse_records(&text).map_err(|e| Error::Input { path: path.to_path_buf(), source: Box::new(e) })
 }
 
 /// Parses and validates a JSON list of [`ImageRecord`]s.
@@ -143,7 +232,19 @@ fn parse_record(record: usize, value: Value) -> Result<ImageRecord> {
     let pred_rts = list("pred_RTs")?;
     let pred_scales = list("pred_scales")?;
     let pred_scores = list("pred_scores")?;
-    let vis = take("gt_handle_visibility", false)?.unwrap_or_default();
+    let vis = take("gt_handle_visibility", false)?;
+    if vis.as_ref().is_some_and(|v| v.is_empty()) && !gt_ids.1.is_empty() {
+        return Err(Error::Field {
+            record,
+            field: "gt_handle_visibility".to_string(),
+            message: format!(
+                "is an empty list for {} GT instances; give one flag each, or leave the field out \
+                 (all handles visible)",
+                gt_ids.1.len()
+            ),
+        });
+    }
+    let vis = vis.unwrap_or_default();
 
     let mut rec = ImageRecord {
         gt_class_ids: elements(record, gt_ids)?,
@@ -275,5 +376,73 @@ mod tests {
         assert!(parse_records("{}").unwrap_err().to_string().contains("list"));
         assert!(parse_records("[1]").unwrap_err().to_string().contains("record 0"));
         assert!(parse_records("[").is_err());
+    }
+
+    /// Degenerate poses, scales and flags are refused by field (#12 rows).
+    #[test]
+    fn degenerate_poses_and_scales_are_refused() {
+        let pred = |rt: &str| {
+            format!(
+                "[{}]",
+                record("")
+                    .replace(&format!(r#""pred_RTs":[{ID}]"#), &format!(r#""pred_RTs":[{rt}]"#))
+            )
+        };
+        let cases = [
+            (pred("[[0,0,0,0],[0,0,0,0],[0,0,0,0],[0,0,0,0]]"), "pred_RTs[0]", "all zeros"),
+            (
+                format!(
+                    "[{}]",
+                    record("").replace(
+                        &format!(r#""gt_RTs":[{ID}]"#),
+                        r#""gt_RTs":[[[0,0,0,0],[0,0,0,0],[0,0,0,0],[0,0,0,0]]]"#
+                    )
+                ),
+                "gt_RTs[0]",
+                "all zeros",
+            ),
+            (pred("[[-1,0,0,0],[0,-1,0,0],[0,0,-1,0],[0,0,0,1]]"), "pred_RTs[0]", "determinant -1"),
+            (
+                pred("[[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"),
+                "pred_RTs[0]",
+                "not a scaled rotation",
+            ),
+            (pred("[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,1,1]]"), "pred_RTs[0]", "bottom row"),
+            (
+                format!(
+                    "[{}]",
+                    record("").replace(r#""gt_scales":[[1,1,1]]"#, r#""gt_scales":[[1,0,1]]"#)
+                ),
+                "gt_scales[0]",
+                "finite and not negative",
+            ),
+            (
+                format!("[{}]", record("").replace("[[0.1,0.1,0.1]]", "[[0.1,-0.1,0.1]]")),
+                "pred_scales[0]",
+                "not negative",
+            ),
+            (
+                format!("[{}]", record(r#""gt_handle_visibility":[],"#)),
+                "gt_handle_visibility",
+                "empty list",
+            ),
+        ];
+        for (json, field, needle) in cases {
+            let msg = parse_records(&json).unwrap_err().to_string();
+            assert!(
+                msg.contains("record 0") && msg.contains(field) && msg.contains(needle),
+                "{msg}"
+            );
+        }
+        // The reference's failure record (zero pose, zero extents) is read.
+        let failed = pred("[[0,0,0,0],[0,0,0,0],[0,0,0,0],[0,0,0,0]]")
+            .replace("[[0.1,0.1,0.1]]", "[[0,0,0]]");
+        assert_eq!(parse_records(&failed).unwrap().len(), 1);
+        // A scaled GT rotation is a pose.
+        let scaled = record("").replace(
+            &format!(r#""gt_RTs":[{ID}]"#),
+            r#""gt_RTs":[[[0,-0.3,0,0],[0.3,0,0,0],[0,0,0.3,1],[0,0,0,1]]]"#,
+        );
+        assert_eq!(parse_records(&format!("[{scaled}]")).unwrap().len(), 1);
     }
 }

@@ -45,6 +45,14 @@ pub enum Error {
     /// names the path).
     #[error(transparent)]
     File(#[from] crate::model::error::Error),
+    /// An evaluation input file is malformed: the file and what is wrong in it.
+    #[error("{}: {source}", path.display())]
+    Input {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What is wrong (record, field).
+        source: Box<Error>,
+    },
     /// Malformed JSON.
     #[error("invalid JSON: {source}")]
     Json {

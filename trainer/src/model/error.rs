@@ -42,6 +42,9 @@ pub enum Error {
     /// names the file, shard and sample).
     #[error(transparent)]
     Dataset(#[from] sarnet_renderer::dataset::DatasetError),
+    /// The output folder is held by another run, or is not a folder.
+    #[error(transparent)]
+    Lock(#[from] sarnet_renderer::output_lock::LockError),
 }
 
 impl Error {

@@ -62,7 +62,9 @@ pub fn metric_size(
     obs: &Normalisation,
     seg: &Normalisation,
 ) -> Vector3<f64> {
-    pred_os * (obs.scale * seg.scale)
+    // A box of extent −e is the box of extent e (corners at ±e/2); the size head is not
+    // constrained to be positive, so a barely trained model can give negative extents.
+    (pred_os * (obs.scale * seg.scale)).abs()
 }
 
 /// The output pose `[R_CV | t_CV]` with unit scale, as a 4x4 (`pred_RTs`).

@@ -27,7 +27,8 @@ pub struct ImportReport {
 
 /// Reads a reference checkpoint into host weights, checking that every key of spec §3.4 is
 /// present with its exact shape, that no other tensor is present, and that all values are
-/// finite. Float64/16 tensors are converted to f32.
+/// finite. Float64, float16 and bfloat16 storages are converted to f32; other dtypes are
+/// refused by name.
 pub fn read_torch_checkpoint(path: &Path) -> Result<(HostWeights, ImportReport)> {
     // A training checkpoint keeps the weights under `net` (next to e.g. `epoch` or an
     // optimizer state, which are not read); otherwise the file is the state dict itself.
@@ -102,15 +103,33 @@ fn take(
             .chunks_exact(8)
             .map(|b| f64::from_ne_bytes(b.try_into().expect("8 bytes")) as f32)
             .collect(),
+        DType::F16 => {
+            bytes.chunks_exact(2).map(|b| half::f16::from_ne_bytes([b[0], b[1]]).to_f32()).collect()
+        }
+        DType::BF16 => bytes
+            .chunks_exact(2)
+            .map(|b| half::bf16::from_ne_bytes([b[0], b[1]]).to_f32())
+            .collect(),
         other => {
             return Err(Error::format(
                 path,
                 format!(
-                    "tensor `{name}` has dtype {other:?}; only float32 and float64 are supported"
+                    "tensor `{name}` is stored as {other:?}; weights must be float32, float64, \
+                     float16 or bfloat16 (converted to float32)"
                 ),
             ))
         }
     };
+    if values.len() != tensor.num_elements() {
+        return Err(Error::format(
+            path,
+            format!(
+                "tensor `{name}`: {} values read, its shape {shape:?} needs {}",
+                values.len(),
+                tensor.num_elements()
+            ),
+        ));
+    }
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {
         return Err(Error::format(
             path,

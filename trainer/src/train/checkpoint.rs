@@ -15,7 +15,9 @@ use super::init::Init;
 use super::schedule::StepLr;
 use crate::model::error::{Error, Result};
 use crate::model::file::{named_tensors, weights_from_safetensors};
-use crate::model::storage::{metadata_entry, parse, read_file, safetensors_bytes, write_atomic};
+use crate::model::storage::{
+    metadata_entry, parse, read_file, safetensors_bytes, write_atomic, NamedF32,
+};
 use crate::model::weights::HostWeights;
 
 /// `format` of a checkpoint's metadata.
@@ -71,6 +73,10 @@ pub struct CheckpointMeta {
     pub rng: RngState,
     /// Options fixed for the run.
     pub run: RunIdentity,
+    /// SHA-256 of this metadata (without this field) and every tensor, checked when the
+    /// checkpoint is loaded (absent in checkpoints written before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub content_sha256: Option<String>,
 }
 
 /// A checkpoint in memory.
@@ -126,7 +132,9 @@ impl Checkpoint {
         let mut tensors = named_tensors(&self.model, "model.");
         tensors.extend(named_tensors(&self.adam.m, "adam.m."));
         tensors.extend(named_tensors(&self.adam.v, "adam.v."));
-        let json = serde_json::to_string(&self.meta).expect("checkpoint metadata serialises");
+        let mut meta = CheckpointMeta { content_sha256: None, ..self.meta.clone() };
+        meta.content_sha256 = Some(content_sha256(&meta, &tensors));
+        let json = serde_json::to_string(&meta).expect("checkpoint metadata serialises");
         let bytes = safetensors_bytes(&tensors, &json, path)?;
         write_atomic(path, &bytes)
     }
@@ -151,7 +159,42 @@ impl Checkpoint {
         let model = weights_from_safetensors(&st, "model.", path)?;
         let m = weights_from_safetensors(&st, "adam.m.", path)?;
         let v = weights_from_safetensors(&st, "adam.v.", path)?;
+        if let Some(recorded) = &meta.content_sha256 {
+            let mut tensors = named_tensors(&model, "model.");
+            tensors.extend(named_tensors(&m, "adam.m."));
+            tensors.extend(named_tensors(&v, "adam.v."));
+            let actual =
+                content_sha256(&CheckpointMeta { content_sha256: None, ..meta.clone() }, &tensors);
+            if &actual != recorded {
+                return Err(Error::format(
+                    path,
+                    format!(
+                        "checksum mismatch: the content hashes to {actual}, the file records \
+                         {recorded}; the checkpoint is damaged (resume from an earlier one by \
+                         removing this file)"
+                    ),
+                ));
+            }
+        }
         let adam = AdamHostState { step: meta.adam_step, m, v };
         Ok(Checkpoint { meta, model, adam })
     }
+}
+
+/// SHA-256 (hex) of `meta`'s JSON and every tensor's name, shape and little-endian values.
+fn content_sha256(meta: &CheckpointMeta, tensors: &[NamedF32]) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    h.update(serde_json::to_string(meta).expect("checkpoint metadata serialises").as_bytes());
+    for (name, shape, values) in tensors {
+        h.update(name.as_bytes());
+        h.update([0]);
+        for d in shape {
+            h.update((*d as u64).to_le_bytes());
+        }
+        for v in values {
+            h.update(v.to_le_bytes());
+        }
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }

@@ -6,6 +6,11 @@ use super::init::Init;
 use crate::model::backend::{Backend, DeviceSelection};
 use crate::model::error::{Error, Result};
 
+/// The largest `--batch` (and `--micro-batch`): 4096 samples.
+pub const MAX_BATCH: usize = 4096;
+/// The most `--workers` threads preparing batches.
+pub const MAX_WORKERS: usize = 256;
+
 /// Options of `sarnet train`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainOptions {
@@ -74,6 +79,9 @@ impl TrainOptions {
         }
     }
 
+    /// Checks every option against its bounds: counts at least 1, `--batch` and
+    /// `--micro-batch` at most [`MAX_BATCH`], `--workers` at most [`MAX_WORKERS`], `--points`
+    /// at least 32 (and at most the points the set stores, checked when it is opened).
     pub(super) fn validate(&self) -> Result<()> {
         if self.batch == 0
             || self.epochs == 0
@@ -85,6 +93,15 @@ impl TrainOptions {
             return Err(Error::Invalid(
                 "--batch, --epochs, --checkpoint-every, --lr-step-epochs, --workers and --micro-batch must be at least 1".into(),
             ));
+        }
+        for (option, value, max) in [
+            ("--batch", self.batch, MAX_BATCH),
+            ("--workers", self.workers, MAX_WORKERS),
+            ("--micro-batch", self.micro_batch.unwrap_or(1), MAX_BATCH),
+        ] {
+            if value > max {
+                return Err(Error::Invalid(format!("{option} is {value}; at most {max}")));
+            }
         }
         if self.points < crate::model::architecture::MIN_POINTS {
             return Err(Error::Invalid(format!(

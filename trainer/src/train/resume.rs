@@ -27,8 +27,8 @@ pub(super) fn resume_from(
         return Err(Error::format(
             path,
             format!(
-                "was written with {:?}; this run has {identity:?}: resume with the same options",
-                checkpoint.meta.run
+                "was written by a run with other options ({}): resume with the same options",
+                identity_differences(&checkpoint.meta.run, identity).join("; ")
             ),
         ));
     }
@@ -59,4 +59,25 @@ pub(super) fn resume_from(
     let model = checkpoint.model.to_model(device);
     let adam = Adam::from_host(checkpoint.meta.adam, &checkpoint.adam, device);
     Ok((model, adam, done, log))
+}
+
+/// The options that differ, as `--name: checkpoint's value, this run's value`.
+fn identity_differences(old: &RunIdentity, new: &RunIdentity) -> Vec<String> {
+    let (serde_json::Value::Object(a), serde_json::Value::Object(b)) = (
+        serde_json::to_value(old).expect("serialises"),
+        serde_json::to_value(new).expect("serialises"),
+    ) else {
+        return Vec::new();
+    };
+    a.iter()
+        .filter(|(k, v)| b.get(k.as_str()) != Some(v))
+        .map(|(k, v)| {
+            let option = match k.as_str() {
+                "train_samples" => "training samples (--data)".to_string(),
+                other => format!("--{}", other.replace('_', "-")),
+            };
+            let theirs = b.get(k.as_str()).map_or("missing".to_string(), |v| v.to_string());
+            format!("{option}: {v} in the checkpoint, {theirs} now")
+        })
+        .collect()
 }

@@ -5,6 +5,7 @@
 //! `checkpoints/epoch-NNNN.safetensors`, `templates/` and, when training ends,
 //! `model.safetensors` (a model file for `sarnet forward`).
 
+use sarnet_renderer::output_lock::lock_output_dir;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -61,6 +62,8 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
         }
         None => None,
     };
+    // Held until the run ends: a second `train` into this folder stops here.
+    let _lock = lock_output_dir(&opts.out, None, &format!("train --out {}", opts.out.display()))?;
     if opts.resume && latest_checkpoint(&opts.out)?.is_none() {
         return Err(Error::Invalid(format!(
             "--resume: {} holds no checkpoint (checkpoints/ is missing or empty); nothing to \
@@ -177,6 +180,7 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
                     scheduler: schedule,
                     rng: RngState { seed: opts.seed, next_epoch: done },
                     run: identity.clone(),
+                    content_sha256: None,
                 },
                 model: HostWeights::from_model(&model),
                 adam: adam.to_host(),
