@@ -291,6 +291,8 @@ fn a_render_folder_never_mixes_two_renders() {
     let o = render_cmd(&tabletop(), &out).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("notes.txt"), "{err}");
+    // Said once (#12: render errors repeated their message, joined by ':').
+    assert_eq!(err.matches(&*out.display().to_string()).count(), 1, "{err}");
     assert!(out.join("notes.txt").is_file() && out.join("depth.exr").is_file());
     // An --out that is a file is named as such.
     let file = dir.path().join("file");

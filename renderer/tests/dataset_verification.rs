@@ -87,6 +87,11 @@ fn manifest_edits_are_refused_by_every_reader() {
     std::fs::write(dir.join("templates/bowl_fps_2_normalized.obj"), "v 0 1 0\nv 0 -1 0\n").unwrap();
     let e = open_err(&dir);
     assert!(e.contains("bowl_fps_2_normalized.obj") && e.contains("SHA-256"), "{e}");
+    let problems = check(&dir).unwrap().problems;
+    assert!(
+        problems.iter().any(|p| p.contains("bowl_fps_2_normalized.obj") && p.contains("SHA-256")),
+        "{problems:?}"
+    );
 }
 
 /// Samples that break an invariant behind a valid checksum (the writer does not check

@@ -3,10 +3,12 @@
 //! invariants of SARNET_SPEC.md §2.3: R orthonormal with det 1 and equal
 //! to F·R_cv, SC_i = R·D·Rᵀ·(p_i − OC) + OC, OC and OS consistent with
 //! the pose, the scale and the normalization, positive sizes, normalized
-//! and wrap-padded points, no NaN. Problems name the shard and sample.
+//! and wrap-padded points, no NaN; and the templates (SHA-256, points,
+//! normalisation). Problems name the shard and sample.
 
 use super::format::hash::sha256_file;
 use super::format::manifest::{read_manifest, Manifest, ShardEntry};
+use super::format::reader::read_manifest_templates;
 use super::format::shard::read_sidecar;
 use super::format::{Columns, ShardFile};
 use super::geometry::{rotation_error, sym_point};
@@ -42,6 +44,9 @@ pub fn check(dir: &Path) -> Result<CheckReport, DatasetError> {
     for (n, p) in per_shard {
         samples += n;
         problems.extend(p);
+    }
+    if let Err(e) = read_manifest_templates(dir, &manifest) {
+        problems.push(e.to_string());
     }
     if samples != manifest.samples {
         problems.push(format!(

@@ -25,6 +25,27 @@ pub struct DatasetReader {
     stored_points: usize,
 }
 
+/// The templates a manifest lists, each checked against its SHA-256, point count and
+/// normalisation (what `DatasetReader::open` and `dataset check` both do).
+pub fn read_manifest_templates(
+    dir: &Path,
+    manifest: &Manifest,
+) -> Result<BTreeMap<Category, Vec<[f32; 3]>>, DatasetError> {
+    let mut templates = BTreeMap::new();
+    for (category, entry) in &manifest.build.templates {
+        let path = dir.join(&entry.file);
+        let sha = sha256_file(&path)?;
+        if !sha.eq_ignore_ascii_case(entry.sha256.trim()) {
+            return Err(DatasetError::invalid(
+                &path,
+                format!("SHA-256 mismatch: the manifest says {}, the file has {sha}", entry.sha256),
+            ));
+        }
+        templates.insert(*category, read_template(&path, manifest.build.template_points)?);
+    }
+    Ok(templates)
+}
+
 impl DatasetReader {
     /// Opens `dir`: reads `manifest.json`, verifies and maps every shard it
     /// lists (SHA-256, tensors, sample counts, equal point counts) and reads
@@ -59,21 +80,7 @@ impl DatasetReader {
                 ),
             ));
         }
-        let mut templates = BTreeMap::new();
-        for (category, entry) in &manifest.build.templates {
-            let path = dir.join(&entry.file);
-            let sha = sha256_file(&path)?;
-            if !sha.eq_ignore_ascii_case(entry.sha256.trim()) {
-                return Err(DatasetError::invalid(
-                    &path,
-                    format!(
-                        "SHA-256 mismatch: the manifest says {}, the file has {sha}",
-                        entry.sha256
-                    ),
-                ));
-            }
-            templates.insert(*category, read_template(&path, manifest.build.template_points)?);
-        }
+        let templates = read_manifest_templates(dir, &manifest)?;
         Ok(DatasetReader {
             dir: dir.to_path_buf(),
             manifest,
