@@ -1,14 +1,19 @@
 //! `sarnet bench render`: throughput of 640x480 depth+mask renders of a
-//! procedural mug and of a 4-object scene, with draw and read-back costs.
+//! procedural mug, of a 4-object scene and of file meshes (two-sided, and
+//! culled where detected closed), with draw and read-back costs.
 
 use crate::camera::Intrinsics;
 use crate::frame::MASK_BACKGROUND;
 use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs, RenderError};
+use crate::mesh::is_closed_outward;
+use crate::mesh::load::{load_normalized, LoadOptions};
 use crate::scene::{model_matrix, plane_mesh};
 use crate::{procedural, Category};
 use nalgebra::{Rotation3, Vector3};
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
 
 /// Figures of one benchmark case.
 #[derive(Debug, Clone, Serialize)]
@@ -35,6 +40,9 @@ pub struct RenderBench {
     pub adapter: String,
     pub software_adapter: bool,
     pub cases: Vec<BenchCase>,
+    /// Per file mesh found closed and outward facing: images per second culled over
+    /// images per second two-sided, measured in this run.
+    pub culling_speedup: BTreeMap<String, f64>,
     pub peak_rss_mb: f64,
 }
 
@@ -108,8 +116,33 @@ fn run_case(
     })
 }
 
-/// Runs both cases with `frames` images each.
-pub fn bench_render(frames: usize) -> Result<RenderBench, RenderError> {
+/// A case name for a mesh file: its stem, or for ShapeNet's `ID/models/model_normalized.obj`
+/// and other generic stems, the folder that names the model.
+fn case_name(path: &std::path::Path) -> String {
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut dirs =
+        path.ancestors().skip(1).filter_map(|d| d.file_name()).map(|d| d.to_string_lossy());
+    match stem.as_str() {
+        "model_normalized" | "textured" | "model" | "mesh" => {
+            let model = dirs.find(|d| d != "models").unwrap_or_default();
+            format!("{model}_{stem}")
+        }
+        _ => stem,
+    }
+}
+
+/// One frame a model matrix, each showing `mesh` alone.
+fn one_object_requests<'a>(
+    mesh: &'a GpuMesh,
+    models: &[[[f64; 4]; 4]],
+    k: Intrinsics,
+) -> Vec<FrameRequest<'a>> {
+    let item = |model| DrawItem { mesh, model, mask_id: 1, nocs: true };
+    models.iter().map(|&m| FrameRequest { intrinsics: k, items: vec![item(m)] }).collect()
+}
+
+/// Runs the procedural cases and one or two per file of `mesh_files`, `frames` images each.
+pub fn bench_render(frames: usize, mesh_files: &[PathBuf]) -> Result<RenderBench, RenderError> {
     let frames = frames.max(16);
     let mut renderer = DepthRenderer::new()?;
     let k = Intrinsics::preset("camera").expect("preset");
@@ -162,11 +195,37 @@ pub fn bench_render(frames: usize) -> Result<RenderBench, RenderError> {
         .collect();
     cases.push(run_case(&mut renderer, "scene_4_objects", &scenes)?);
 
+    // File meshes, each drawn two-sided (as every file mesh was) and, where it is detected
+    // closed and outward facing, culled (as it is drawn now): the same poses for both.
+    let mut culling_speedup = BTreeMap::new();
+    for path in mesh_files {
+        let name = case_name(path);
+        let mesh = load_normalized(path, &LoadOptions::default())
+            .map_err(|e| RenderError::Request(e.to_string()))?
+            .mesh;
+        let models: Vec<[[f64; 4]; 4]> =
+            (0..frames).map(|_| random_model(&mut rng, 0.2, [0.0, 0.0])).collect();
+        let requests = |gpu| one_object_requests(gpu, &models, k);
+        let two_sided = renderer.upload(&mesh);
+        let base =
+            run_case(&mut renderer, &format!("file_{name}_two_sided"), &requests(&two_sided))?;
+        if is_closed_outward(&mesh) {
+            let culled = renderer.upload_closed(&mesh);
+            let case = run_case(&mut renderer, &format!("file_{name}_culled"), &requests(&culled))?;
+            culling_speedup.insert(name, case.images_per_second / base.images_per_second);
+            cases.push(base);
+            cases.push(case);
+        } else {
+            cases.push(base);
+        }
+    }
+
     let ctx = renderer.context();
     Ok(RenderBench {
         adapter: ctx.describe(),
         software_adapter: ctx.is_software(),
         cases,
+        culling_speedup,
         peak_rss_mb: peak_rss_mb(),
     })
 }

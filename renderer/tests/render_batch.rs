@@ -138,3 +138,52 @@ fn culling_back_faces_of_closed_meshes_changes_nothing_visible() {
         }
     }
 }
+
+/// Back-face culling of a file mesh found closed and outward facing changes no mask or NOCS
+/// pixel and depth only by microns at single silhouette pixels (#15: culling detected, not
+/// assumed), from many viewpoints.
+#[test]
+fn culling_a_detected_closed_mesh_changes_nothing_but_microns_at_silhouettes() {
+    use sarnet_renderer::mesh::is_closed_outward;
+    use sarnet_renderer::mesh::load::{load_normalized, LoadOptions};
+    let root =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures/meshes");
+    let mut r = renderer();
+    let k = Intrinsics::preset("camera").unwrap();
+    for rel in ["gltf/tri_evo_bowl/evo_bowl.gltf", "gltf/kenney_laptop/laptop.glb"] {
+        let mesh = load_normalized(&root.join(rel), &LoadOptions::default()).unwrap().mesh;
+        assert!(is_closed_outward(&mesh), "{rel}");
+        let (two_sided, culled) = (r.upload(&mesh), r.upload_closed(&mesh));
+        for view in 0..12 {
+            let a = view as f64 * 0.55;
+            let rot = nalgebra::Rotation3::from_euler_angles(a, 2.0 * a, 0.3 * a);
+            let rows: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| rot[(i, j)]));
+            let model = model_matrix(&rows, 0.2, &[0.02, -0.01, 0.6]);
+            let mut frame = |mesh: &sarnet_renderer::gpu::GpuMesh| {
+                let item = DrawItem { mesh, model, mask_id: 1, nocs: true };
+                let req = FrameRequest { intrinsics: k, items: vec![item] };
+                r.render(&req, Outputs { nocs: true }).unwrap()
+            };
+            let (f2, f1) = (frame(&two_sided), frame(&culled));
+            assert!(f1.count_mask(1) > 1000, "{rel} view {view}: object not in view");
+            // Masks and NOCS maps agree exactly. Depth may differ at single silhouette pixels
+            // where a back face met the front face within float rounding and won the depth
+            // test: by microns (seen: at most one pixel, 6 µm).
+            assert_eq!(f1.mask, f2.mask, "{rel} view {view}: masks differ");
+            assert_eq!(f1.nocs, f2.nocs, "{rel} view {view}: NOCS maps differ");
+            let diff: Vec<f32> = f1
+                .depth
+                .iter()
+                .zip(&f2.depth)
+                .filter(|(a, b)| a != b)
+                .map(|(a, b)| (a - b).abs())
+                .collect();
+            let worst = diff.iter().copied().fold(0.0f32, f32::max);
+            assert!(
+                diff.len() <= 2 && worst < 1e-5,
+                "{rel} view {view}: {} depth pixels differ, by up to {worst} m",
+                diff.len()
+            );
+        }
+    }
+}

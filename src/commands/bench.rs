@@ -137,13 +137,20 @@ pub struct RenderBenchArgs {
     /// crosscheck --help`; $SARNET_BLENDER_PYTHON or .venv/bin/python).
     #[arg(long)]
     vs_blender: bool,
+    /// Mesh files (OBJ, glTF, GLB) to add as cases, each drawn two-sided and, when it is
+    /// closed and outward facing, with back faces culled (`culling_speedup` gives the
+    /// ratio); repeatable. Default: the fixture meshes in ../shared/fixtures/meshes when
+    /// that folder exists.
+    #[arg(long = "mesh")]
+    meshes: Vec<std::path::PathBuf>,
 }
 
 pub fn run(c: BenchCommand) -> anyhow::Result<()> {
     match c {
         BenchCommand::Render(a) if a.vs_blender => super::crosscheck::bench_vs_blender(),
         BenchCommand::Render(a) => {
-            let result = sarnet_renderer::bench::bench_render(a.frames)?;
+            let meshes = if a.meshes.is_empty() { fixture_meshes() } else { a.meshes };
+            let result = sarnet_renderer::bench::bench_render(a.frames, &meshes)?;
             println!("{}", serde_json::to_string_pretty(&result)?);
             Ok(())
         }
@@ -175,4 +182,26 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
             Ok(())
         }
     }
+}
+
+/// The OBJ/glTF/GLB files under ../shared/fixtures/meshes (sorted), if that folder exists.
+fn fixture_meshes() -> Vec<std::path::PathBuf> {
+    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        let Ok(entries) = std::fs::read_dir(dir) else { return };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p
+                .extension()
+                .is_some_and(|x| ["obj", "gltf", "glb"].contains(&&*x.to_string_lossy()))
+            {
+                out.push(p);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(std::path::Path::new("../shared/fixtures/meshes"), &mut out);
+    out.sort();
+    out
 }

@@ -98,7 +98,8 @@ impl Pipelines {
                     primitive: wgpu::PrimitiveState {
                         topology: wgpu::PrimitiveTopology::TriangleList,
                         // Meshes from the wild are not consistently wound: draw
-                        // both faces unless the mesh is known to be closed.
+                        // both faces unless the mesh is closed and outward facing
+                        // (procedural, or detected: mesh::is_closed_outward).
                         cull_mode: closed.then_some(wgpu::Face::Back),
                         ..Default::default()
                     },

@@ -6,11 +6,13 @@ mod error;
 mod normalize;
 mod trimesh;
 
+pub mod closed;
 pub mod layout;
 pub mod lists;
 pub mod load;
 pub mod write;
 
+pub use closed::is_closed_outward;
 pub use error::MeshError;
 pub use normalize::{normalize_nocs, NormalizeInfo, UpAxis};
 pub use trimesh::{Aabb, TriMesh};

@@ -24,7 +24,8 @@ pub struct LoadedScene {
     pub intrinsics: Intrinsics,
     /// Distinct meshes, normalized.
     pub meshes: Vec<TriMesh>,
-    /// Per mesh: closed and outward-wound (procedural), so back faces may be culled.
+    /// Per mesh: closed and outward-wound (procedural, or a file mesh found to be by
+    /// [`crate::mesh::is_closed_outward`]), so back faces may be culled.
     pub closed: Vec<bool>,
     pub objects: Vec<LoadedObject>,
     /// Warnings from the loaders (missing materials, dropped faces).
@@ -101,7 +102,9 @@ impl LoadedScene {
                                     n.dropped_degenerate
                                 ));
                             }
-                            (n.mesh, n.info.extents, false)
+                            // Culled only where that changes no pixel (detected).
+                            let closed = crate::mesh::is_closed_outward(&n.mesh);
+                            (n.mesh, n.info.extents, closed)
                         }
                     };
                     meshes.push(mesh);

@@ -57,7 +57,7 @@ pub(super) fn load_models(
             let e = mesh.aabb().map(|b| b.extents()).unwrap_or_default();
             models.index.insert(*key, models.meshes.len());
             models.extents.push(e.map(f64::from));
-            let gpu = if plan.model(key).is_closed() {
+            let gpu = if plan.model(key).is_closed() || crate::mesh::is_closed_outward(&mesh) {
                 renderer.upload_closed(&mesh)
             } else {
                 renderer.upload(&mesh)
