@@ -243,6 +243,8 @@ fn procedural_meshes_are_written_as_loadable_obj() {
         let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
         assert_eq!(info["triangles"], entry["triangles"], "{}", path.display());
         assert_eq!(info["dropped_degenerate_faces"], 0);
+        // Procedural meshes are closed and outward facing, written to OBJ too.
+        assert_eq!(info["closed_outward"], true, "{}", path.display());
         // Written in the NOCS frame already: diagonal 1, so normalization scale 1.
         assert!((info["normalize_scale"].as_f64().unwrap() - 1.0).abs() < 1e-5, "{info}");
         assert!(entry["params"].as_object().unwrap().len() >= 5);

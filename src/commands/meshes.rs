@@ -16,7 +16,8 @@ pub enum MeshesCommand {
     /// parameters of each.
     Procedural(ProceduralArgs),
     /// Load a mesh file as the renderer would and print its facts as JSON
-    /// (triangles, extents before and after normalization, warnings).
+    /// (triangles, extents before and after normalization, whether it is
+    /// closed and outward facing, so drawn with back faces culled, warnings).
     Info(InfoArgs),
     /// Write model-id lists (shapenet_lists/<category>_<split>.txt) from a
     /// ShapeNet or NOCS root with a deterministic train/val split.
@@ -117,6 +118,8 @@ fn info(a: InfoArgs) -> anyhow::Result<()> {
         "source_center": src.center(),
         "normalized_extents": n.info.extents,
         "normalize_scale": n.info.scale,
+        // Closed and outward facing: rendered with back faces culled, else two-sided.
+        "closed_outward": sarnet_renderer::mesh::is_closed_outward(&n.mesh),
         "warnings": n.warnings,
     });
     println!("{}", serde_json::to_string_pretty(&out)?);
