@@ -81,6 +81,14 @@ fn fresh(name: &str) -> PathBuf {
     root
 }
 
+/// A fresh working folder and its (created) `ds` folder.
+fn fresh_with_ds(name: &str) -> (PathBuf, PathBuf) {
+    let root = fresh(name);
+    let ds = root.join("ds");
+    std::fs::create_dir_all(&ds).unwrap();
+    (root, ds)
+}
+
 #[test]
 fn resume_after_a_hard_abort_gives_the_uninterrupted_bytes() {
     let reference = reference();
@@ -217,9 +225,7 @@ fn rotation_offset(path: &Path, i: usize) -> usize {
 #[test]
 fn check_names_the_bad_shard_and_sample() {
     let reference = reference();
-    let root = fresh("dataset_cli_corrupt");
-    let ds = root.join("ds");
-    std::fs::create_dir_all(&ds).unwrap();
+    let (root, ds) = fresh_with_ds("dataset_cli_corrupt");
     for (name, bytes) in tree(reference) {
         let p = ds.join(&name);
         std::fs::create_dir_all(p.parent().unwrap()).unwrap();
@@ -461,9 +467,7 @@ fn build_args_seed(seed: &str, extra: &[&str]) -> Vec<String> {
 #[test]
 fn second_writers_damaged_and_foreign_shards_are_refused() {
     let reference = reference();
-    let root = fresh("dataset_cli_writers");
-    let ds = root.join("ds");
-    std::fs::create_dir_all(&ds).unwrap();
+    let (root, ds) = fresh_with_ds("dataset_cli_writers");
     {
         // This test process holds the lock of the unsharded task.
         let _held = sarnet_renderer::output_lock::OutputLock::acquire(

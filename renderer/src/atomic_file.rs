@@ -16,15 +16,7 @@ pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<&File>) -> io::Result<()>,
 ) -> io::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"))?;
-    let (file, tmp) = create_temp(dir, &name.to_string_lossy())
-        .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
+    let (file, tmp) = temp_beside(path)?;
     let result = (|| {
         {
             let mut w = BufWriter::new(&file);
@@ -72,6 +64,19 @@ fn create_temp(dir: &Path, name: &str) -> io::Result<(File, std::path::PathBuf)>
     Err(last.unwrap_or_else(|| io::Error::other("no free temporary name")))
 }
 
+/// A new temporary file for `path` in its folder ([`create_temp`]); errors name `path`.
+fn temp_beside(path: &Path) -> io::Result<(File, std::path::PathBuf)> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let with_path = |e: io::Error| io::Error::new(e.kind(), format!("{}: {e}", path.display()));
+    let name = path
+        .file_name()
+        .ok_or_else(|| with_path(io::Error::new(io::ErrorKind::InvalidInput, "no file name")))?;
+    create_temp(dir, &name.to_string_lossy()).map_err(with_path)
+}
+
 /// Whether `name` is a temporary name of [`write_atomic`]: `.NAME.tmpPID-N`.
 pub fn is_temp_name(name: &str) -> bool {
     let Some(rest) = name.strip_prefix('.') else { return false };
@@ -112,13 +117,8 @@ pub fn without_path(path: &Path, e: io::Error) -> io::Error {
 /// (written under a temporary name, then hard-linked to `path`, which fails
 /// if it exists). Returns false, writing nothing, when it existed.
 pub fn write_new_atomic(path: &Path, bytes: &[u8]) -> io::Result<bool> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let with_path = |e: io::Error| io::Error::new(e.kind(), format!("{}: {e}", path.display()));
-    let (mut file, tmp) = create_temp(dir, &name).map_err(with_path)?;
+    let (mut file, tmp) = temp_beside(path)?;
     let result = (|| {
         file.write_all(bytes)?;
         file.sync_all()?;

@@ -104,9 +104,9 @@ pub struct DepthImage {
 pub fn read_depth_exr(path: &Path, expected: Option<(u32, u32)>) -> io::Result<DepthImage> {
     use exr::prelude::*;
     let cannot = |e: exr::error::Error| invalid(path, format!("cannot read EXR: {e}"));
-    let meta =
-        exr::meta::MetaData::read_from_buffered(io::BufReader::new(open_regular(path)?), false)
-            .map_err(cannot)?;
+    use std::io::Seek;
+    let mut file = io::BufReader::new(open_regular(path)?);
+    let meta = exr::meta::MetaData::read_from_buffered(&mut file, false).map_err(cannot)?;
     let mut decoded = 0u64;
     for header in meta.headers.iter() {
         let (w, h) = (header.layer_size.width() as u64, header.layer_size.height() as u64);
@@ -121,7 +121,11 @@ pub fn read_depth_exr(path: &Path, expected: Option<(u32, u32)>) -> io::Result<D
         .all_channels()
         .all_layers()
         .all_attributes()
-        .from_buffered(io::BufReader::new(open_regular(path)?))
+        .from_buffered({
+            // The headers again, then the pixels, from the same open file.
+            file.rewind().map_err(|e| invalid(path, e))?;
+            file
+        })
         .map_err(cannot)?;
     let mut names = Vec::new();
     for layer in &image.layer_data {

@@ -17,6 +17,7 @@
 //! field and, for list elements, the element index.
 
 use super::{Error, Result};
+use nalgebra::Matrix3;
 use sarnet_renderer::Category;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -139,46 +140,38 @@ pub fn is_failure_marker(pose: &Pose4, scales: &[f64; 3]) -> bool {
 const POSE_ORTHOGONALITY_TOL: f64 = 1e-2;
 
 /// Why `p` is not a pose `[sR | t; 0 0 0 1]` with s > 0 and R a rotation (what the NOCS
-/// metrics assume), or None. An all-zero matrix, which some tools write for a failed
-/// prediction, is refused too: a failed prediction is left out of the record.
+/// metrics assume), or None. An all-zero matrix is refused here; the one exception, a
+/// prediction's failure record, is let through by the caller ([`is_failure_marker`]).
 fn pose_problem(p: &Pose4) -> Option<String> {
     if p.iter().flatten().any(|v| !v.is_finite()) {
         return Some("has a non-finite entry".into());
     }
     if p.iter().flatten().all(|&v| v == 0.0) {
         return Some(
-            "is all zeros but its pred_scales are not (the reference marks a failed prediction \
-             with zero pose and zero extents; anything else must be a pose)"
+            "is all zeros (only a prediction whose extents are all zero too may be: the \
+             reference's record of a failed prediction)"
                 .into(),
         );
     }
     if p[3] != [0.0, 0.0, 0.0, 1.0] {
         return Some(format!("bottom row is {:?}, expected [0, 0, 0, 1]", p[3]));
     }
-    let m = |i: usize, j: usize| p[i][j];
-    let det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1))
-        - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0))
-        + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+    let m = Matrix3::from_fn(|i, j| p[i][j]);
+    let det = m.determinant();
     if !(det > 1e-12) {
         return Some(format!(
             "the 3x3 part has determinant {det:e}: a scale must be positive and a rotation \
              proper (no reflection, not degenerate)"
         ));
     }
-    let s = det.cbrt();
-    for i in 0..3 {
-        for j in 0..3 {
-            let dot: f64 = (0..3).map(|k| m(k, i) * m(k, j)).sum::<f64>() / (s * s);
-            let want = if i == j { 1.0 } else { 0.0 };
-            if (dot - want).abs() > POSE_ORTHOGONALITY_TOL {
-                return Some(format!(
-                    "the 3x3 part is not a scaled rotation (columns {i} and {j}: {dot:.4} after \
-                     dividing out the scale {s:.4}, expected {want})"
-                ));
-            }
-        }
-    }
-    None
+    let scale = det.cbrt();
+    let err = (m.transpose() * m / (scale * scale) - Matrix3::identity()).abs().max();
+    (err > POSE_ORTHOGONALITY_TOL).then(|| {
+        format!(
+            "the 3x3 part is not a scaled rotation (|RᵀR − I| = {err:.4} after dividing out the \
+             scale {scale:.4})"
+        )
+    })
 }
 
 /// Reads and parses an evaluation input file (see [`parse_records`]).

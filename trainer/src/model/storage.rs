@@ -39,7 +39,7 @@ pub fn safetensors_bytes(
 
 /// Views f32 values as little-endian bytes (the crate targets little-endian machines; this
 /// is checked at compile time below).
-fn f32_bytes(values: &[f32]) -> &[u8] {
+pub fn f32_bytes(values: &[f32]) -> &[u8] {
     // SAFETY: f32 has no padding and any byte pattern is a valid u8; the slice length is
     // exact and the lifetime is tied to `values`.
     unsafe {

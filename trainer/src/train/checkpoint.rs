@@ -16,9 +16,10 @@ use super::schedule::StepLr;
 use crate::model::error::{Error, Result};
 use crate::model::file::{named_tensors, weights_from_safetensors};
 use crate::model::storage::{
-    metadata_entry, parse, read_file, safetensors_bytes, write_atomic, NamedF32,
+    f32_bytes, metadata_entry, parse, read_file, safetensors_bytes, write_atomic, NamedF32,
 };
 use crate::model::weights::HostWeights;
+use sarnet_renderer::dataset::format::hash::hex;
 
 /// `format` of a checkpoint's metadata.
 pub const CHECKPOINT_FORMAT: &str = "sarnet-checkpoint";
@@ -127,19 +128,45 @@ pub fn latest_checkpoint(run: &Path) -> Result<Option<(u64, PathBuf)>> {
 }
 
 impl Checkpoint {
-    /// Writes the checkpoint atomically to `path`.
-    pub fn save(&self, path: &Path) -> Result<()> {
+    /// The tensors of the file: model, then Adam's moments, each in the model file's layout.
+    fn tensors(&self) -> Vec<NamedF32> {
         let mut tensors = named_tensors(&self.model, "model.");
         tensors.extend(named_tensors(&self.adam.m, "adam.m."));
         tensors.extend(named_tensors(&self.adam.v, "adam.v."));
-        let mut meta = CheckpointMeta { content_sha256: None, ..self.meta.clone() };
-        meta.content_sha256 = Some(content_sha256(&meta, &tensors));
+        tensors
+    }
+
+    /// SHA-256 (hex) of the metadata's JSON without `content_sha256` and of every tensor's
+    /// name, shape and little-endian values.
+    fn content_sha256(&self, tensors: &[NamedF32]) -> String {
+        use sha2::{Digest, Sha256};
+        let meta = CheckpointMeta { content_sha256: None, ..self.meta.clone() };
+        let mut h = Sha256::new();
+        h.update(serde_json::to_string(&meta).expect("checkpoint metadata serialises").as_bytes());
+        for (name, shape, values) in tensors {
+            h.update(name.as_bytes());
+            h.update([0]);
+            for d in shape {
+                h.update((*d as u64).to_le_bytes());
+            }
+            h.update(f32_bytes(values));
+        }
+        hex(&h.finalize())
+    }
+
+    /// Writes the checkpoint atomically to `path`, its content checksum in the metadata.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let tensors = self.tensors();
+        let meta = CheckpointMeta {
+            content_sha256: Some(self.content_sha256(&tensors)),
+            ..self.meta.clone()
+        };
         let json = serde_json::to_string(&meta).expect("checkpoint metadata serialises");
         let bytes = safetensors_bytes(&tensors, &json, path)?;
         write_atomic(path, &bytes)
     }
 
-    /// Reads a checkpoint, checking its format and every tensor.
+    /// Reads a checkpoint, checking its format, every tensor and its content checksum.
     pub fn load(path: &Path) -> Result<Self> {
         let bytes = read_file(path)?;
         let meta = metadata_entry(&bytes, path)?
@@ -159,12 +186,10 @@ impl Checkpoint {
         let model = weights_from_safetensors(&st, "model.", path)?;
         let m = weights_from_safetensors(&st, "adam.m.", path)?;
         let v = weights_from_safetensors(&st, "adam.v.", path)?;
-        if let Some(recorded) = &meta.content_sha256 {
-            let mut tensors = named_tensors(&model, "model.");
-            tensors.extend(named_tensors(&m, "adam.m."));
-            tensors.extend(named_tensors(&v, "adam.v."));
-            let actual =
-                content_sha256(&CheckpointMeta { content_sha256: None, ..meta.clone() }, &tensors);
+        let adam = AdamHostState { step: meta.adam_step, m, v };
+        let checkpoint = Checkpoint { meta, model, adam };
+        if let Some(recorded) = &checkpoint.meta.content_sha256 {
+            let actual = checkpoint.content_sha256(&checkpoint.tensors());
             if &actual != recorded {
                 return Err(Error::format(
                     path,
@@ -176,25 +201,6 @@ impl Checkpoint {
                 ));
             }
         }
-        let adam = AdamHostState { step: meta.adam_step, m, v };
-        Ok(Checkpoint { meta, model, adam })
+        Ok(checkpoint)
     }
-}
-
-/// SHA-256 (hex) of `meta`'s JSON and every tensor's name, shape and little-endian values.
-fn content_sha256(meta: &CheckpointMeta, tensors: &[NamedF32]) -> String {
-    use sha2::{Digest, Sha256};
-    let mut h = Sha256::new();
-    h.update(serde_json::to_string(meta).expect("checkpoint metadata serialises").as_bytes());
-    for (name, shape, values) in tensors {
-        h.update(name.as_bytes());
-        h.update([0]);
-        for d in shape {
-            h.update((*d as u64).to_le_bytes());
-        }
-        for v in values {
-            h.update(v.to_le_bytes());
-        }
-    }
-    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }

@@ -165,7 +165,7 @@ fn unfinished_files(out: &std::path::Path, mine: &[usize], build_id: &str) -> Ve
             return true;
         }
         match verify_finished_shard(out, k, build_id) {
-            Ok(()) => false,
+            Ok(_) => false,
             Err(why) => {
                 eprintln!("warning: {why}; building it again");
                 true

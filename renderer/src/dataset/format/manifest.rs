@@ -8,7 +8,7 @@
 
 use super::hash::sha256_file;
 use super::sample::{empty_skip_counts, SkipCounts};
-use super::shard::{recorded_checksum, verify_finished_shard};
+use super::shard::verify_finished_shard;
 use super::shard_file::ShardFile;
 use super::{
     kept_image_line, shard_file_name, sidecar_file_name, BUILD_FILE, IMAGE_DIR, MANIFEST_FILE,
@@ -310,7 +310,7 @@ pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
     let mut samples = 0u64;
     for k in 0..build.files {
         let path = dir.join(shard_file_name(k));
-        verify_finished_shard(dir, k, &build_id).map_err(|m| {
+        let sha256 = verify_finished_shard(dir, k, &build_id).map_err(|m| {
             DatasetError::invalid(dir, format!("{m}; run the build again to redo that shard"))
         })?;
         let file = ShardFile::open(&path)?;
@@ -357,7 +357,7 @@ pub fn finalize(dir: &Path) -> Result<Manifest, DatasetError> {
             first_image: first,
             images,
             samples: meta.samples,
-            sha256: recorded_checksum(dir, k).unwrap_or_default(),
+            sha256,
             sidecar_sha256: sidecar_sha,
         });
     }

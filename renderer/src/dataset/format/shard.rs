@@ -18,8 +18,7 @@ use super::columns::{Columns, TENSORS};
 use super::hash::{hex, sha256_bytes, sha256_file};
 use super::sample::SkipCounts;
 use super::{checksum_file_name, shard_file_name, sidecar_file_name, FORMAT_VERSION};
-use crate::atomic_file::write_atomic;
-use crate::atomic_file::write_bytes_atomic;
+use crate::atomic_file::{write_atomic, write_bytes_atomic};
 use crate::dataset::error::write_error;
 use crate::dataset::DatasetError;
 use crate::Category;
@@ -101,8 +100,8 @@ pub fn recorded_checksum(dir: &Path, k: usize) -> Option<String> {
 
 /// Checks a finished shard `k` of `dir` against its checksum record and
 /// `build_id`: what a resumed build or a merge does before counting it as
-/// done. Returns what is wrong.
-pub fn verify_finished_shard(dir: &Path, k: usize, build_id: &str) -> Result<(), String> {
+/// done. Returns its SHA-256, or what is wrong.
+pub fn verify_finished_shard(dir: &Path, k: usize, build_id: &str) -> Result<String, String> {
     let path = dir.join(shard_file_name(k));
     let recorded = recorded_checksum(dir, k)
         .ok_or_else(|| format!("{} has no checksum record", path.display()))?;
@@ -122,7 +121,7 @@ pub fn verify_finished_shard(dir: &Path, k: usize, build_id: &str) -> Result<(),
             if meta.build_id.is_empty() { "none" } else { &meta.build_id }
         ));
     }
-    Ok(())
+    Ok(sha)
 }
 
 /// One sidecar line: the model behind a sample.

@@ -7,6 +7,7 @@ use super::columns::{Columns, TENSORS};
 use super::hash::hex;
 use super::sample::Sample;
 use super::shard::ShardMeta;
+use crate::dataset::geometry::rotation_error;
 use crate::dataset::DatasetError;
 use crate::Category;
 use sha2::{Digest, Sha256};
@@ -232,21 +233,13 @@ impl ShardFile {
 /// Tolerance of the rotation check (stored as f32, made in f64).
 const ROTATION_TOL: f64 = 1e-3;
 
-/// Why `r` is not a rotation (RᵀR = I and det R = 1 within
+/// Why `r` is not a rotation (R·Rᵀ = I and det R = 1 within
 /// [`ROTATION_TOL`]), or None.
 fn rotation_problem(r: &[[f32; 3]; 3]) -> Option<String> {
-    let m = |i: usize, j: usize| f64::from(r[i][j]);
-    for i in 0..3 {
-        for j in 0..3 {
-            let dot: f64 = (0..3).map(|k| m(k, i) * m(k, j)).sum();
-            let want = if i == j { 1.0 } else { 0.0 };
-            if (dot - want).abs() > ROTATION_TOL {
-                return Some(format!("column {i} · column {j} = {dot:.6}, expected {want}"));
-            }
-        }
+    let m = nalgebra::Matrix3::from_fn(|i, j| f64::from(r[i][j]));
+    let (orthogonality, det) = rotation_error(&m);
+    if orthogonality > ROTATION_TOL {
+        return Some(format!("|R·Rᵀ − I| = {orthogonality:.2e}"));
     }
-    let det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1))
-        - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0))
-        + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
-    ((det - 1.0).abs() > ROTATION_TOL).then(|| format!("determinant {det:.6}, expected 1"))
+    (det > ROTATION_TOL).then(|| format!("determinant {:.6}, expected 1", m.determinant()))
 }
