@@ -223,6 +223,82 @@ fn predict_names_the_problem_with_bad_input() {
 }
 
 #[test]
+fn predict_reports_what_each_purification_stage_kept() {
+    let (tmp, ds, model) = fixture();
+    let img = ds.join("images/00000/0000");
+    let depth = format!("{}_depth.png", img.display());
+    let mask = format!("{}_mask.png", img.display());
+    let segmenter = tmp.path().join("segmenter.safetensors");
+    let checkpoint = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("trainer/tests/fixtures/segmenter/checkpoint.pth");
+    let report = run_ok(
+        sarnet(tmp.path())
+            .arg("import-torch")
+            .arg("--checkpoint")
+            .arg(&checkpoint)
+            .arg("--out")
+            .arg(&segmenter),
+    )
+    .stdout;
+    let report: serde_json::Value = serde_json::from_slice(&report).unwrap();
+    assert_eq!(
+        (report["network"].as_str(), report["parameters"].as_u64()),
+        (Some("segmenter"), Some(1_687_564))
+    );
+    let set = data::open(ds).unwrap();
+    let (sample, _, _) = data::read(&set, 0).unwrap();
+    let category = Category::from_index(usize::from(sample.category)).unwrap().name();
+    let id = sample.instance_id.to_string();
+    let pose = |extra: &[&str]| -> serde_json::Value {
+        let out = run_ok(
+            predict(tmp.path(), model, &depth, &mask, ds)
+                .args(["--instance", &id, "--category", category, "--out", "p.json"])
+                .args(extra),
+        )
+        .stdout;
+        serde_json::from_slice(&out).unwrap()
+    };
+    // Default: the outlier filter runs (predict is for real data) and drops some points.
+    let filtered = pose(&[]);
+    let kept = &filtered["points_kept"];
+    assert_eq!(kept["mask"], 2048);
+    assert!(kept["segmenter"].is_null());
+    let after = kept["outlier_filter"].as_u64().unwrap();
+    assert!((1000..2048).contains(&after), "{kept}");
+    assert_eq!(filtered["points"], after);
+    // Off: the mask's points go to the network as they are.
+    let plain = pose(&["--no-outlier-filter"]);
+    assert_eq!(
+        plain["points_kept"],
+        serde_json::json!({"mask": 2048, "segmenter": null, "outlier_filter": null})
+    );
+    assert_eq!(plain["points"], 2048);
+    // With the (untrained, reference-initialised) segmenter: its count is reported, and the
+    // filter runs on what it kept.
+    let seg = pose(&["--segmenter", segmenter.to_str().unwrap()]);
+    let kept = &seg["points_kept"];
+    let n_seg = kept["segmenter"].as_u64().unwrap();
+    assert!(n_seg <= 2048 && kept["outlier_filter"].as_u64().unwrap() <= n_seg, "{kept}");
+
+    // The two model files swapped, and a segmenter below its smallest point count, are named.
+    let fails = |model: &Path, extra: &[&str]| {
+        let out = predict(tmp.path(), model, &depth, &mask, ds)
+            .args(["--instance", &id, "--category", category, "--out", "p.json"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let e = fails(&segmenter, &[]);
+    assert!(e.contains("segmenter.safetensors") && e.contains("not a SAR-Net pose model"), "{e}");
+    let e = fails(model, &["--segmenter", model.to_str().unwrap()]);
+    assert!(e.contains("untrained.safetensors") && e.contains("not a 3D-GCN segmenter"), "{e}");
+    let e = fails(model, &["--segmenter", segmenter.to_str().unwrap(), "--points", "512"]);
+    assert!(e.contains("512 points are too few for the segmenter"), "{e}");
+}
+
+#[test]
 fn eval_writes_results_metrics_and_errors() {
     let (tmp, ds, _) = fixture();
     // `sarnet eval` of the untrained model into `out`; its stdout.

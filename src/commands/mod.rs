@@ -10,6 +10,7 @@ mod meshes;
 mod metrics;
 mod predict;
 mod render;
+mod segment;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -35,10 +36,13 @@ enum Command {
     Dataset(dataset::DatasetCommand),
     /// Train SAR-Net on a dataset (checkpoints, resume, log.jsonl).
     Train(train::TrainArgs),
-    /// Convert a reference PyTorch SAR-Net checkpoint into a sarnet model file.
+    /// Convert a reference PyTorch checkpoint into a sarnet file: SAR-Net into a model file,
+    /// 3D-GCN into a segmenter file (told apart by the state dict's keys).
     ImportTorch(train::ImportArgs),
     /// Run the network in test mode on points, templates and categories from a safetensors file.
     Forward(train::ForwardArgs),
+    /// Run the 3D-GCN segmenter on points and categories from a safetensors file (logits).
+    SegmentForward(segment::SegmentForwardArgs),
     /// Predict every instance of a dataset folder with a model and score it:
     /// results.json, per-instance errors, metrics.json, plots.
     Eval(eval::EvalArgs),
@@ -77,6 +81,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Train(a) => train::train(a),
         Command::ImportTorch(a) => train::import_torch(a),
         Command::Forward(a) => train::forward(a),
+        Command::SegmentForward(a) => segment::forward(a),
         Command::Crosscheck(a) => crosscheck::run_crosscheck(a),
         Command::CompareDepth(a) => crosscheck::run_compare_depth(a),
     }

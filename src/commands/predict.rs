@@ -37,14 +37,25 @@ pub struct PredictArgs {
     /// `{category}_fps_36_normalized.obj`; default the model's run folder.
     #[arg(long)]
     templates: Option<PathBuf>,
-    /// Points fed to the network (the reference resamples every instance to 2048;
-    /// 32 to 65,536).
+    /// Points back-projected from the mask (the reference resamples every instance to 2048;
+    /// 32 to 65,536; at least 816 with --segmenter). The purification stages then drop some;
+    /// what is left is the network input.
     #[arg(long, default_value_t = 2048)]
     points: usize,
+    /// 3D-GCN segmenter file (from `sarnet import-torch` of a reference 3D-GCN checkpoint):
+    /// keeps the points it labels as the object, dropping the table and background pixels a
+    /// detector's mask lets in (spec §4 step 5).
+    #[arg(long)]
+    segmenter: Option<PathBuf>,
+    /// Skip the statistical outlier filter (open3d's rule: 50 neighbours, 1 standard
+    /// deviation), which runs by default because predict works on real sensor data.
+    #[arg(long)]
+    no_outlier_filter: bool,
     /// Seed of the point subset and RANSAC.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Output JSON: pose_cv (object → OpenCV camera, metres), size_m, bbox, pixel count.
+    /// Output JSON: pose_cv (object → OpenCV camera, metres), size_m, bbox, pixel count,
+    /// points_kept by each stage (mask, segmenter, outlier_filter).
     #[arg(long)]
     out: PathBuf,
     /// Also draw the predicted box and axes into this PNG.
@@ -67,6 +78,8 @@ pub fn run(a: PredictArgs) -> anyhow::Result<()> {
         templates: a.templates,
         points: a.points,
         seed: a.seed,
+        segmenter: a.segmenter,
+        outlier_filter: !a.no_outlier_filter,
         out: a.out,
         overlay: a.overlay,
         backend: a.backend,

@@ -98,7 +98,8 @@ pub struct ImportArgs {
     /// Reference PyTorch checkpoint (torch.save zip): a dict with the state dict under `net`, or a bare state dict.
     #[arg(long)]
     checkpoint: PathBuf,
-    /// Model file to write (safetensors).
+    /// File to write (safetensors): a model file for a SAR-Net checkpoint, a segmenter file
+    /// for a 3D-GCN one; the printed report says which (`network`).
     #[arg(long)]
     out: PathBuf,
 }

@@ -9,7 +9,8 @@
 //! * [`metrics`]: the NOCS evaluation with SAR-Net's fixed 3D IoU (spec §5), its
 //!   `metrics.json`, text table and PNG plots.
 //! * [`model`]: the SAR-Net network in burn (spec §3), losses, model files and inference.
-//! * [`torch_import`]: reference PyTorch checkpoints → model files.
+//! * [`segmenter`]: the 3D-GCN point segmenter (spec appendix) that purifies a mask's points.
+//! * [`torch_import`]: reference PyTorch checkpoints (SAR-Net or 3D-GCN) → model files.
 //! * [`data`]: datasets as training and evaluation read them (through the dataset format of
 //!   `sarnet_renderer::dataset::format`), seeded point subsets and epoch orders.
 //! * [`train`]: the training loop, checkpoints, validation and benchmark.
@@ -21,5 +22,6 @@ pub mod eval;
 pub mod metrics;
 pub mod model;
 pub mod pose;
+pub mod segmenter;
 pub mod torch_import;
 pub mod train;

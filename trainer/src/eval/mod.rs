@@ -5,14 +5,18 @@
 //! * [`outputs`]: the files of an evaluation folder;
 //! * [`summary`]: per-class error statistics (`errors.json`);
 //! * [`observation`]: depth image + mask → network input cloud (spec §4 steps 1–7);
+//! * [`purify`]: the 3D-GCN segmenter and the outlier filter between the two normalisations;
+//! * [`outlier_filter`]: open3d's statistical outlier removal;
 //! * [`predict`]: one instance of a depth image (`sarnet predict`);
 //! * [`overlay`]: posed boxes and axes drawn over an image.
 
 pub mod instance;
 pub mod observation;
+pub mod outlier_filter;
 pub mod outputs;
 pub mod overlay;
 pub mod predict;
+pub mod purify;
 pub mod set;
 pub mod summary;
 
@@ -21,5 +25,6 @@ pub use observation::{DepthAndMask, ObservationError};
 pub use outputs::write_evaluation;
 pub use overlay::{BoxStyle, Picture};
 pub use predict::{predict_depth_instance, predict_files, PredictRequest, Prediction};
+pub use purify::{PointsKept, Purifier};
 pub use set::{evaluate_set, image_records, EvalSetOptions, SetEvaluation};
 pub use summary::{summarise, ErrorStats, ErrorSummary};

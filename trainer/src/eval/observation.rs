@@ -1,10 +1,12 @@
 //! From a depth image and an instance mask to the network's input cloud (spec §4 steps 1–4
 //! and 7), for `sarnet predict`.
 //!
-//! Deviation from the reference: it segments the points of a Mask R-CNN mask again with a
-//! 3D-GCN (step 5) to drop background pixels inside the mask. `predict` takes the mask as
-//! given (rendered, annotated or from any segmenter), so that step is skipped and the
-//! second normalisation runs on the first one's output.
+//! [`observe_instance`] takes the mask as given: the second normalisation runs on the first
+//! one's output, as for rendered masks (`sarnet eval`). The purification between the two
+//! (3D-GCN and the outlier filter, spec §4 steps 5–6) is in [`super::purify`], on the
+//! [`BackProjected`] cloud. The reference shuffles the 2,048 points after the first
+//! normalisation; here the subset is already in random order (a partial Fisher–Yates draw),
+//! and only a padded cloud keeps the raster order, which no later stage depends on.
 
 use nalgebra::Vector3;
 use rand::Rng;
@@ -74,6 +76,19 @@ pub struct ObservedCloud {
     pub window: (usize, usize, usize),
 }
 
+/// The back-projected points of one instance's mask, before any normalisation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BackProjected {
+    /// The resampled cloud in GL metres.
+    pub cloud_gl: Vec<Vector3<f64>>,
+    /// Distinct valid pixels used.
+    pub valid_pixels: usize,
+    /// Mask bounding box (row min, column min, row max, column max), inclusive.
+    pub bbox: (usize, usize, usize, usize),
+    /// Crop window (row, column, side).
+    pub window: (usize, usize, usize),
+}
+
 /// The reference crop window of a bounding box: a square of side
 /// `(max(h, w) / 40 + 1) · 40` (at most 440 and the image), centred on the box and shifted
 /// inside the image. Returns (row, column, side).
@@ -91,16 +106,15 @@ pub fn crop_window(
     (place((r0 + r1) / 2, height), place((c0 + c1) / 2, width), side)
 }
 
-/// Spec §4 steps 1–4 and 7 for instance `id`: pixels of the id with depth > 0 inside the
-/// crop window, a random subset of `points` (or wrap padding), back-projected to GL metres
-/// and normalised twice.
-pub fn observe_instance<R: Rng + ?Sized>(
+/// Spec §4 steps 1–3 for instance `id`: pixels of the id with depth > 0 inside the crop
+/// window, a random subset of `points` (or wrap padding), back-projected to GL metres.
+pub fn back_project_instance<R: Rng + ?Sized>(
     image: &DepthAndMask<'_>,
     id: u16,
     camera: &Intrinsics,
     points: usize,
     rng: &mut R,
-) -> Result<ObservedCloud, ObservationError> {
+) -> Result<BackProjected, ObservationError> {
     let (w, h) = (image.width, image.height);
     let mut bbox: Option<(usize, usize, usize, usize)> = None;
     for (i, &m) in image.mask.iter().enumerate() {
@@ -152,6 +166,20 @@ pub fn observe_instance<R: Rng + ?Sized>(
             back_project_gl(camera, c as f64, r as f64, z)
         })
         .collect();
+    Ok(BackProjected { cloud_gl, valid_pixels, bbox, window })
+}
+
+/// Spec §4 steps 1–4 and 7 for instance `id`: [`back_project_instance`], then the two
+/// normalisations, the second on the first one's output.
+pub fn observe_instance<R: Rng + ?Sized>(
+    image: &DepthAndMask<'_>,
+    id: u16,
+    camera: &Intrinsics,
+    points: usize,
+    rng: &mut R,
+) -> Result<ObservedCloud, ObservationError> {
+    let BackProjected { cloud_gl, valid_pixels, bbox, window } =
+        back_project_instance(image, id, camera, points, rng)?;
     let seg =
         Normalisation::fit(&cloud_gl).ok_or(ObservationError::TooFewPoints { id, found: 1 })?;
     let first = seg.normalise_all(&cloud_gl);

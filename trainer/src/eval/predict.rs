@@ -16,12 +16,14 @@ use sarnet_renderer::dataset::format::template::read_template_folder;
 use sarnet_renderer::sensor_images::{read_color, read_depth_m, read_mask};
 use sarnet_renderer::Category;
 
-use super::observation::{observe_instance, DepthAndMask, ObservationError, MIN_PIXELS};
+use super::observation::{back_project_instance, DepthAndMask, ObservationError, MIN_PIXELS};
 use super::overlay::{BoxStyle, Picture};
+use super::purify::{purify, PointsKept, Purifier};
 use crate::model::architecture::TEMPLATE_POINTS;
 use crate::model::error::{Error, Result};
 use crate::model::{load_model, predict, Backend, HostInput, SarNet};
 use crate::pose::{estimate_pose, InstanceOutputs, PoseEstimate, RotationSource};
+use crate::segmenter::load_segmenter;
 
 /// What `sarnet predict` writes to `pose.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -38,8 +40,11 @@ pub struct Prediction {
     pub rotation_source: RotationSource,
     /// Distinct valid pixels of the instance.
     pub valid_pixels: usize,
-    /// Points fed to the network.
+    /// Points fed to the network (after purification).
     pub points: usize,
+    /// Points left after each stage: back-projected from the mask, labelled "the object" by
+    /// the segmenter, kept by the outlier filter (`null` for a stage that did not run).
+    pub points_kept: PointsKept,
     /// Mask bounding box `[row_min, col_min, row_max, col_max]`.
     pub bbox: [usize; 4],
     /// Seed of the point subset and RANSAC.
@@ -66,9 +71,13 @@ pub struct PredictRequest {
     pub color: Option<PathBuf>,
     /// Template folder; default the model's run folder.
     pub templates: Option<PathBuf>,
-    /// Points fed to the network.
+    /// Points back-projected from the mask (the reference uses 2048).
     pub points: usize,
     pub seed: u64,
+    /// 3D-GCN segmenter file purifying the mask's points, if any.
+    pub segmenter: Option<PathBuf>,
+    /// Whether the statistical outlier filter runs.
+    pub outlier_filter: bool,
     /// `pose.json` to write.
     pub out: PathBuf,
     /// Overlay PNG to write.
@@ -112,7 +121,20 @@ pub fn predict_files(req: &PredictRequest) -> anyhow::Result<Prediction> {
                 req.category
             )
         })?;
-    let model = load_model(&req.model)?.to_model(&req.backend.device()?);
+    let device = req.backend.device()?;
+    let model = load_model(&req.model)?.to_model(&device);
+    let segmenter = match &req.segmenter {
+        Some(path) => {
+            let file = load_segmenter(path)?;
+            file.check_category(req.category, path)?;
+            Some(file.weights.to_model(&device))
+        }
+        None => None,
+    };
+    let purifier = Purifier {
+        segmenter: segmenter.as_ref().map(|net| (net, req.seed)),
+        outlier_filter: req.outlier_filter,
+    };
     let image = DepthAndMask {
         width: w as usize,
         height: h as usize,
@@ -128,6 +150,7 @@ pub fn predict_files(req: &PredictRequest) -> anyhow::Result<Prediction> {
         &k,
         req.points,
         req.seed,
+        &purifier,
     )
     .with_context(|| format!("{} / {}", req.depth.display(), req.mask.display()))?;
     let json = serde_json::to_string_pretty(&prediction)?;
@@ -149,7 +172,8 @@ pub fn predict_files(req: &PredictRequest) -> anyhow::Result<Prediction> {
 }
 
 /// Predicts instance `id` of category `category` (0..=5) with `template` (36 points).
-/// `points` is the network input size (the reference uses 2048).
+/// `points` are back-projected from the mask (the reference uses 2048), then purified by
+/// `purifier`; what is left is the network input.
 #[allow(clippy::too_many_arguments)]
 pub fn predict_depth_instance(
     model: &SarNet,
@@ -160,13 +184,16 @@ pub fn predict_depth_instance(
     camera: &Intrinsics,
     points: usize,
     seed: u64,
+    purifier: &Purifier<'_>,
 ) -> Result<(Prediction, PoseEstimate)> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let cloud = observe_instance(image, id, camera, points, &mut rng)
+    let back_projected = back_project_instance(image, id, camera, points, &mut rng)
         .map_err(|e: ObservationError| Error::Invalid(e.to_string()))?;
+    let (cloud, points_kept) = purify(back_projected, category, purifier)
+        .map_err(|e| Error::Invalid(format!("instance {id}: {e}")))?;
     let input = HostInput {
         batch: 1,
-        points_per_sample: points,
+        points_per_sample: cloud.points.len(),
         points: cloud.points.iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect(),
         template: template.iter().flatten().copied().collect(),
         categories: vec![category],
@@ -195,7 +222,8 @@ pub fn predict_depth_instance(
             size_m: estimate.size_m.into(),
             rotation_source: estimate.rotation_source,
             valid_pixels: cloud.valid_pixels,
-            points,
+            points: cloud.points.len(),
+            points_kept,
             bbox: [r0, c0, r1, c1],
             seed,
         },

@@ -17,6 +17,9 @@ use super::weights::{HostLayer, HostWeights};
 
 /// `format` value of a model file's metadata.
 pub const MODEL_FORMAT: &str = "sarnet-model";
+/// `format` value of a 3D-GCN segmenter file (`crate::segmenter::file`); named here so each
+/// loader can tell a user who swapped the two files what they gave.
+pub const SEGMENTER_FORMAT: &str = "sarnet-segmenter";
 /// Current model file version.
 pub const MODEL_VERSION: u32 = 1;
 
@@ -91,6 +94,12 @@ pub fn load_model(path: &Path) -> Result<HostWeights> {
         .ok_or_else(|| Error::format(path, "not a sarnet model file (no `sarnet` metadata)"))?;
     let meta: ModelMetadata = serde_json::from_str(&meta)
         .map_err(|e| Error::format(path, format!("bad `sarnet` metadata: {e}")))?;
+    if meta.format == SEGMENTER_FORMAT {
+        return Err(Error::format(
+            path,
+            "this is a 3D-GCN segmenter, not a SAR-Net pose model (give it as --segmenter)",
+        ));
+    }
     if meta.format != MODEL_FORMAT {
         return Err(Error::format(
             path,

@@ -11,9 +11,10 @@ use burn::tensor::{Device, Tensor, TensorData};
 use super::architecture::{MIN_POINTS, TEMPLATE_POINTS};
 use super::error::{Error, Result};
 use super::file::load_model;
-use super::layers::CATEGORIES;
 use super::network::{CoarseShape, SarNet, SarNetInput, SarNetOutput};
-use super::storage::{parse, read_f32, read_file, read_ints, safetensors_bytes, write_atomic};
+use super::storage::{
+    parse, read_categories, read_f32, read_file, safetensors_bytes, write_atomic,
+};
 use super::weights::tensor_values;
 
 /// Samples run through the network at once by [`forward_file`] (bounds memory; results do
@@ -66,23 +67,7 @@ impl HostInput {
         }
         let (_, template) =
             read_f32(&st, "template", &[Some(batch), Some(TEMPLATE_POINTS), Some(3)], path)?;
-        let (cshape, cats) = read_ints(&st, "category", path)?;
-        if cshape != [batch] {
-            return Err(Error::format(
-                path,
-                format!("tensor `category` has shape {cshape:?}, expected [{batch}]"),
-            ));
-        }
-        let mut categories = Vec::with_capacity(batch);
-        for (b, &c) in cats.iter().enumerate() {
-            if !(0..CATEGORIES as i64).contains(&c) {
-                return Err(Error::format(
-                    path,
-                    format!("`category[{b}]` is {c}; categories are 0..=5"),
-                ));
-            }
-            categories.push(c as usize);
-        }
+        let categories = read_categories(&st, batch, path)?;
         for (name, values) in [("points", &points), ("template", &template)] {
             if let Some(i) = values.iter().position(|v| !v.is_finite()) {
                 return Err(Error::format(

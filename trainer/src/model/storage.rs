@@ -138,3 +138,29 @@ pub fn read_ints(st: &SafeTensors<'_>, name: &str, path: &Path) -> Result<(Vec<u
     };
     Ok((view.shape().to_vec(), values))
 }
+
+/// Reads the integer tensor `category` `[batch]` of an input file, each a category index
+/// `0..=5` (bottle … mug).
+pub fn read_categories(st: &SafeTensors<'_>, batch: usize, path: &Path) -> Result<Vec<usize>> {
+    let (shape, cats) = read_ints(st, "category", path)?;
+    if shape != [batch] {
+        return Err(Error::format(
+            path,
+            format!("tensor `category` has shape {shape:?}, expected [{batch}]"),
+        ));
+    }
+    let count = sarnet_renderer::Category::ALL.len() as i64;
+    cats.iter()
+        .enumerate()
+        .map(|(b, &c)| {
+            if (0..count).contains(&c) {
+                Ok(c as usize)
+            } else {
+                Err(Error::format(
+                    path,
+                    format!("`category[{b}]` is {c}; categories are 0..=5 (bottle … mug)"),
+                ))
+            }
+        })
+        .collect()
+}

@@ -9,27 +9,40 @@ use crate::model::architecture::LAYERS;
 use crate::model::error::{Error, Result};
 use crate::model::file::save_model;
 use crate::model::weights::{HostLayer, HostWeights};
+use crate::segmenter::architecture::params as seg_params;
+use crate::segmenter::{save_segmenter, SegWeights};
+use sarnet_renderer::Category;
 
 /// Prefix of every state-dict key of a `DataParallel` save, stripped when present.
 const KEY_PREFIX_DATA_PARALLEL: &str = "module.";
 
+/// The reference network a checkpoint holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Network {
+    /// SAR-Net (`net_respo/net_sarnet.py`): written as a model file.
+    SarNet,
+    /// The 3D-GCN segmenter (`net_respo/net_seg3d.py`): written as a segmenter file.
+    Segmenter,
+}
+
 /// What [`import_torch`] read.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct ImportReport {
-    /// Tensors read (68).
+    /// Which network the checkpoint held.
+    pub network: Network,
+    /// Tensors read (68 for SAR-Net, 19 for the segmenter).
     pub tensors: usize,
-    /// Parameters read (4,620,872).
+    /// Parameters read (4,620,872 for SAR-Net, 1,687,564 for the segmenter).
     pub parameters: usize,
     /// The key prefix that was stripped (`"net."` for a training checkpoint, `""` for a bare
     /// state dict).
     pub stripped_prefix: String,
 }
 
-/// Reads a reference checkpoint into host weights, checking that every key of spec §3.4 is
-/// present with its exact shape, that no other tensor is present, and that all values are
-/// finite. Float64, float16 and bfloat16 storages are converted to f32; other dtypes are
-/// refused by name.
-pub fn read_torch_checkpoint(path: &Path) -> Result<(HostWeights, ImportReport)> {
+/// The tensors of a reference checkpoint with the `net.` / `module.` prefixes stripped, and
+/// the prefix that was stripped.
+fn read_state_dict(path: &Path) -> Result<(HashMap<String, TorchTensor>, String)> {
     // A training checkpoint keeps the weights under `net` (next to e.g. `epoch` or an
     // optimizer state, which are not read); otherwise the file is the state dict itself.
     let (reader, mut stripped) = match PytorchReader::with_top_level_key(path, "net") {
@@ -48,32 +61,77 @@ pub fn read_torch_checkpoint(path: &Path) -> Result<(HostWeights, ImportReport)>
         tensors = tensors.into_iter().map(|(k, v)| (k[prefix.len()..].to_string(), v)).collect();
         stripped.push_str(prefix);
     }
+    Ok((tensors, stripped))
+}
+
+/// Refuses tensors outside `expected`, naming them and the network they were checked against.
+fn refuse_unexpected(
+    tensors: &HashMap<String, TorchTensor>,
+    expected: &BTreeSet<String>,
+    network: &str,
+    path: &Path,
+) -> Result<()> {
+    let mut names: Vec<&str> =
+        tensors.keys().filter(|k| !expected.contains(*k)).map(String::as_str).collect();
+    if names.is_empty() {
+        return Ok(());
+    }
+    names.sort_unstable();
+    Err(Error::format(
+        path,
+        format!("unexpected tensors (not a {network} state dict?): {}", names.join(", ")),
+    ))
+}
+
+/// Which reference network a state dict holds, told apart by its keys: the 3D-GCN's
+/// `conv_0.directions` and `conv1d_block.*` never occur in SAR-Net (`encoder_decoder.*`).
+pub fn is_segmenter_state_dict<V>(tensors: &HashMap<String, V>) -> bool {
+    tensors.keys().any(|k| k == "conv_0.directions" || k.starts_with("conv1d_block."))
+}
+
+/// Reads a reference SAR-Net checkpoint into host weights, checking that every key of spec
+/// §3.4 is present with its exact shape, that no other tensor is present, and that all values
+/// are finite. Float64, float16 and bfloat16 storages are converted to f32; other dtypes are
+/// refused by name.
+pub fn read_torch_checkpoint(path: &Path) -> Result<(HostWeights, ImportReport)> {
+    let (tensors, stripped) = read_state_dict(path)?;
+    if is_segmenter_state_dict(&tensors) {
+        return Err(Error::format(
+            path,
+            "this is a 3D-GCN segmenter checkpoint, not SAR-Net (`sarnet import-torch` converts \
+             it to a segmenter file)",
+        ));
+    }
+    read_sarnet(&tensors, stripped, path)
+}
+
+fn read_sarnet(
+    tensors: &HashMap<String, TorchTensor>,
+    stripped: String,
+    path: &Path,
+) -> Result<(HostWeights, ImportReport)> {
     // Non-tensor entries (e.g. `epoch`) never appear as tensors; anything left that is not a
     // known key means a different network.
     let expected: BTreeSet<String> = LAYERS
         .iter()
         .flat_map(|s| [format!("{}.weight", s.key), format!("{}.bias", s.key)])
         .collect();
-    let unexpected: Vec<&String> = tensors.keys().filter(|k| !expected.contains(*k)).collect();
-    if !unexpected.is_empty() {
-        let mut names: Vec<&str> = unexpected.iter().map(|s| s.as_str()).collect();
-        names.sort_unstable();
-        return Err(Error::format(
-            path,
-            format!("unexpected tensors (not a SAR-Net state dict?): {}", names.join(", ")),
-        ));
-    }
+    refuse_unexpected(tensors, &expected, "SAR-Net", path)?;
     let mut layers = Vec::with_capacity(LAYERS.len());
     let mut count = 0;
     for spec in &LAYERS {
         let weight =
-            take(&tensors, &format!("{}.weight", spec.key), &spec.torch_weight_shape(), path)?;
-        let bias = take(&tensors, &format!("{}.bias", spec.key), &[spec.d_out], path)?;
+            take(tensors, &format!("{}.weight", spec.key), &spec.torch_weight_shape(), path)?;
+        let bias = take(tensors, &format!("{}.bias", spec.key), &[spec.d_out], path)?;
         count += weight.len() + bias.len();
         layers.push(HostLayer { weight, bias });
     }
-    let report =
-        ImportReport { tensors: 2 * LAYERS.len(), parameters: count, stripped_prefix: stripped };
+    let report = ImportReport {
+        network: Network::SarNet,
+        tensors: 2 * LAYERS.len(),
+        parameters: count,
+        stripped_prefix: stripped,
+    };
     Ok((HostWeights { layers }, report))
 }
 
@@ -139,10 +197,47 @@ fn take(
     Ok(values)
 }
 
+/// Reads a reference 3D-GCN checkpoint (`GCN3D(12, 6, 1, 50)`) into segmenter weights,
+/// with the same checks as [`read_torch_checkpoint`].
+pub fn read_torch_segmenter(path: &Path) -> Result<(SegWeights, ImportReport)> {
+    let (tensors, stripped) = read_state_dict(path)?;
+    read_segmenter(&tensors, stripped, path)
+}
+
+fn read_segmenter(
+    tensors: &HashMap<String, TorchTensor>,
+    stripped: String,
+    path: &Path,
+) -> Result<(SegWeights, ImportReport)> {
+    let specs = seg_params();
+    let expected: BTreeSet<String> = specs.iter().map(|s| s.key.clone()).collect();
+    refuse_unexpected(tensors, &expected, "3D-GCN", path)?;
+    let mut values = Vec::with_capacity(specs.len());
+    for spec in &specs {
+        values.push(take(tensors, &spec.key, &spec.torch_shape, path)?);
+    }
+    let weights = SegWeights { tensors: values };
+    let report = ImportReport {
+        network: Network::Segmenter,
+        tensors: specs.len(),
+        parameters: weights.num_params(),
+        stripped_prefix: stripped,
+    };
+    Ok((weights, report))
+}
+
 /// `sarnet import-torch --checkpoint FILE --out MODEL`: converts a reference checkpoint to a
-/// model file (written atomically).
+/// model file (SAR-Net) or a segmenter file (3D-GCN, trained on all six categories), telling
+/// the two apart by their keys; written atomically.
 pub fn import_torch(checkpoint: &Path, out: &Path) -> Result<ImportReport> {
-    let (weights, report) = read_torch_checkpoint(checkpoint)?;
-    save_model(out, &weights)?;
-    Ok(report)
+    let (tensors, stripped) = read_state_dict(checkpoint)?;
+    if is_segmenter_state_dict(&tensors) {
+        let (weights, report) = read_segmenter(&tensors, stripped, checkpoint)?;
+        save_segmenter(out, &weights, &Category::ALL)?;
+        Ok(report)
+    } else {
+        let (weights, report) = read_sarnet(&tensors, stripped, checkpoint)?;
+        save_model(out, &weights)?;
+        Ok(report)
+    }
 }

@@ -1,0 +1,224 @@
+//! The segmenter's graph on the host: neighbourhoods, neighbour directions, pooling draws and
+//! upsampling indices of each sample (spec appendix).
+//!
+//! Every vertex set of the network is a subset of the input points, so all of this depends on
+//! the input alone: it is computed once per batch here, with the reference's arithmetic, and
+//! the network on the device only gathers rows and multiplies. Squared distances are
+//! `−2·⟨a, b⟩ + ‖a‖² + ‖b‖²` in f32, evaluated in the reference's order, and ties are broken
+//! by the lower index, so near-equal neighbours resolve as they do there.
+
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use super::architecture::{pooled, MIN_POINTS, NEIGHBOURS, POOL_NEIGHBOURS};
+
+/// The rows each pooling keeps, shared by the whole batch as in the reference (one
+/// `randperm` per pooling and forward pass).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PoolDraws {
+    /// `N/4` rows of the `N` input points.
+    pub first: Vec<usize>,
+    /// `N/16` rows of the `N/4` points the first pooling kept.
+    pub second: Vec<usize>,
+}
+
+impl PoolDraws {
+    /// A seeded draw for `n` input points: the first `n/4` entries of a random permutation of
+    /// `0..n`, then of `0..n/4` (ChaCha8 seeded by `seed`).
+    pub fn seeded(n: usize, seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut draw = |n: usize| {
+            let mut rows: Vec<usize> = (0..n).collect();
+            rows.shuffle(&mut rng);
+            rows.truncate(pooled(n));
+            rows
+        };
+        let first = draw(n);
+        let second = draw(pooled(n));
+        PoolDraws { first, second }
+    }
+
+    /// Checks given draws against `n` input points: lengths `n/4` and `n/16`, rows in range.
+    pub fn check(&self, n: usize) -> Result<(), String> {
+        let n1 = pooled(n);
+        for (name, rows, len, of) in
+            [("pool_index_1", &self.first, n1, n), ("pool_index_2", &self.second, pooled(n1), n1)]
+        {
+            if rows.len() != len {
+                return Err(format!(
+                    "{name} has {} rows, expected {len} for {n} points",
+                    rows.len()
+                ));
+            }
+            if let Some(r) = rows.iter().find(|&&r| r >= of) {
+                return Err(format!("{name} holds row {r}, but its level has {of} points"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Checks that `n` points are enough for the two poolings and the neighbourhoods.
+pub fn check_point_count(n: usize) -> Result<(), String> {
+    if pooled(pooled(n)) <= NEIGHBOURS {
+        Err(format!(
+            "{n} points are too few for the segmenter: after two poolings by 4 the coarsest \
+             level needs {} points (at least {MIN_POINTS} input points)",
+            NEIGHBOURS + 1
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+/// One resolution level of one sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Level {
+    /// The level's vertices.
+    pub points: Vec<[f32; 3]>,
+    /// `points.len() × NEIGHBOURS` neighbour rows (local to the level).
+    pub neighbours: Vec<u32>,
+    /// `points.len() × NEIGHBOURS × 3`: unit vectors from each vertex to its neighbours
+    /// (`(q − p) / max(‖q − p‖, 1e-12)`, zero for a duplicate point).
+    pub directions: Vec<f32>,
+}
+
+/// The whole graph of one sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampleGraph {
+    /// The input points, the `N/4` pooled and the `N/16` pooled vertices.
+    pub levels: [Level; 3],
+    /// For pooling 1 and 2: `POOL_NEIGHBOURS` neighbour rows per vertex of the finer level.
+    pub pool_neighbours: [Vec<u32>; 2],
+    /// For each input point, its nearest vertex of level 1 and of level 2 (upsampling).
+    pub nearest: [Vec<u32>; 2],
+}
+
+impl SampleGraph {
+    /// Builds the graph of `points` (at least [`MIN_POINTS`]; see [`check_point_count`]) with
+    /// the pooling rows `draws` (checked with [`PoolDraws::check`]).
+    pub fn new(points: &[[f32; 3]], draws: &PoolDraws) -> Self {
+        let l0 = points.to_vec();
+        let l1: Vec<[f32; 3]> = draws.first.iter().map(|&r| l0[r]).collect();
+        let l2: Vec<[f32; 3]> = draws.second.iter().map(|&r| l1[r]).collect();
+        let pool_neighbours = [neighbours(&l0, POOL_NEIGHBOURS), neighbours(&l1, POOL_NEIGHBOURS)];
+        let nearest = [nearest(&l0, &l1), nearest(&l0, &l2)];
+        SampleGraph { levels: [level(l0), level(l1), level(l2)], pool_neighbours, nearest }
+    }
+}
+
+fn level(points: Vec<[f32; 3]>) -> Level {
+    let neighbours = neighbours(&points, NEIGHBOURS);
+    let mut directions = Vec::with_capacity(neighbours.len() * 3);
+    for (i, row) in neighbours.chunks_exact(NEIGHBOURS).enumerate() {
+        let p = points[i];
+        for &j in row {
+            let q = points[j as usize];
+            let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+            let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-12);
+            directions.extend(d.map(|v| v / norm));
+        }
+    }
+    Level { points, neighbours, directions }
+}
+
+fn dot(a: &[f32; 3], b: &[f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Orders (distance, row) pairs by distance, then row; a NaN (only from non-finite input,
+/// which callers refuse) sorts last.
+fn by_distance_then_row(a: &(f32, u32), b: &(f32, u32)) -> std::cmp::Ordering {
+    let key = |d: f32| if d.is_nan() { f32::INFINITY } else { d };
+    key(a.0).partial_cmp(&key(b.0)).unwrap_or(std::cmp::Ordering::Equal).then(a.1.cmp(&b.1))
+}
+
+/// The `k` nearest rows of every point, itself excluded as the reference excludes it: the
+/// `k + 1` smallest of `−2·⟨a, b⟩ + ‖b‖² + ‖a‖²`, the first dropped. `points.len() × k` rows.
+pub fn neighbours(points: &[[f32; 3]], k: usize) -> Vec<u32> {
+    assert!(points.len() > k, "{} points for {k} neighbours", points.len());
+    let sq: Vec<f32> = points.iter().map(|p| dot(p, p)).collect();
+    let rows: Vec<Vec<u32>> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let mut d: Vec<(f32, u32)> = points
+                .iter()
+                .zip(&sq)
+                .enumerate()
+                .map(|(j, (b, &qj))| (dot(a, b) * -2.0 + qj + sq[i], j as u32))
+                .collect();
+            d.select_nth_unstable_by(k, by_distance_then_row);
+            d.truncate(k + 1);
+            d.sort_unstable_by(by_distance_then_row);
+            d[1..].iter().map(|&(_, j)| j).collect()
+        })
+        .collect();
+    rows.concat()
+}
+
+/// For each target point, the nearest source row by `‖s‖² + ‖t‖² − 2·⟨t, s⟩` (not excluding
+/// an equal point), lowest row on ties.
+pub fn nearest(target: &[[f32; 3]], source: &[[f32; 3]]) -> Vec<u32> {
+    let sq_s: Vec<f32> = source.iter().map(|p| dot(p, p)).collect();
+    target
+        .par_iter()
+        .map(|t| {
+            let sq_t = dot(t, t);
+            let mut best = (f32::INFINITY, 0u32);
+            for (j, (s, &qs)) in source.iter().zip(&sq_s).enumerate() {
+                let cand = (qs + sq_t - 2.0 * dot(t, s), j as u32);
+                if by_distance_then_row(&cand, &best).is_lt() {
+                    best = cand;
+                }
+            }
+            best.1
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(n: usize) -> Vec<[f32; 3]> {
+        (0..n).map(|i| [i as f32 * 0.01, 0.0, 0.0]).collect()
+    }
+
+    #[test]
+    fn neighbours_exclude_the_point_and_break_ties_by_the_lower_row() {
+        let p = line(6);
+        let nb = neighbours(&p, 2);
+        // Point 2 has neighbours 1 and 3 at the same distance: the lower row first.
+        assert_eq!(&nb[4..6], &[1, 3]);
+        assert_eq!(&nb[0..2], &[1, 2]);
+        // A duplicate point: the first of the two equal zeros is dropped, so row 1 keeps
+        // itself and row 0 gets its twin, as the reference's sort by (distance, row) does.
+        let dup = vec![[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+        assert_eq!(neighbours(&dup, 1), vec![1, 1, 0]);
+    }
+
+    #[test]
+    fn nearest_finds_the_closest_source_row() {
+        // Integer coordinates: the distances are exact, and point 2 is as far from 4 as from
+        // 0, a tie that goes to the lower source row.
+        let t: Vec<[f32; 3]> = (0..5).map(|i| [i as f32, 0.0, 0.0]).collect();
+        let s = vec![t[4], t[0]];
+        assert_eq!(nearest(&t, &s), vec![1, 1, 0, 0, 0]);
+    }
+
+    #[test]
+    fn draws_are_seeded_and_checked() {
+        let a = PoolDraws::seeded(1024, 7);
+        assert_eq!(a, PoolDraws::seeded(1024, 7));
+        assert_ne!(a, PoolDraws::seeded(1024, 8));
+        assert_eq!((a.first.len(), a.second.len()), (256, 64));
+        assert!(a.check(1024).is_ok());
+        assert!(a.check(2048).unwrap_err().contains("pool_index_1 has 256 rows"));
+        let bad = PoolDraws { first: a.first.clone(), second: vec![300; 64] };
+        assert!(bad.check(1024).unwrap_err().contains("row 300"));
+        assert!(check_point_count(815).is_err() && check_point_count(816).is_ok());
+    }
+}
