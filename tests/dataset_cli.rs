@@ -310,6 +310,79 @@ fn keep_images_writes_nocs_camera_files_and_leaves_the_samples_alone() {
     assert_eq!(first[0], "1");
 }
 
+#[test]
+fn segmentation_adds_detector_mask_points_and_leaves_the_samples_alone() {
+    let reference = reference();
+    let root = fresh("dataset_cli_segmentation");
+    run_ok(sarnet(&root).args(build_args(&["--segmentation", "--keep-images"])));
+    let ds = root.join("ds");
+    let build: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(ds.join("build.json")).unwrap()).unwrap();
+    assert_eq!(build["segmentation"], true);
+    let q = 2048;
+    let (mut labels, mut ones, mut checked) = (0usize, 0usize, 0usize);
+    let cam = sarnet_renderer::Intrinsics::preset("camera").unwrap();
+    let mut own_share = Vec::new();
+    for k in 0..6 {
+        let name = format!("shard-{k:05}.safetensors");
+        let seg = ShardFile::open(&ds.join(&name)).unwrap();
+        let plain = ShardFile::open(&reference.join(&name)).unwrap();
+        assert_eq!(seg.seg_points_per_sample(), q);
+        assert_eq!(plain.seg_points_per_sample(), 0);
+        let st = seg.tensors().unwrap();
+        let n = seg.len();
+        assert_eq!(st.tensor("seg_points").unwrap().shape(), &[n, q, 3]);
+        assert_eq!(st.tensor("seg_labels").unwrap().shape(), &[n, q]);
+        assert_eq!(st.tensor("seg_centroid").unwrap().shape(), &[n, 3]);
+        assert_eq!(st.tensor("seg_radius").unwrap().shape(), &[n]);
+        for i in 0..n {
+            let mut a = seg.sample(i).unwrap();
+            let g = a.segmentation.take().expect("segmentation fields");
+            // The pose sample itself is the plain build's.
+            assert_eq!(a, plain.sample(i).unwrap(), "{name} sample {i}");
+            // Normalised by their own frame: max radius 1 over the cloud.
+            let max = g.points.iter().map(|p| p.iter().map(|v| v * v).sum::<f32>().sqrt());
+            let max = max.fold(0f32, f32::max);
+            assert!((max - 1.0).abs() < 1e-4, "max radius {max}");
+            labels += g.labels.len();
+            let own = g.labels.iter().filter(|&&l| l == 1).count();
+            ones += own;
+            own_share.push(own as f64 / q as f64);
+            // Every point goes back to its pixel of the kept images: label 1 exactly where
+            // the rendered mask shows this instance.
+            let img = format!("images/{:05}/{:04}", a.image_index / 2, a.image_index % 2);
+            let mask = read_png(&ds.join(format!("{img}_mask.png")), None).unwrap();
+            for (p, &l) in g.points.iter().zip(&g.labels).step_by(7) {
+                let m: [f64; 3] = std::array::from_fn(|j| {
+                    f64::from(g.centroid[j]) + f64::from(p[j]) * f64::from(g.radius)
+                });
+                let (x, y, z) = (m[0], -m[1], -m[2]);
+                let u = (cam.fx * x / z + cam.cx).round() as usize;
+                let v = (cam.fy * y / z + cam.cy).round() as usize;
+                let own = mask.samples[v * 640 + u] == u16::from(a.instance_id);
+                assert_eq!(own, l == 1, "{name} sample {i}: label {l} at pixel ({u}, {v})");
+                checked += 1;
+            }
+        }
+    }
+    own_share.sort_by(f64::total_cmp);
+    let share = ones as f64 / labels as f64;
+    eprintln!(
+        "{} instances: object share {share:.3} (min {:.3}, max {:.3}); {checked} labels \
+         checked against the kept masks",
+        own_share.len(),
+        own_share[0],
+        own_share[own_share.len() - 1]
+    );
+    // Like a detector: mostly the object, with background, table and neighbours in it.
+    assert!((0.5..0.97).contains(&share), "object share {share}");
+    assert!(own_share[0] < 0.9, "every instance's mask is nearly exact");
+    // Same seed, same bytes.
+    let again = fresh("dataset_cli_segmentation_again");
+    run_ok(sarnet(&again).args(build_args(&["--segmentation", "--keep-images"])));
+    assert_same_tree(&again.join("ds"), &ds);
+}
+
 /// The Python interpreter with numpy and safetensors: $SARNET_PYTHON,
 /// else the repository's .venv, else python3.
 fn python() -> PathBuf {

@@ -6,6 +6,7 @@
 //! * [`camera`]: pinhole intrinsics and their presets;
 //! * [`frames`]: the OpenCV and SAR-Net (GL) camera frames, back-projection;
 //! * [`normalisation`]: the centroid / max-radius frame of a cloud;
+//! * [`crop_window`]: the reference crop window of a mask's box;
 //! * [`bbox`]: the NOCS box corners and edges;
 //! * [`atomic_file`]: how every file is written;
 //! * [`output_lock`]: one writer per output folder;
@@ -25,6 +26,7 @@ pub mod bbox;
 pub mod bench;
 pub mod camera;
 pub mod category;
+pub mod crop_window;
 #[cfg(feature = "gpu")]
 pub mod crosscheck;
 pub mod dataset;

@@ -77,8 +77,16 @@ pub struct BuildArgs {
     /// _mask.png, _coord.png and _meta.txt.
     #[arg(long)]
     keep_images: bool,
+    /// Also store the 3D-GCN segmenter's training fields per instance:
+    /// `seg_points` [Q, 3] (the points of a simulated detector mask, normalised
+    /// by their own centroid and max radius), `seg_labels` [Q] (1 = the
+    /// instance's own pixel), `seg_centroid`, `seg_radius`; Q and the detector
+    /// errors are in the config's `detector_mask` section.
+    #[arg(long)]
+    segmentation: bool,
     /// Depth-sensor model: none (clean float depth), kinect or realsense
-    /// (axial noise, edge dropout, missing pixels, 1 mm steps; see the config).
+    /// (axial noise, stereo shadows, edge dropout and mixed pixels, missing
+    /// pixels, 1 mm steps; see the config).
     #[arg(long, default_value = "none")]
     noise: NoiseKind,
     /// Dataset config file (JSON; `sarnet dataset config` prints the
@@ -230,6 +238,7 @@ fn build(a: BuildArgs) -> anyhow::Result<()> {
     opts.templates = a.templates;
     opts.template_points = a.template_points;
     opts.keep_images = a.keep_images;
+    opts.segmentation = a.segmentation;
     opts.noise = a.noise;
     opts.config = config;
     opts.images_per_file = a.images_per_file;

@@ -33,6 +33,77 @@ pub struct DatasetConfig {
     pub procedural: ProceduralConfig,
     pub templates: TemplateConfig,
     pub noise: NoiseConfigs,
+    /// Errors of the simulated detector masks of `--segmentation` builds; absent in older
+    /// configs (then the built-in ranges).
+    #[serde(default)]
+    pub detector_mask: DetectorMaskConfig,
+}
+
+/// The simulated 2D-detector masks of `--segmentation` (see `dataset::detector_mask`):
+/// ranges `[lo, hi]` drawn uniformly per instance, probabilities per instance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DetectorMaskConfig {
+    /// Points stored per instance for the segmenter (`seg_points`).
+    pub points: usize,
+    /// Boundary offset in pixels: positive dilates, negative erodes.
+    pub offset_px: [f64; 2],
+    /// Amplitude of the smooth random field added to the offset.
+    pub jitter_px: [f64; 2],
+    /// Correlation length of that field, pixels.
+    pub jitter_cell_px: [f64; 2],
+    pub thin_part_probability: f64,
+    /// Opening radius: parts thinner than about twice this are lost.
+    pub thin_part_px: [f64; 2],
+    pub bleed_probability: f64,
+    /// Length of the smear along the bleed direction.
+    pub bleed_px: [f64; 2],
+    /// The bleed direction lies within this many degrees of straight down.
+    pub bleed_spread_deg: f64,
+    pub occluder_probability: f64,
+    /// Pixels of other objects within this distance of the mask are taken in.
+    pub occluder_px: [f64; 2],
+    pub box_cut_probability: f64,
+    /// Pixels cut from one random side of the mask's box.
+    pub box_cut_px: [f64; 2],
+}
+
+impl Default for DetectorMaskConfig {
+    /// The built-in config's ranges.
+    fn default() -> Self {
+        DatasetConfig::builtin().detector_mask
+    }
+}
+
+impl DetectorMaskConfig {
+    fn validate(&self) -> Result<(), String> {
+        if !(64..=1 << 16).contains(&self.points) {
+            return Err(format!("points must be in 64..=65536 (got {})", self.points));
+        }
+        range("offset_px", self.offset_px, -50.0, 50.0)?;
+        for (n, r) in [
+            ("jitter_px", self.jitter_px),
+            ("thin_part_px", self.thin_part_px),
+            ("bleed_px", self.bleed_px),
+            ("occluder_px", self.occluder_px),
+            ("box_cut_px", self.box_cut_px),
+        ] {
+            range(n, r, 0.0, 50.0)?;
+        }
+        range("jitter_cell_px", self.jitter_cell_px, 1.0, 1000.0)?;
+        range("bleed_spread_deg", [0.0, self.bleed_spread_deg], 0.0, 180.0)?;
+        for (n, p) in [
+            ("thin_part_probability", self.thin_part_probability),
+            ("bleed_probability", self.bleed_probability),
+            ("occluder_probability", self.occluder_probability),
+            ("box_cut_probability", self.box_cut_probability),
+        ] {
+            if !(0.0..=1.0).contains(&p) {
+                return Err(format!("{n} must be a probability in [0, 1] (got {p})"));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Camera and object placement ranges. World frame: table plane y = 0, +y up.
@@ -133,6 +204,17 @@ pub struct NoiseModel {
     pub min_range_m: f64,
     pub max_range_m: f64,
     pub quantization_m: f64,
+    /// Distance from the depth camera to the second imager (stereo) or the projector
+    /// (structured light), which sits at +b along the camera's x axis: pixels it cannot see
+    /// have no depth (stereo shadows, left of each foreground edge). 0 = off; absent in older
+    /// configs.
+    #[serde(default)]
+    pub stereo_baseline_m: f64,
+    /// Probability that a depth-edge pixel that did not drop out is a mixed ("flying") pixel,
+    /// its depth drawn uniformly between its own and its most different neighbour's. 0 = off;
+    /// absent in older configs.
+    #[serde(default)]
+    pub flying_pixels: f64,
 }
 
 /// A config that could not be read or is invalid; names the file.
@@ -259,6 +341,7 @@ impl DatasetConfig {
         for (name, m) in [("kinect", &self.noise.kinect), ("realsense", &self.noise.realsense)] {
             m.validate().map_err(|e| format!("noise.{name}.{e}"))?;
         }
+        self.detector_mask.validate().map_err(|e| format!("detector_mask.{e}"))?;
         Ok(())
     }
 }
@@ -271,7 +354,18 @@ impl NoiseModel {
             return Err("axial_offset_m is not finite".into());
         }
         nonneg("edge_threshold_m", self.edge_threshold_m)?;
-        for (n, p) in [("edge_dropout", self.edge_dropout), ("missing", self.missing)] {
+        nonneg("stereo_baseline_m", self.stereo_baseline_m)?;
+        if self.stereo_baseline_m > 1.0 {
+            return Err(format!(
+                "stereo_baseline_m must be at most 1 m (got {})",
+                self.stereo_baseline_m
+            ));
+        }
+        for (n, p) in [
+            ("edge_dropout", self.edge_dropout),
+            ("missing", self.missing),
+            ("flying_pixels", self.flying_pixels),
+        ] {
             if !(0.0..=1.0).contains(&p) {
                 return Err(format!("{n} must be a probability in [0, 1] (got {p})"));
             }

@@ -22,6 +22,7 @@ use super::config::DatasetConfig;
 use super::format::sample::{Sample, SkipReason};
 use super::noise::DepthSource;
 use super::rng::{Purpose, Stream};
+use super::segmentation_points::segmentation_sample;
 use crate::frame::Frame;
 use crate::frames::{back_project_gl, cv_to_gl, rotation_cv_to_gl};
 use crate::normalisation::Normalisation;
@@ -72,7 +73,10 @@ fn bucket(frame: &Frame, max_id: u8) -> Buckets {
 
 /// Samples (or skip reasons) of every instance of a frame, in the order
 /// of `instances`. `depth` is what the sensor shows (clean or noisy);
-/// `frame.depth` is the clean ground truth.
+/// `frame.depth` is the clean ground truth. With `segmentation`, each
+/// sample also holds the segmenter's fields
+/// ([`super::segmentation_points`]).
+#[allow(clippy::too_many_arguments)]
 pub fn extract_frame(
     frame: &Frame,
     depth: &DepthSource,
@@ -81,6 +85,7 @@ pub fn extract_frame(
     config: &DatasetConfig,
     seed: u64,
     image: u64,
+    segmentation: bool,
 ) -> Vec<Result<Sample, SkipReason>> {
     let max_id = instances.iter().map(|s| s.instance_id).max().unwrap_or(0);
     let buckets = bucket(frame, max_id);
@@ -108,7 +113,21 @@ pub fn extract_frame(
                 true
             };
             let mut rng = Stream::new(seed, image, Purpose::Subsample, u64::from(spec.instance_id));
-            Ok(build_sample(frame.width, k, spec, &valid, handle, config, &mut rng, image))
+            let mut sample =
+                build_sample(frame.width, k, spec, &valid, handle, config, &mut rng, image);
+            if segmentation {
+                sample.segmentation = Some(segmentation_sample(
+                    frame,
+                    depth,
+                    k,
+                    spec.instance_id,
+                    &valid,
+                    config,
+                    seed,
+                    image,
+                ));
+            }
+            Ok(sample)
         })
         .collect()
 }
@@ -160,6 +179,22 @@ pub fn choose_points(count: usize, n: usize, rng: &mut Stream) -> (Vec<usize>, u
     }
 }
 
+/// The GL points of pixels `valid[j]` (pixel index, depth) for each `j` of `order`.
+pub fn back_project_chosen(
+    width: u32,
+    k: &Intrinsics,
+    valid: &[(u32, f32)],
+    order: &[usize],
+) -> Vec<Vector3<f64>> {
+    order
+        .iter()
+        .map(|&j| {
+            let (i, z) = valid[j];
+            back_project_gl(k, f64::from(i % width), f64::from(i / width), f64::from(z))
+        })
+        .collect()
+}
+
 #[allow(clippy::too_many_arguments)]
 fn build_sample(
     width: u32,
@@ -173,13 +208,7 @@ fn build_sample(
 ) -> Sample {
     let n = config.instance.points;
     let (order, distinct) = choose_points(valid.len(), n, rng);
-    let q: Vec<Vector3<f64>> = order
-        .iter()
-        .map(|&j| {
-            let (i, z) = valid[j];
-            back_project_gl(k, f64::from(i % width), f64::from(i / width), f64::from(z))
-        })
-        .collect();
+    let q = back_project_chosen(width, k, valid, &order);
     // Distinct pixels back-project to distinct points, so the frame exists;
     // the fallback only keeps a degenerate input from stopping a build.
     let norm =
@@ -220,6 +249,7 @@ fn build_sample(
         num_valid: distinct as i32,
         image_index: image as u32,
         instance_id: spec.instance_id,
+        segmentation: None,
     }
 }
 
@@ -277,8 +307,8 @@ mod tests {
             rot_cv,
             t_cv: Vector3::new(0.01, 0.02, 1.05),
         };
-        let depth = DepthSource::new(&frame.depth, 64, None, 0, 0);
-        let out = extract_frame(&frame, &depth, &k, &[spec], &config, 0, 7);
+        let depth = DepthSource::new(&frame.depth, 64, k.fx, None, 0, 0);
+        let out = extract_frame(&frame, &depth, &k, &[spec], &config, 0, 7, false);
         let s = out[0].as_ref().unwrap();
         assert_eq!(s.num_valid, 480);
         assert_eq!((s.image_index, s.instance_id, s.category, s.handle_visible), (7, 1, 1, 1));
@@ -339,9 +369,17 @@ mod tests {
             rot_cv: Matrix3::identity(),
             t_cv: Vector3::new(0.0, 0.0, 1.0),
         };
-        let depth = DepthSource::new(&frame.depth, 64, None, 0, 0);
-        let out =
-            extract_frame(&frame, &depth, &k, &[spec(1), spec(2), spec(3), spec(4)], &config, 0, 0);
+        let depth = DepthSource::new(&frame.depth, 64, k.fx, None, 0, 0);
+        let out = extract_frame(
+            &frame,
+            &depth,
+            &k,
+            &[spec(1), spec(2), spec(3), spec(4)],
+            &config,
+            0,
+            0,
+            false,
+        );
         let reasons: Vec<Option<SkipReason>> =
             out.iter().map(|r| r.as_ref().err().copied()).collect();
         assert_eq!(

@@ -14,6 +14,7 @@ pub mod bench;
 pub mod build;
 pub mod check;
 pub mod config;
+pub mod detector_mask;
 pub(crate) mod error;
 pub mod extract;
 pub mod format;
@@ -23,6 +24,7 @@ pub mod noise;
 pub mod preview;
 pub mod rng;
 pub mod scene_plan;
+pub mod segmentation_points;
 pub mod source;
 pub mod template_sampling;
 

@@ -22,6 +22,10 @@ pub enum Purpose {
     Subsample = 4,
     /// Surface sampling of template meshes (image = category index).
     Template = 5,
+    /// The errors of an instance's simulated detector mask (sub = instance id).
+    DetectorMask = 6,
+    /// The subset of a detector mask's pixels kept as segmentation points (sub = instance id).
+    SegmentationSubsample = 7,
 }
 
 /// A seeded stream of uniform numbers.

@@ -28,6 +28,7 @@ pub fn synthetic_sample(i: u32, categories: u8) -> Sample {
         num_valid: POINTS as i32,
         image_index: i,
         instance_id: 1,
+        segmentation: None,
     }
 }
 

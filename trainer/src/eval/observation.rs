@@ -12,6 +12,7 @@ use nalgebra::Vector3;
 use rand::Rng;
 
 use sarnet_renderer::camera::Intrinsics;
+pub use sarnet_renderer::crop_window::{crop_window, MAX_WINDOW};
 use sarnet_renderer::frames::back_project_gl;
 use sarnet_renderer::normalisation::Normalisation;
 
@@ -19,8 +20,6 @@ use sarnet_renderer::normalisation::Normalisation;
 pub const MIN_PIXELS: usize = 32;
 /// Points the reference resamples every instance to.
 pub const INPUT_POINTS: usize = 2048;
-/// Largest crop window side in pixels.
-pub const MAX_WINDOW: usize = 440;
 
 /// A depth image (metres, 0 = invalid) with its instance mask, row-major.
 #[derive(Debug, Clone, Copy)]
@@ -87,23 +86,6 @@ pub struct BackProjected {
     pub bbox: (usize, usize, usize, usize),
     /// Crop window (row, column, side).
     pub window: (usize, usize, usize),
-}
-
-/// The reference crop window of a bounding box: a square of side
-/// `(max(h, w) / 40 + 1) · 40` (at most 440 and the image), centred on the box and shifted
-/// inside the image. Returns (row, column, side).
-pub fn crop_window(
-    bbox: (usize, usize, usize, usize),
-    width: usize,
-    height: usize,
-) -> (usize, usize, usize) {
-    let (r0, c0, r1, c1) = bbox;
-    let (h, w) = (r1 - r0 + 1, c1 - c0 + 1);
-    let side = ((h.max(w) / 40 + 1) * 40).min(MAX_WINDOW).min(width).min(height);
-    let place = |centre: usize, extent: usize| -> usize {
-        (centre as i64 - side as i64 / 2).clamp(0, (extent - side) as i64) as usize
-    };
-    (place((r0 + r1) / 2, height), place((c0 + c1) / 2, width), side)
 }
 
 /// Spec §4 steps 1–3 for instance `id`: pixels of the id with depth > 0 inside the crop
@@ -192,16 +174,6 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
-
-    #[test]
-    fn crop_window_matches_the_reference_rule() {
-        // 100x60 box at rows 100..199, cols 300..359: side (100/40+1)*40 = 120.
-        assert_eq!(crop_window((100, 300, 199, 359), 640, 480), (89, 269, 120));
-        // At the border the window is shifted inside the image.
-        assert_eq!(crop_window((0, 0, 9, 9), 640, 480), (0, 0, 40));
-        // Huge boxes are capped at 440.
-        assert_eq!(crop_window((0, 0, 479, 639), 640, 480).2, 440);
-    }
 
     #[test]
     fn plane_instance_back_projects_to_its_depth() {

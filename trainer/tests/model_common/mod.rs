@@ -152,6 +152,7 @@ pub fn write_dataset(
                 num_valid: stored as i32,
                 image_index,
                 instance_id: 1,
+                segmentation: None,
             });
         }
     }

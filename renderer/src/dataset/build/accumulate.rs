@@ -34,10 +34,16 @@ pub(super) struct Accumulator {
 impl Accumulator {
     /// Room for `most` samples up front: no reallocation copies (untouched
     /// capacity costs no resident memory).
-    pub(super) fn new(points: usize, most: usize, samples_before: u64) -> Accumulator {
+    /// `seg_points` is 0 without segmentation fields.
+    pub(super) fn new(
+        points: usize,
+        seg_points: usize,
+        most: usize,
+        samples_before: u64,
+    ) -> Accumulator {
         Accumulator {
             next: 0,
-            columns: Columns::with_capacity(points, most),
+            columns: Columns::with_capacity(points, most).with_segmentation(seg_points),
             sidecar: Vec::with_capacity(most),
             skipped: empty_skip_counts(),
             total_samples: samples_before,

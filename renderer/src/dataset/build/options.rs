@@ -31,6 +31,9 @@ pub struct BuildOptions {
     pub template_points: usize,
     pub keep_images: bool,
     pub noise: NoiseKind,
+    /// Add the segmenter's training fields to every sample (simulated
+    /// detector masks, `dataset::segmentation_points`).
+    pub segmentation: bool,
     pub config: DatasetConfig,
     /// None: ⌊4096 / max objects per image⌋.
     pub images_per_file: Option<u64>,
@@ -68,6 +71,7 @@ impl BuildOptions {
             template_points: 36,
             keep_images: false,
             noise: NoiseKind::None,
+            segmentation: false,
             config: DatasetConfig::builtin(),
             images_per_file: None,
             lists: PathBuf::from("shapenet_lists"),

@@ -75,7 +75,9 @@ pub(super) fn build_file(
         .collect();
     let requests = frame_requests(scene, &plans);
     let most = plans.len() * opts.objects_per_image.1 as usize;
-    let acc = Accumulator::new(opts.config.instance.points, most, progress.samples_before);
+    let seg_points = if opts.segmentation { opts.config.detector_mask.points } else { 0 };
+    let acc =
+        Accumulator::new(opts.config.instance.points, seg_points, most, progress.samples_before);
     let folder = Mutex::new(Folder { acc, ready: (0..plans.len()).map(|_| None).collect() });
     let process = |j: usize, frame: Frame| process_frame(scene, k, first, j, &plans[j], frame);
 
@@ -211,11 +213,20 @@ fn process_frame(
         })
         .collect();
     let noise = opts.noise.model(&config.noise);
-    let depth = DepthSource::new(&frame.depth, frame.width, noise, opts.seed, image);
+    let intrinsics = config.intrinsics();
+    let depth = DepthSource::new(&frame.depth, frame.width, intrinsics.fx, noise, opts.seed, image);
     let mut out = ImageOutput::default();
     out.skipped[SkipReason::Unplaced as usize] = plan.unplaced as u64;
-    let intrinsics = config.intrinsics();
-    let samples = extract_frame(&frame, &depth, &intrinsics, &instances, config, opts.seed, image);
+    let samples = extract_frame(
+        &frame,
+        &depth,
+        &intrinsics,
+        &instances,
+        config,
+        opts.seed,
+        image,
+        opts.segmentation,
+    );
     for (n, r) in samples.into_iter().enumerate() {
         match r {
             Ok(s) => out.samples.push((s, chosen[plan.objects[n].slot])),

@@ -106,6 +106,7 @@ impl Plan {
             template_points: opts.template_points,
             templates: entries,
             config: opts.config.clone(),
+            segmentation: opts.segmentation,
         };
         (params, files)
     }

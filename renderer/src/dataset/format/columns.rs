@@ -2,7 +2,7 @@
 //! table of the shard's tensors (names, dtypes, shapes, file order) that
 //! the writer and the reader share.
 
-use super::sample::Sample;
+use super::sample::{Sample, SegmentationSample};
 use std::io::Write;
 
 /// A tensor's element type in a shard.
@@ -34,33 +34,54 @@ impl Dtype {
     }
 }
 
-/// One tensor of a shard: `[S, P, tail…]` when `per_point`, else `[S, tail…]`.
+/// The point axis of a tensor, if any.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PointAxis {
+    /// `[S, tail…]`.
+    None,
+    /// `[S, P, tail…]`: the sample's P points.
+    Sample,
+    /// `[S, Q, tail…]`: the Q segmentation points.
+    Segmentation,
+}
+
+/// The point counts of a shard: P per sample, Q segmentation points (0 when
+/// the set has no segmentation fields).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PointCounts {
+    pub sample: usize,
+    pub segmentation: usize,
+}
+
+/// One tensor of a shard.
 #[derive(Debug, Clone, Copy)]
 pub struct TensorSpec {
     pub name: &'static str,
     pub dtype: Dtype,
-    pub per_point: bool,
+    pub axis: PointAxis,
     pub tail: &'static [usize],
 }
 
 impl TensorSpec {
-    /// The shape for `s` samples of `p` points.
-    pub fn shape(&self, s: usize, p: usize) -> Vec<usize> {
+    /// The shape for `s` samples.
+    pub fn shape(&self, s: usize, p: PointCounts) -> Vec<usize> {
         let mut shape = vec![s];
-        if self.per_point {
-            shape.push(p);
+        match self.axis {
+            PointAxis::None => {}
+            PointAxis::Sample => shape.push(p.sample),
+            PointAxis::Segmentation => shape.push(p.segmentation),
         }
         shape.extend_from_slice(self.tail);
         shape
     }
 
-    /// Bytes the tensor takes in a file of `s` samples of `p` points.
-    pub fn byte_len(&self, s: usize, p: usize) -> usize {
+    /// Bytes the tensor takes in a file of `s` samples.
+    pub fn byte_len(&self, s: usize, p: PointCounts) -> usize {
         self.shape(s, p).iter().product::<usize>() * self.dtype.width()
     }
 
     /// Elements per sample.
-    pub fn per_sample(&self, p: usize) -> usize {
+    pub fn per_sample(&self, p: PointCounts) -> usize {
         self.shape(1, p).iter().product()
     }
 }
@@ -68,31 +89,54 @@ impl TensorSpec {
 const fn spec(
     name: &'static str,
     dtype: Dtype,
-    per_point: bool,
+    axis: PointAxis,
     tail: &'static [usize],
 ) -> TensorSpec {
-    TensorSpec { name, dtype, per_point, tail }
+    TensorSpec { name, dtype, axis, tail }
 }
 
-/// The tensors of a shard in file order (four-byte types first, so every
-/// tensor stays 4-byte aligned).
+/// The tensors of every shard (see [`tensor_table`] for the file order).
 pub const TENSORS: [TensorSpec; 15] = [
-    spec("points", Dtype::F32, true, &[3]),
-    spec("sym_points", Dtype::F32, true, &[3]),
-    spec("rotation", Dtype::F32, false, &[3, 3]),
-    spec("center", Dtype::F32, false, &[3]),
-    spec("size", Dtype::F32, false, &[3]),
-    spec("centroid", Dtype::F32, false, &[3]),
-    spec("radius", Dtype::F32, false, &[]),
-    spec("nocs_scale", Dtype::F32, false, &[]),
-    spec("extents", Dtype::F32, false, &[3]),
-    spec("pose_cv", Dtype::F32, false, &[4, 4]),
-    spec("num_valid", Dtype::I32, false, &[]),
-    spec("image_index", Dtype::U32, false, &[]),
-    spec("category", Dtype::U8, false, &[]),
-    spec("handle_visible", Dtype::U8, false, &[]),
-    spec("instance_id", Dtype::U8, false, &[]),
+    spec("points", Dtype::F32, PointAxis::Sample, &[3]),
+    spec("sym_points", Dtype::F32, PointAxis::Sample, &[3]),
+    spec("rotation", Dtype::F32, PointAxis::None, &[3, 3]),
+    spec("center", Dtype::F32, PointAxis::None, &[3]),
+    spec("size", Dtype::F32, PointAxis::None, &[3]),
+    spec("centroid", Dtype::F32, PointAxis::None, &[3]),
+    spec("radius", Dtype::F32, PointAxis::None, &[]),
+    spec("nocs_scale", Dtype::F32, PointAxis::None, &[]),
+    spec("extents", Dtype::F32, PointAxis::None, &[3]),
+    spec("pose_cv", Dtype::F32, PointAxis::None, &[4, 4]),
+    spec("num_valid", Dtype::I32, PointAxis::None, &[]),
+    spec("image_index", Dtype::U32, PointAxis::None, &[]),
+    spec("category", Dtype::U8, PointAxis::None, &[]),
+    spec("handle_visible", Dtype::U8, PointAxis::None, &[]),
+    spec("instance_id", Dtype::U8, PointAxis::None, &[]),
 ];
+
+/// The tensors a `--segmentation` set adds.
+pub const SEGMENTATION_TENSORS: [TensorSpec; 4] = [
+    spec("seg_points", Dtype::F32, PointAxis::Segmentation, &[3]),
+    spec("seg_centroid", Dtype::F32, PointAxis::None, &[3]),
+    spec("seg_radius", Dtype::F32, PointAxis::None, &[]),
+    spec("seg_labels", Dtype::U8, PointAxis::Segmentation, &[]),
+];
+
+/// The tensors of a shard in file order: four-byte types first, so every
+/// tensor stays 4-byte aligned; with `segmentation` its F32 tensors after
+/// the others' and `seg_labels` last. Without it the order is [`TENSORS`].
+pub fn tensor_table(segmentation: bool) -> Vec<TensorSpec> {
+    if !segmentation {
+        return TENSORS.to_vec();
+    }
+    let four = |t: &&TensorSpec| t.dtype.width() == 4;
+    let mut out: Vec<TensorSpec> =
+        TENSORS.iter().filter(|t| t.dtype == Dtype::F32).copied().collect();
+    out.extend(SEGMENTATION_TENSORS.iter().filter(four).copied());
+    out.extend(TENSORS.iter().filter(|t| t.dtype != Dtype::F32).copied());
+    out.extend(SEGMENTATION_TENSORS.iter().filter(|t| !four(t)).copied());
+    out
+}
 
 /// Samples gathered column by column, in shard order.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -113,9 +157,20 @@ pub struct Columns {
     pub category: Vec<u8>,
     pub handle_visible: Vec<u8>,
     pub instance_id: Vec<u8>,
+    /// Segmentation points per sample (Q); 0 without segmentation fields.
+    pub seg_points_per_sample: usize,
+    pub seg_points: Vec<f32>,
+    pub seg_labels: Vec<u8>,
+    pub seg_centroid: Vec<f32>,
+    pub seg_radius: Vec<f32>,
 }
 
 impl Columns {
+    /// P and Q of these columns.
+    pub fn point_counts(&self) -> PointCounts {
+        PointCounts { sample: self.points_per_sample, segmentation: self.seg_points_per_sample }
+    }
+
     /// Empty columns for samples of `points_per_sample` points.
     pub fn new(points_per_sample: usize) -> Columns {
         Columns { points_per_sample, ..Default::default() }
@@ -141,6 +196,7 @@ impl Columns {
             category: Vec::with_capacity(n),
             handle_visible: Vec::with_capacity(n),
             instance_id: Vec::with_capacity(n),
+            ..Default::default()
         }
     }
 
@@ -154,9 +210,28 @@ impl Columns {
         self.radius.is_empty()
     }
 
-    /// Appends a sample (its point count must be `points_per_sample`).
+    /// Columns that also hold segmentation fields of `seg_points` points.
+    pub fn with_segmentation(mut self, seg_points: usize) -> Columns {
+        self.seg_points_per_sample = seg_points;
+        self
+    }
+
+    /// Appends a sample (its point count must be `points_per_sample`, and it
+    /// has segmentation fields of `seg_points_per_sample` points exactly when
+    /// that is not 0).
     pub fn push(&mut self, s: &Sample) {
         assert_eq!(s.points.len(), self.points_per_sample, "sample point count");
+        match &s.segmentation {
+            Some(g) => {
+                assert_eq!(g.points.len(), self.seg_points_per_sample, "segmentation points");
+                assert_eq!(g.labels.len(), g.points.len(), "segmentation labels");
+                self.seg_points.extend(g.points.iter().flatten());
+                self.seg_labels.extend(&g.labels);
+                self.seg_centroid.extend(g.centroid);
+                self.seg_radius.push(g.radius);
+            }
+            None => assert_eq!(self.seg_points_per_sample, 0, "segmentation fields missing"),
+        }
         self.points.extend(s.points.iter().flatten());
         self.sym_points.extend(s.sym_points.iter().flatten());
         self.rotation.extend(s.rotation.iter().flatten());
@@ -196,6 +271,15 @@ impl Columns {
             num_valid: self.num_valid[i],
             image_index: self.image_index[i],
             instance_id: self.instance_id[i],
+            segmentation: (self.seg_points_per_sample > 0).then(|| {
+                let q = self.seg_points_per_sample;
+                SegmentationSample {
+                    points: (0..q).map(|j| v3(&self.seg_points[3 * q * i..], j)).collect(),
+                    labels: self.seg_labels[q * i..q * (i + 1)].to_vec(),
+                    centroid: v3(&self.seg_centroid, i),
+                    radius: self.seg_radius[i],
+                }
+            }),
         }
     }
 }
@@ -252,6 +336,10 @@ impl Columns {
             "category" => ColumnData::U8(&self.category),
             "handle_visible" => ColumnData::U8(&self.handle_visible),
             "instance_id" => ColumnData::U8(&self.instance_id),
+            "seg_points" => ColumnData::F32(&self.seg_points),
+            "seg_labels" => ColumnData::U8(&self.seg_labels),
+            "seg_centroid" => ColumnData::F32(&self.seg_centroid),
+            "seg_radius" => ColumnData::F32(&self.seg_radius),
             other => panic!("no shard tensor named {other}"),
         }
     }

@@ -65,6 +65,10 @@ pub struct BuildParams {
     pub template_points: usize,
     pub templates: BTreeMap<Category, TemplateEntry>,
     pub config: DatasetConfig,
+    /// Whether samples hold the segmenter's fields (`--segmentation`);
+    /// written only when set, so other builds' `build.json` is unchanged.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub segmentation: bool,
 }
 
 impl BuildParams {
@@ -400,6 +404,7 @@ mod tests {
             num_valid: 2,
             image_index: 0,
             instance_id: 1,
+            segmentation: None,
         };
         let t = BTreeMap::from([(Category::Bottle, vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])]);
         let m = write_sample_set(dir.path(), "test", &[sample], 1, &t).unwrap();

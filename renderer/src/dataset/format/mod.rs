@@ -44,8 +44,9 @@ pub const FORMAT_VERSION: u32 = 1;
 /// build folder written by other code is never resumed or merged into
 /// (`build.json` records it; folders from before it was recorded read as 0).
 /// Version 2: shards record their build id and a checksum record
-/// `shard-NNNNN.sha256` is written beside each.
-pub const GENERATOR_VERSION: u32 = 2;
+/// `shard-NNNNN.sha256` is written beside each. Version 3: the kinect and
+/// realsense models add stereo shadows and mixed pixels at depth edges.
+pub const GENERATOR_VERSION: u32 = 3;
 /// Most samples one shard file holds.
 pub const MAX_SAMPLES_PER_SHARD: usize = 4096;
 /// Name of the build description file.

@@ -72,4 +72,22 @@ pub struct Sample {
     pub num_valid: i32,
     pub image_index: u32,
     pub instance_id: u8,
+    /// The segmenter's training fields, in sets built with `--segmentation`.
+    pub segmentation: Option<SegmentationSample>,
+}
+
+/// The 3D-GCN training fields of one instance: the back-projected points of
+/// a simulated detector mask and which of them are the object.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentationSample {
+    /// The detector mask's points (GL frame) normalised by their own centroid
+    /// and max radius, as the reference feeds the segmenter.
+    pub points: Vec<[f32; 3]>,
+    /// Per point: 1 when its pixel belongs to this instance in the rendered
+    /// mask and has valid depth, else 0.
+    pub labels: Vec<u8>,
+    /// Centroid of the detector mask's points, GL metres.
+    pub centroid: [f32; 3],
+    /// Their max radius about it, metres.
+    pub radius: f32,
 }

@@ -57,6 +57,8 @@ pub fn write_sample_set(
         );
     }
     let files = samples.len().div_ceil(per_file);
+    // Segmentation fields when the samples have them (all or none).
+    let seg = samples.first().and_then(|s| s.segmentation.as_ref()).map_or(0, |g| g.points.len());
     let params = BuildParams {
         format_version: FORMAT_VERSION,
         generator_version: GENERATOR_VERSION,
@@ -76,10 +78,11 @@ pub fn write_sample_set(
         template_points,
         templates: entries,
         config: DatasetConfig::builtin(),
+        segmentation: seg > 0,
     };
     claim_build_dir(dir, &params)?;
     for (k, chunk) in samples.chunks(per_file).enumerate() {
-        let mut columns = Columns::with_capacity(points, chunk.len());
+        let mut columns = Columns::with_capacity(points, chunk.len()).with_segmentation(seg);
         let mut lines = Vec::with_capacity(chunk.len());
         for s in chunk {
             columns.push(s);

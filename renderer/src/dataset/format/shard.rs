@@ -8,13 +8,16 @@
 //! f32 [S], `nocs_scale` f32 [S], `extents` f32 [S,3], `pose_cv` f32
 //! [S,4,4], `num_valid` i32 [S], `image_index` u32 [S], `category` u8 [S],
 //! `handle_visible` u8 [S], `instance_id` u8 [S] (the table is
-//! [`TENSORS`]). The header's `__metadata__` has one key, `sarnet`,
+//! [`TENSORS`](super::columns::TENSORS)); sets built with `--segmentation` add `seg_points` f32
+//! [S,Q,3], `seg_centroid` f32 [S,3], `seg_radius` f32 [S] and
+//! `seg_labels` u8 [S,Q] (Q segmentation points a sample, file order in
+//! [`tensor_table`]). The header's `__metadata__` has one key, `sarnet`,
 //! holding [`ShardMeta`] as JSON. The writer is this module's own (the
 //! format is a u64 header length, a JSON header padded with spaces to a
 //! multiple of 8, then the data), so the bytes are fully determined by the
 //! samples.
 
-use super::columns::{Columns, TENSORS};
+use super::columns::{tensor_table, Columns};
 use super::hash::{hex, sha256_bytes, sha256_file};
 use super::sample::SkipCounts;
 use super::{checksum_file_name, shard_file_name, sidecar_file_name, FORMAT_VERSION};
@@ -141,9 +144,9 @@ fn header(columns: &Columns, meta: &ShardMeta) -> Vec<u8> {
     let mut map = serde_json::Map::new();
     let meta_json = serde_json::to_string(meta).expect("metadata serializes");
     map.insert("__metadata__".into(), serde_json::json!({ "sarnet": meta_json }));
-    let (s, p) = (columns.len(), columns.points_per_sample);
+    let (s, p) = (columns.len(), columns.point_counts());
     let mut offset = 0;
-    for t in &TENSORS {
+    for t in &tensor_table(columns.seg_points_per_sample > 0) {
         let end = offset + t.byte_len(s, p);
         map.insert(
             t.name.into(),
@@ -185,7 +188,7 @@ pub fn write_shard(
         let mut h = Hashing { inner: w, hash: Sha256::new() };
         h.write_all(&(header.len() as u64).to_le_bytes())?;
         h.write_all(&header)?;
-        for t in &TENSORS {
+        for t in &tensor_table(columns.seg_points_per_sample > 0) {
             columns.column(t.name).write(&mut h)?;
         }
         digest = hex(&h.hash.finalize());
@@ -248,6 +251,7 @@ mod tests {
             num_valid: p as i32 - 1,
             image_index: 10 + i,
             instance_id: 1 + i as u8,
+            segmentation: None,
         }
     }
 

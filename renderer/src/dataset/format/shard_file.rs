@@ -3,7 +3,7 @@
 //! decoded one at a time (training and evaluation) or all at once
 //! (`check`, `preview`).
 
-use super::columns::{Columns, TENSORS};
+use super::columns::{tensor_table, Columns, PointCounts, TensorSpec};
 use super::hash::hex;
 use super::sample::Sample;
 use super::shard::ShardMeta;
@@ -18,9 +18,11 @@ pub struct ShardFile {
     pub path: PathBuf,
     map: memmap2::Mmap,
     samples: usize,
-    points: usize,
-    /// Byte offset of each tensor of [`TENSORS`] in the map.
-    offsets: [usize; TENSORS.len()],
+    points: PointCounts,
+    /// The shard's tensors in file order ([`tensor_table`]).
+    table: Vec<TensorSpec>,
+    /// Byte offset of each tensor of `table` in the map.
+    offsets: Vec<usize>,
 }
 
 impl std::fmt::Debug for ShardFile {
@@ -35,7 +37,7 @@ impl std::fmt::Debug for ShardFile {
 
 impl ShardFile {
     /// Maps a shard file and checks that it holds every tensor of the
-    /// format with its dtype and shape.
+    /// format with its dtype and shape (the segmentation tensors all or none).
     pub fn open(path: &Path) -> Result<ShardFile, DatasetError> {
         let file = crate::input_file::open_regular(path).map_err(|e| {
             let e = crate::atomic_file::without_path(path, e);
@@ -46,7 +48,7 @@ impl ShardFile {
         let map = unsafe { memmap2::Mmap::map(&file) }
             .map_err(|e| DatasetError::io(path, format!("cannot map shard: {e}")))?;
         let bad = |m: String| DatasetError::invalid(path, m);
-        let (samples, points, offsets) = {
+        let (samples, points, table, offsets) = {
             let st = safetensors::SafeTensors::deserialize(&map)
                 .map_err(|e| bad(format!("not a safetensors file: {e}")))?;
             let shape_of = |name: &str, axis: usize| -> Result<usize, DatasetError> {
@@ -54,9 +56,14 @@ impl ShardFile {
                 Ok(v.shape().get(axis).copied().unwrap_or(0))
             };
             let s = shape_of("radius", 0)?;
-            let p = shape_of("points", 1)?;
-            let mut offsets = [0usize; TENSORS.len()];
-            for (t, offset) in TENSORS.iter().zip(&mut offsets) {
+            let segmentation = st.names().contains(&"seg_points");
+            let p = PointCounts {
+                sample: shape_of("points", 1)?,
+                segmentation: if segmentation { shape_of("seg_points", 1)? } else { 0 },
+            };
+            let table = tensor_table(segmentation);
+            let mut offsets = vec![0usize; table.len()];
+            for (t, offset) in table.iter().zip(&mut offsets) {
                 let v = st.tensor(t.name).map_err(|e| bad(format!("tensor {}: {e}", t.name)))?;
                 let shape = t.shape(s, p);
                 let dtype = format!("{:?}", v.dtype());
@@ -70,9 +77,15 @@ impl ShardFile {
                 }
                 *offset = v.data().as_ptr() as usize - map.as_ptr() as usize;
             }
-            (s, p, offsets)
+            if st.len() != table.len() {
+                let known: Vec<&str> = table.iter().map(|t| t.name).collect();
+                let extra: Vec<&str> =
+                    st.names().into_iter().filter(|n| !known.contains(n)).collect();
+                return Err(bad(format!("unexpected tensors: {}", extra.join(", "))));
+            }
+            (s, p, table, offsets)
         };
-        Ok(ShardFile { path: path.to_path_buf(), map, samples, points, offsets })
+        Ok(ShardFile { path: path.to_path_buf(), map, samples, points, table, offsets })
     }
 
     /// [`ShardFile::open`], after checking the file's SHA-256 against the
@@ -106,7 +119,13 @@ impl ShardFile {
 
     /// Points stored per sample (P).
     pub fn points_per_sample(&self) -> usize {
-        self.points
+        self.points.sample
+    }
+
+    /// Segmentation points per sample (Q); 0 when the shard has no
+    /// segmentation fields.
+    pub fn seg_points_per_sample(&self) -> usize {
+        self.points.segmentation
     }
 
     /// The parsed safetensors view.
@@ -127,10 +146,10 @@ impl ShardFile {
             .map_err(|e| DatasetError::invalid(&self.path, format!("bad sarnet metadata: {e}")))
     }
 
-    /// The bytes of tensor `t` (index into [`TENSORS`]) for samples
+    /// The bytes of tensor `t` (index into the shard's table) for samples
     /// `first..first + count`.
     fn raw(&self, t: usize, first: usize, count: usize) -> &[u8] {
-        let spec = &TENSORS[t];
+        let spec = &self.table[t];
         let per = spec.per_sample(self.points) * spec.dtype.width();
         let start = self.offsets[t] + first * per;
         &self.map[start..start + count * per]
@@ -138,14 +157,14 @@ impl ShardFile {
 
     /// The 4-byte values of tensor `t` for samples `first..first + count`.
     fn words<T>(&self, t: usize, first: usize, count: usize, le: fn([u8; 4]) -> T) -> Vec<T> {
-        debug_assert_eq!(TENSORS[t].dtype.width(), 4);
+        debug_assert_eq!(self.table[t].dtype.width(), 4);
         self.raw(t, first, count).chunks_exact(4).map(|x| le([x[0], x[1], x[2], x[3]])).collect()
     }
 
     /// Samples `first..first + count` as columns.
     fn columns_of(&self, first: usize, count: usize) -> Columns {
-        let mut c = Columns::new(self.points);
-        for (t, spec) in TENSORS.iter().enumerate() {
+        let mut c = Columns::new(self.points.sample).with_segmentation(self.points.segmentation);
+        for (t, spec) in self.table.iter().enumerate() {
             let f32s = || self.words(t, first, count, f32::from_le_bytes);
             match spec.name {
                 "points" => c.points = f32s(),
@@ -163,6 +182,10 @@ impl ShardFile {
                 "category" => c.category = self.raw(t, first, count).to_vec(),
                 "handle_visible" => c.handle_visible = self.raw(t, first, count).to_vec(),
                 "instance_id" => c.instance_id = self.raw(t, first, count).to_vec(),
+                "seg_points" => c.seg_points = f32s(),
+                "seg_centroid" => c.seg_centroid = f32s(),
+                "seg_radius" => c.seg_radius = f32s(),
+                "seg_labels" => c.seg_labels = self.raw(t, first, count).to_vec(),
                 other => unreachable!("tensor {other} has no column"),
             }
         }
@@ -190,7 +213,7 @@ impl ShardFile {
         let bad =
             |message: String| DatasetError::Sample { path: self.path.clone(), sample: i, message };
         // Checked on the decoded columns, before they are regrouped into points.
-        let fields: [(&str, &[f32]); 10] = [
+        let fields: [(&str, &[f32]); 13] = [
             ("points", &c.points),
             ("sym_points", &c.sym_points),
             ("rotation", &c.rotation),
@@ -201,6 +224,9 @@ impl ShardFile {
             ("nocs_scale", &c.nocs_scale),
             ("extents", &c.extents),
             ("pose_cv", &c.pose_cv),
+            ("seg_points", &c.seg_points),
+            ("seg_centroid", &c.seg_centroid),
+            ("seg_radius", &c.seg_radius),
         ];
         for (name, values) in fields {
             if let Some(j) = values.iter().position(|v| !v.is_finite()) {
@@ -220,11 +246,22 @@ impl ShardFile {
         if let Some(why) = rotation_problem(&s.rotation) {
             return Err(bad(format!("`rotation` {:?} is not a rotation: {why}", s.rotation)));
         }
-        if s.num_valid <= 0 || s.num_valid as usize > self.points {
+        if s.num_valid <= 0 || s.num_valid as usize > self.points.sample {
             return Err(bad(format!(
                 "`num_valid` is {}; it must be in 1..={} (the points a sample stores)",
-                s.num_valid, self.points
+                s.num_valid, self.points.sample
             )));
+        }
+        if let Some(g) = &s.segmentation {
+            if g.radius <= 0.0 {
+                return Err(bad(format!("`seg_radius` is {}; it must be positive", g.radius)));
+            }
+            if let Some(j) = g.labels.iter().position(|&l| l > 1) {
+                return Err(bad(format!(
+                    "`seg_labels[{j}]` is {}; labels are 0 or 1",
+                    g.labels[j]
+                )));
+            }
         }
         Ok(s)
     }

@@ -1,0 +1,383 @@
+//! Simulated 2D-detector masks for the segmentation training data
+//! (`dataset build --segmentation`): the rendered instance mask made wrong
+//! in the ways a real instance segmenter's mask is, each error drawn from
+//! the config's `detector_mask` ranges (documented there).
+//!
+//! In order: thin parts (mug handles) lost by a morphological opening; the
+//! boundary moved out (dilation) or in (erosion) by a signed offset plus a
+//! smooth random field (jittered, smoothed outline), thresholding a signed
+//! chamfer distance; bleeding, a smear of the mask along a direction drawn
+//! around "down" (onto the support plane, or whatever lies there:
+//! neighbouring objects, background); pixels of occluding objects near the
+//! mask taken in; the box cut on one side. The image border cuts the mask
+//! as it cuts a detector's box. Everything is seeded by (seed, image,
+//! instance).
+
+use super::config::DetectorMaskConfig;
+use super::rng::Stream;
+use crate::frame::MASK_BACKGROUND;
+
+/// Distance scale of the chamfer transform: 1 px = 10, a diagonal step 14.
+const ORTHO: u32 = 10;
+const DIAG: u32 = 14;
+
+/// A window of the image the simulation works in: columns `u0..u0 + w`, rows `v0..v0 + h`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Window {
+    u0: usize,
+    v0: usize,
+    w: usize,
+    h: usize,
+}
+
+/// Chamfer distance (×10 px) of every window pixel to the nearest `true` pixel of `m`
+/// (0 on them; `u32::MAX / 2` when `m` is empty).
+fn distance_to(m: &[bool], w: usize, h: usize) -> Vec<u32> {
+    let far = u32::MAX / 2;
+    let mut d: Vec<u32> = m.iter().map(|&b| if b { 0 } else { far }).collect();
+    for v in 0..h {
+        for u in 0..w {
+            let i = v * w + u;
+            let mut best = d[i];
+            if u > 0 {
+                best = best.min(d[i - 1] + ORTHO);
+            }
+            if v > 0 {
+                best = best.min(d[i - w] + ORTHO);
+                if u > 0 {
+                    best = best.min(d[i - w - 1] + DIAG);
+                }
+                if u + 1 < w {
+                    best = best.min(d[i - w + 1] + DIAG);
+                }
+            }
+            d[i] = best;
+        }
+    }
+    for v in (0..h).rev() {
+        for u in (0..w).rev() {
+            let i = v * w + u;
+            let mut best = d[i];
+            if u + 1 < w {
+                best = best.min(d[i + 1] + ORTHO);
+            }
+            if v + 1 < h {
+                best = best.min(d[i + w] + ORTHO);
+                if u + 1 < w {
+                    best = best.min(d[i + w + 1] + DIAG);
+                }
+                if u > 0 {
+                    best = best.min(d[i + w - 1] + DIAG);
+                }
+            }
+            d[i] = best;
+        }
+    }
+    d
+}
+
+/// Signed distance in pixels: negative inside `m`, positive outside (pixel centres, so a
+/// boundary pixel inside is −1 and its outside neighbour +1).
+fn signed_distance(m: &[bool], w: usize, h: usize) -> Vec<f64> {
+    let outside = distance_to(m, w, h);
+    let inv: Vec<bool> = m.iter().map(|b| !b).collect();
+    let inside = distance_to(&inv, w, h);
+    m.iter()
+        .zip(outside.iter().zip(&inside))
+        .map(|(&b, (&o, &i))| if b { -f64::from(i) } else { f64::from(o) } / f64::from(ORTHO))
+        .collect()
+}
+
+/// A smooth field in [−1, 1]: uniform values on a grid of `cell` pixels, bilinear between.
+fn smooth_field(w: usize, h: usize, cell: f64, rng: &mut Stream) -> Vec<f64> {
+    let (gw, gh) = ((w as f64 / cell).ceil() as usize + 2, (h as f64 / cell).ceil() as usize + 2);
+    let grid: Vec<f64> = (0..gw * gh).map(|_| 2.0 * rng.unit() - 1.0).collect();
+    let mut out = Vec::with_capacity(w * h);
+    for v in 0..h {
+        for u in 0..w {
+            let (x, y) = (u as f64 / cell, v as f64 / cell);
+            let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+            let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+            let g = |a: usize, b: usize| grid[b * gw + a];
+            let top = g(x0, y0) * (1.0 - fx) + g(x0 + 1, y0) * fx;
+            let bottom = g(x0, y0 + 1) * (1.0 - fx) + g(x0 + 1, y0 + 1) * fx;
+            out.push(top * (1.0 - fy) + bottom * fy);
+        }
+    }
+    out
+}
+
+/// The pixels within `r` px (chamfer) of `m`.
+fn dilate(m: &[bool], w: usize, h: usize, r: f64) -> Vec<bool> {
+    distance_to(m, w, h).iter().map(|&d| f64::from(d) <= r * f64::from(ORTHO)).collect()
+}
+
+/// What a simulated detector made of one instance.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct DetectorErrors {
+    /// Opening radius for thin parts (0 = none).
+    pub thin_part_px: f64,
+    /// Boundary offset (+ dilation, − erosion).
+    pub offset_px: f64,
+    /// Amplitude of the boundary jitter.
+    pub jitter_px: f64,
+    /// Length of the bleed smear (0 = none).
+    pub bleed_px: f64,
+    /// Reach of the occluder pixels taken in (0 = none).
+    pub occluder_px: f64,
+    /// Pixels cut from one side of the box (0 = none).
+    pub box_cut_px: f64,
+}
+
+/// The simulated detector mask of instance `id` in a `width`-wide id image (`ids`, object k
+/// has k + 1, [`MASK_BACKGROUND`] elsewhere), as image pixel indices in row-major order, and
+/// the errors drawn. Empty when the instance has no pixel or the errors erase it.
+pub fn simulate(
+    ids: &[u8],
+    width: usize,
+    id: u8,
+    config: &DetectorMaskConfig,
+    rng: &mut Stream,
+) -> (Vec<u32>, DetectorErrors) {
+    let height = ids.len() / width.max(1);
+    let mut errors = DetectorErrors::default();
+    let (mut u_min, mut v_min, mut u_max, mut v_max) = (usize::MAX, usize::MAX, 0, 0);
+    for (i, _) in ids.iter().enumerate().filter(|(_, &m)| m == id) {
+        let (u, v) = (i % width, i / width);
+        (u_min, v_min, u_max, v_max) = (u_min.min(u), v_min.min(v), u_max.max(u), v_max.max(v));
+    }
+    if u_min == usize::MAX {
+        return (Vec::new(), errors);
+    }
+    // Draw every error first, so the stream does not depend on the image content.
+    let draw = |p: f64, r: [f64; 2], rng: &mut Stream| {
+        let on = rng.unit() < p;
+        let value = rng.uniform(r);
+        if on {
+            value
+        } else {
+            0.0
+        }
+    };
+    errors.thin_part_px = draw(config.thin_part_probability, config.thin_part_px, rng);
+    errors.offset_px = rng.uniform(config.offset_px);
+    errors.jitter_px = rng.uniform(config.jitter_px);
+    let cell = rng.uniform(config.jitter_cell_px).max(1.0);
+    errors.bleed_px = draw(config.bleed_probability, config.bleed_px, rng);
+    let bleed_angle = (rng.unit() * 2.0 - 1.0) * config.bleed_spread_deg.to_radians();
+    errors.occluder_px = draw(config.occluder_probability, config.occluder_px, rng);
+    errors.box_cut_px = draw(config.box_cut_probability, config.box_cut_px, rng);
+    let cut_side = rng.below(4);
+
+    let margin = (config.offset_px[1].max(0.0)
+        + config.jitter_px[1]
+        + config.bleed_px[1]
+        + config.occluder_px[1])
+        .ceil() as usize
+        + 2;
+    let win = Window {
+        u0: u_min.saturating_sub(margin),
+        v0: v_min.saturating_sub(margin),
+        w: (u_max + margin + 1).min(width) - u_min.saturating_sub(margin),
+        h: (v_max + margin + 1).min(height) - v_min.saturating_sub(margin),
+    };
+    let (w, h) = (win.w, win.h);
+    let at = |u: usize, v: usize| ids[(win.v0 + v) * width + win.u0 + u];
+    let mut m: Vec<bool> = (0..w * h).map(|i| at(i % w, i / w) == id).collect();
+
+    if errors.thin_part_px > 0.0 {
+        // Opening: erode (dilate the complement), then dilate back.
+        let inv: Vec<bool> = m.iter().map(|b| !b).collect();
+        let eroded: Vec<bool> =
+            dilate(&inv, w, h, errors.thin_part_px).iter().map(|b| !b).collect();
+        let reopened = dilate(&eroded, w, h, errors.thin_part_px);
+        m = m.iter().zip(&reopened).map(|(&a, &b)| a && b).collect();
+    }
+    let sdf = signed_distance(&m, w, h);
+    // Drawn last: its length depends on the window, the draws above do not.
+    let field = smooth_field(w, h, cell, rng);
+    m = sdf
+        .iter()
+        .zip(&field)
+        .map(|(&d, &n)| d < errors.offset_px + errors.jitter_px * n)
+        .collect();
+    if errors.bleed_px > 0.0 {
+        // Image rows grow downward: "down" is +v.
+        let (du, dv) = (bleed_angle.sin(), bleed_angle.cos());
+        let src = m.clone();
+        for step in 1..=errors.bleed_px.round() as usize {
+            let (su, sv) =
+                ((du * step as f64).round() as isize, (dv * step as f64).round() as isize);
+            for v in 0..h {
+                for u in 0..w {
+                    let (pu, pv) = (u as isize - su, v as isize - sv);
+                    if pu >= 0
+                        && pv >= 0
+                        && (pu as usize) < w
+                        && (pv as usize) < h
+                        && src[pv as usize * w + pu as usize]
+                    {
+                        m[v * w + u] = true;
+                    }
+                }
+            }
+        }
+    }
+    if errors.occluder_px > 0.0 {
+        let near = dilate(&m, w, h, errors.occluder_px);
+        for (i, k) in m.iter_mut().enumerate() {
+            let other = at(i % w, i / w);
+            if near[i] && other != id && other != MASK_BACKGROUND {
+                *k = true;
+            }
+        }
+    }
+    if errors.box_cut_px > 0.0 {
+        let (mut a, mut b, mut c, mut d) = (usize::MAX, usize::MAX, 0usize, 0usize);
+        for (i, _) in m.iter().enumerate().filter(|(_, &k)| k) {
+            let (u, v) = (i % w, i / w);
+            (a, b, c, d) = (a.min(u), b.min(v), c.max(u), d.max(v));
+        }
+        let cut = errors.box_cut_px.round() as usize;
+        for (i, k) in m.iter_mut().enumerate() {
+            let (u, v) = (i % w, i / w);
+            let gone = match cut_side {
+                0 => u < a.saturating_add(cut),
+                1 => u + cut > c,
+                2 => v < b.saturating_add(cut),
+                _ => v + cut > d,
+            };
+            if gone {
+                *k = false;
+            }
+        }
+    }
+    let pixels = m
+        .iter()
+        .enumerate()
+        .filter(|(_, &k)| k)
+        .map(|(i, _)| ((win.v0 + i / w) * width + win.u0 + i % w) as u32)
+        .collect();
+    (pixels, errors)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::config::DatasetConfig;
+    use crate::dataset::rng::Purpose;
+
+    /// A 40 × 30 px object (id 1) with a handle 4 px thick and 20 px long, on a background,
+    /// with a second object (id 2) touching the handle on the right, in a 120 × 80 image.
+    fn scene() -> Vec<u8> {
+        let (w, h) = (120, 80);
+        (0..w * h)
+            .map(|i| {
+                let (u, v) = (i % w, i / w);
+                let body = (30..70).contains(&u) && (20..50).contains(&v);
+                let handle = (70..90).contains(&u) && (30..34).contains(&v);
+                if body || handle {
+                    1
+                } else if (90..110).contains(&u) && (10..60).contains(&v) {
+                    2
+                } else {
+                    MASK_BACKGROUND
+                }
+            })
+            .collect()
+    }
+
+    fn off() -> DetectorMaskConfig {
+        let mut c = DatasetConfig::builtin().detector_mask;
+        c.offset_px = [0.0, 0.0];
+        c.jitter_px = [0.0, 0.0];
+        for p in [
+            &mut c.thin_part_probability,
+            &mut c.bleed_probability,
+            &mut c.occluder_probability,
+            &mut c.box_cut_probability,
+        ] {
+            *p = 0.0;
+        }
+        c
+    }
+
+    fn run(c: &DetectorMaskConfig, sub: u64) -> (Vec<u32>, DetectorErrors) {
+        let ids = scene();
+        simulate(&ids, 120, 1, c, &mut Stream::new(3, 4, Purpose::DetectorMask, sub))
+    }
+
+    fn count_true(ids: &[u8], px: &[u32], id: u8) -> usize {
+        px.iter().filter(|&&i| ids[i as usize] == id).count()
+    }
+
+    #[test]
+    fn with_every_error_off_the_mask_is_the_rendered_one() {
+        let ids = scene();
+        let (px, _) = run(&off(), 0);
+        let truth: Vec<u32> = (0..ids.len() as u32).filter(|&i| ids[i as usize] == 1).collect();
+        assert_eq!(px, truth);
+    }
+
+    #[test]
+    fn each_error_does_what_it_says() {
+        let ids = scene();
+        let truth = ids.iter().filter(|&&m| m == 1).count();
+        // Dilation by 3 px: more pixels, all within 3 px of the object.
+        let mut c = off();
+        c.offset_px = [3.0, 3.0];
+        let (px, e) = run(&c, 0);
+        assert_eq!(e.offset_px, 3.0);
+        assert!(px.len() > truth + 100 && count_true(&ids, &px, 1) == truth);
+        assert!(count_true(&ids, &px, 2) > 0, "dilation reaches the neighbour");
+        // Erosion by 2 px: a subset.
+        c.offset_px = [-2.0, -2.0];
+        let (px, _) = run(&c, 0);
+        assert!(px.len() < truth && px.iter().all(|&i| ids[i as usize] == 1));
+        // The opening loses the 2-px handle but keeps the body.
+        let mut c = off();
+        c.thin_part_probability = 1.0;
+        c.thin_part_px = [2.0, 2.0];
+        let (px, _) = run(&c, 0);
+        let handle = px.iter().filter(|&&i| (72..88).contains(&(i % 120))).count();
+        assert_eq!(handle, 0, "handle pixels kept");
+        assert!(px.len() > 1000);
+        // Bleeding straight down by 6 px adds the 6 rows below the body.
+        let mut c = off();
+        c.bleed_probability = 1.0;
+        c.bleed_px = [6.0, 6.0];
+        c.bleed_spread_deg = 0.0;
+        let (px, _) = run(&c, 0);
+        let below = px.iter().filter(|&&i| (50..56).contains(&(i / 120))).count();
+        assert_eq!(below, 6 * 40);
+        // Occluders within 25 px: the neighbour's pixels near the mask come in.
+        let mut c = off();
+        c.occluder_probability = 1.0;
+        c.occluder_px = [25.0, 25.0];
+        let (px, _) = run(&c, 0);
+        assert!(count_true(&ids, &px, 2) > 100 && count_true(&ids, &px, MASK_BACKGROUND) == 0);
+        // A box cut of 5 px removes a 5-px strip from one side.
+        let mut c = off();
+        c.box_cut_probability = 1.0;
+        c.box_cut_px = [5.0, 5.0];
+        let (px, _) = run(&c, 0);
+        assert!(px.len() < truth && px.len() >= truth - 5 * 40 - 20);
+    }
+
+    #[test]
+    fn the_default_ranges_give_varied_seeded_masks() {
+        let c = DatasetConfig::builtin().detector_mask;
+        let ids = scene();
+        let truth = ids.iter().filter(|&&m| m == 1).count();
+        let runs: Vec<(Vec<u32>, DetectorErrors)> = (0..20).map(|s| run(&c, s)).collect();
+        assert_eq!(runs[3], run(&c, 3), "seeded");
+        let iou = |px: &[u32]| {
+            let inter = count_true(&ids, px, 1) as f64;
+            inter / (truth as f64 + px.len() as f64 - inter)
+        };
+        let ious: Vec<f64> = runs.iter().map(|(px, _)| iou(px)).collect();
+        let (lo, hi) = ious.iter().fold((1.0f64, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        // Like a real detector: mostly right, never exactly, sometimes clearly off.
+        assert!(hi < 1.0 && lo > 0.5 && hi - lo > 0.05, "IoU {lo:.3}..{hi:.3}");
+    }
+}
