@@ -43,6 +43,9 @@ enum Command {
     Forward(train::ForwardArgs),
     /// Run the 3D-GCN segmenter on points and categories from a safetensors file (logits).
     SegmentForward(segment::SegmentForwardArgs),
+    /// Train the 3D-GCN segmenter on a `--segmentation` dataset (checkpoints, resume,
+    /// log.jsonl with validation accuracy and object IoU).
+    TrainSegmenter(segment::TrainSegmenterArgs),
     /// Predict every instance of a dataset folder with a model and score it:
     /// results.json, per-instance errors, metrics.json, plots.
     Eval(eval::EvalArgs),
@@ -82,6 +85,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::ImportTorch(a) => train::import_torch(a),
         Command::Forward(a) => train::forward(a),
         Command::SegmentForward(a) => segment::forward(a),
+        Command::TrainSegmenter(a) => segment::train(a),
         Command::Crosscheck(a) => crosscheck::run_crosscheck(a),
         Command::CompareDepth(a) => crosscheck::run_compare_depth(a),
     }

@@ -1,4 +1,4 @@
-//! `sarnet segment-forward`: the 3D-GCN segmenter on points from a safetensors file.
+//! `sarnet segment-forward` and `sarnet train-segmenter`: the 3D-GCN segmenter.
 
 use std::path::PathBuf;
 
@@ -33,5 +33,68 @@ pub fn forward(a: SegmentForwardArgs) -> anyhow::Result<()> {
     let device = a.backend.device()?;
     let summary = segmenter::segment_forward_file(&a.model, &a.input, &a.out, &device, a.seed)?;
     println!("{}", serde_json::to_string_pretty(&summary)?);
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct TrainSegmenterArgs {
+    /// Training set built with `sarnet dataset build --segmentation`.
+    #[arg(long)]
+    data: PathBuf,
+    /// Validation set (also with --segmentation): val_loss, val_accuracy (per point) and
+    /// val_object_iou (mean per instance) in each epoch's log.jsonl line.
+    #[arg(long)]
+    val: Option<PathBuf>,
+    /// Run folder: log.jsonl, curves.png, checkpoints/, model.safetensors (a segmenter file).
+    #[arg(long)]
+    out: PathBuf,
+    /// Epochs (the reference trains 50).
+    #[arg(long, default_value_t = 50)]
+    epochs: u64,
+    /// Samples per optimiser step (the reference uses 48).
+    #[arg(long, default_value_t = 48)]
+    batch: usize,
+    /// Samples per forward/backward pass; gradients are accumulated over the batch (the
+    /// activations at 2,048 points are about 150 MB a sample).
+    #[arg(long, default_value_t = 4)]
+    micro_batch: usize,
+    /// Points per sample: all stored `seg_points` (2,048 by default), or a seeded subset
+    /// (at least 816).
+    #[arg(long, default_value_t = 2048)]
+    points: usize,
+    /// Learning rate; default 1.2e-3 · batch / 48, the reference's rate scaled to the batch.
+    #[arg(long)]
+    lr: Option<f64>,
+    /// Seed of the initialisation, the epoch orders, point subsets and pooling draws.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Compute backend (cpu, or wgpu / cuda where built in).
+    #[arg(long, default_value = "cpu")]
+    backend: Backend,
+    /// Write a checkpoint every this many epochs (and after the last).
+    #[arg(long, default_value_t = 1)]
+    checkpoint_every: u64,
+    /// Continue the run in --out from its latest checkpoint, bit for bit as if uninterrupted.
+    #[arg(long)]
+    resume: bool,
+}
+
+pub fn train(a: TrainSegmenterArgs) -> anyhow::Result<()> {
+    use segmenter::train::{train_segmenter, SegTrainOptions};
+    let mut opts = SegTrainOptions::new(a.data, a.out);
+    opts.val = a.val;
+    opts.epochs = a.epochs;
+    opts.batch = a.batch;
+    opts.micro_batch = a.micro_batch;
+    opts.points = a.points;
+    opts.lr = a.lr;
+    opts.seed = a.seed;
+    opts.backend = a.backend;
+    opts.checkpoint_every = a.checkpoint_every;
+    opts.resume = a.resume;
+    let log = train_segmenter(&opts, |r| {
+        eprintln!("{}", serde_json::to_string(r).expect("records serialise"));
+    })?;
+    println!("{}", serde_json::to_string_pretty(&log.last())?);
     Ok(())
 }

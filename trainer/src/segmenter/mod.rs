@@ -1,13 +1,14 @@
 //! The 3D-GCN point segmenter that purifies a detector mask's points before SAR-Net (spec
 //! appendix; the reference is `GCN3D` of hetolin/SAR-Net): its parameter table, the graph it
 //! runs on (computed on the host from the input points), the network in burn, host weights
-//! with the reference initialisation, model files and inference.
+//! with the reference initialisation, model files, inference and training.
 
 pub mod architecture;
 pub mod file;
 pub mod graph;
 pub mod inference;
 pub mod network;
+pub mod train;
 pub mod weights;
 
 pub use architecture::{object_label, PARAMETER_COUNT};
