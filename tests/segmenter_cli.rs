@@ -117,3 +117,42 @@ fn train_segmenter_names_a_set_without_segmentation_fields() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("ds") && err.contains("--segmentation"), "{err}");
 }
+
+#[test]
+fn eval_scores_simulated_detector_masks_with_and_without_the_segmenter() {
+    let (tmp, _, val) = sets();
+    let seg = tmp.path().join("seg_for_eval");
+    run_ok(sarnet(tmp.path()).args(train_args(&seg, "1")));
+    let eval = |name: &str, extra: &[&str]| -> (Vec<serde_json::Value>, String) {
+        let out = tmp.path().join(name);
+        let o = run_ok(
+            sarnet(tmp.path())
+                .args(["eval", "--untrained", "0", "--quiet", "--data"])
+                .arg(val)
+                .arg("--out")
+                .arg(&out)
+                .args(extra),
+        );
+        let lines = std::fs::read_to_string(out.join("instances.jsonl")).unwrap();
+        let rows = lines.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+        (rows, String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let model = seg.join("model.safetensors");
+    let (plain, _) = eval("e_true", &[]);
+    let (raw, log) = eval("e_sim", &["--masks", "simulated"]);
+    assert!(log.contains("purification: {\"instances\""), "{log}");
+    let (purified, log) =
+        eval("e_seg", &["--masks", "simulated", "--segmenter", model.to_str().unwrap()]);
+    assert!(log.contains("\"too_few_points\""), "{log}");
+    assert_eq!(plain.len(), raw.len());
+    assert_eq!(plain.len(), purified.len());
+    // Other clouds, other predictions (the network is the same).
+    assert_ne!(plain[0]["pred_pose_cv"], raw[0]["pred_pose_cv"]);
+    // A pose model given as the segmenter is named.
+    let bad = run(sarnet(tmp.path())
+        .args(["eval", "--untrained", "0", "--quiet", "--masks", "simulated", "--data"])
+        .arg(val)
+        .args(["--out", "e_bad", "--segmenter"])
+        .arg(seg.join("checkpoints/epoch-0001.safetensors")));
+    assert!(!bad.status.success());
+}

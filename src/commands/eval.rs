@@ -4,9 +4,12 @@ use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use sarnet_trainer::data;
-use sarnet_trainer::eval::{evaluate_set, write_evaluation, EvalSetOptions};
+use sarnet_trainer::eval::{
+    evaluate_set, evaluate_set_purified, write_evaluation, EvalSetOptions, MaskSource, Purifier,
+};
 use sarnet_trainer::metrics::IouMode;
 use sarnet_trainer::model::{load_model, Backend, HostWeights};
+use sarnet_trainer::segmenter::load_segmenter;
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -47,6 +50,19 @@ pub struct EvalArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Which mask's points each instance starts from: `true` (the rendered mask, the stored
+    /// sample) or `simulated` (the simulated detector mask of a set built with
+    /// `--segmentation`).
+    #[arg(long, default_value = "true")]
+    masks: MaskSource,
+    /// 3D-GCN segmenter file: keep the points it labels as the object before SAR-Net, as the
+    /// paper's pipeline does (then every remaining point goes to SAR-Net; --points is unused).
+    #[arg(long)]
+    segmenter: Option<PathBuf>,
+    /// Run the statistical outlier filter (open3d's rule) after segmentation; off by default
+    /// so that rendered-data results stay as they are.
+    #[arg(long)]
+    outlier_filter: bool,
 }
 
 pub fn run(a: EvalArgs) -> anyhow::Result<()> {
@@ -64,11 +80,35 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         ProgressStyle::with_template("eval {bar:40} {pos}/{len} instances {per_sec} eta {eta}")
             .expect("valid template"),
     );
-    let evaluation = evaluate_set(&model, &set, &opts, |done, total| {
+    let tick = |done: usize, total: usize| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
-    })
-    .with_context(|| format!("evaluating {}", a.data.display()))?;
+    };
+    let staged = a.masks == MaskSource::Simulated || a.segmenter.is_some() || a.outlier_filter;
+    let evaluation = if staged {
+        let segmenter = match &a.segmenter {
+            Some(path) => {
+                let file = load_segmenter(path)?;
+                for c in set.manifest().category_counts.iter().filter(|(_, &n)| n > 0) {
+                    file.check_category(*c.0, path)?;
+                }
+                Some(file.weights.to_model(&device))
+            }
+            None => None,
+        };
+        let purifier = Purifier {
+            segmenter: segmenter.as_ref().map(|net| (net, a.seed)),
+            outlier_filter: a.outlier_filter,
+        };
+        let (evaluation, counts) =
+            evaluate_set_purified(&model, &set, &opts, a.masks, &purifier, tick)
+                .with_context(|| format!("evaluating {}", a.data.display()))?;
+        eprintln!("purification: {}", serde_json::to_string(&counts)?);
+        evaluation
+    } else {
+        evaluate_set(&model, &set, &opts, tick)
+            .with_context(|| format!("evaluating {}", a.data.display()))?
+    };
     bar.finish_and_clear();
     let mode = if a.nocs_iou { IouMode::NocsBug } else { IouMode::Fixed };
     let (metrics, errors) = write_evaluation(&a.out, &evaluation, mode)?;

@@ -1,6 +1,7 @@
 //! Evaluation and prediction: network outputs to metric poses, scored against ground truth.
 //!
 //! * [`set`]: predict every instance of a dataset folder ([`evaluate_set`], `sarnet eval`);
+//! * [`purified_set`]: the same through the purification stages or from simulated detector masks;
 //! * [`instance`]: one evaluated instance with its errors;
 //! * [`outputs`]: the files of an evaluation folder;
 //! * [`summary`]: per-class error statistics (`errors.json`);
@@ -16,6 +17,7 @@ pub mod outlier_filter;
 pub mod outputs;
 pub mod overlay;
 pub mod predict;
+pub mod purified_set;
 pub mod purify;
 pub mod set;
 pub mod summary;
@@ -25,6 +27,7 @@ pub use observation::{DepthAndMask, ObservationError};
 pub use outputs::write_evaluation;
 pub use overlay::{BoxStyle, Picture};
 pub use predict::{predict_depth_instance, predict_files, PredictRequest, Prediction};
+pub use purified_set::{evaluate_set_purified, MaskSource, PurificationCounts};
 pub use purify::{PointsKept, Purifier};
 pub use set::{evaluate_set, image_records, EvalSetOptions, SetEvaluation};
 pub use summary::{summarise, ErrorStats, ErrorSummary};
