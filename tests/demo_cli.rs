@@ -26,6 +26,12 @@ fn demo(cwd: &Path) -> Output {
         "8",
         "--overlays",
         "2",
+        "--segmenter-samples",
+        "8",
+        "--segmenter-epochs",
+        "1",
+        "--segmenter-points",
+        "816",
         "--quiet",
     ]))
 }
@@ -46,6 +52,10 @@ fn tiny_demo_writes_report_and_metrics_and_resumes() {
         "eval-untrained/metrics.json",
         "overlays/val-0000.png",
         "overlays/val-0001.png",
+        "segmenter/model.safetensors",
+        "segmenter/log.jsonl",
+        "eval-detector-masks/results.json",
+        "eval-detector-masks-segmenter/results.json",
     ] {
         assert!(d.join(f).is_file(), "{f} missing");
     }
@@ -55,6 +65,8 @@ fn tiny_demo_writes_report_and_metrics_and_resumes() {
         "| mAP 10deg5cm (%) |",
         "![loss curves](run/curves.png)",
         "overlays/val-0001.png",
+        "| trained SAR-Net on the validation set | true masks | detector masks | detector masks + segmenter |",
+        "| within 10° and 5 cm (%) |",
     ] {
         assert!(report.contains(needle), "report.md lacks {needle}:\n{report}");
     }
@@ -103,6 +115,8 @@ fn tiny_demo_writes_report_and_metrics_and_resumes() {
     // A rerun finds both datasets complete and training finished, and reproduces the files.
     let metrics_before = std::fs::read(d.join("metrics.json")).unwrap();
     let model_before = std::fs::read(d.join("run/model.safetensors")).unwrap();
+    let seg_before = std::fs::read(d.join("segmenter/model.safetensors")).unwrap();
+    let report_before = std::fs::read_to_string(d.join("report.md")).unwrap();
     let second = demo(tmp.path());
     let stderr = String::from_utf8_lossy(&second.stderr);
     assert!(
@@ -111,4 +125,10 @@ fn tiny_demo_writes_report_and_metrics_and_resumes() {
     );
     assert_eq!(std::fs::read(d.join("metrics.json")).unwrap(), metrics_before);
     assert_eq!(std::fs::read(d.join("run/model.safetensors")).unwrap(), model_before);
+    assert_eq!(std::fs::read(d.join("segmenter/model.safetensors")).unwrap(), seg_before);
+    // The tables (everything but the wall times) are the same.
+    let tables =
+        |r: &str| r.lines().filter(|l| l.starts_with('|')).map(String::from).collect::<Vec<_>>();
+    let report = std::fs::read_to_string(d.join("report.md")).unwrap();
+    assert_eq!(tables(&report), tables(&report_before));
 }

@@ -47,6 +47,15 @@ pub struct DemoArgs {
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
+    /// Training samples the reduced 3D-GCN segmenter sees (the first ones of the set).
+    #[arg(long, default_value_t = 300)]
+    segmenter_samples: usize,
+    /// Segmenter epochs.
+    #[arg(long, default_value_t = 3)]
+    segmenter_epochs: u64,
+    /// Points per sample for the segmenter (the reference uses 2048; at least 816).
+    #[arg(long, default_value_t = 1024)]
+    segmenter_points: usize,
 }
 
 pub fn run(a: DemoArgs) -> anyhow::Result<()> {
@@ -63,5 +72,8 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         seed: a.seed,
         overlays: a.overlays,
         quiet: a.quiet,
+        segmenter_samples: a.segmenter_samples,
+        segmenter_epochs: a.segmenter_epochs,
+        segmenter_points: a.segmenter_points,
     })
 }

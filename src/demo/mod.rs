@@ -13,6 +13,7 @@
 
 mod overlays;
 mod report;
+mod segmenter;
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -63,6 +64,12 @@ pub struct DemoOptions {
     pub overlays: u64,
     /// No progress bars.
     pub quiet: bool,
+    /// Training samples the reduced segmenter sees (the first ones of the training set).
+    pub segmenter_samples: usize,
+    /// Segmenter epochs.
+    pub segmenter_epochs: u64,
+    /// Points per sample for the segmenter (the reference uses 2048; at least 816).
+    pub segmenter_points: usize,
 }
 
 /// Wall time of each stage, seconds.
@@ -73,6 +80,8 @@ pub(crate) struct Timings {
     pub(crate) training: f64,
     pub(crate) eval_untrained: f64,
     pub(crate) eval_trained: f64,
+    pub(crate) segmenter: f64,
+    pub(crate) eval_masks: f64,
 }
 
 /// Images per shard file of the demo's sets (four files each), which also locates the kept
@@ -95,6 +104,7 @@ fn build_set(
     let mut opts =
         BuildOptions::new(SourceSpec::Procedural, split, dir.to_path_buf(), images, seed);
     opts.keep_images = keep_images;
+    opts.segmentation = true;
     opts.images_per_file = Some(images_per_file(images));
     opts.progress = !a.quiet;
     opts.command_line = vec!["sarnet".into(), "demo".into()];
@@ -145,12 +155,12 @@ pub fn run(a: &DemoOptions) -> anyhow::Result<()> {
     let run_dir = a.out.join("run");
 
     let s = Instant::now();
-    eprintln!("[1/5] training set: {} procedural images (train split)", a.train_images);
+    eprintln!("[1/7] training set: {} procedural images (train split)", a.train_images);
     let train_samples = build_set(a, Split::Train, a.train_images, &train_dir, false)?;
     t.train_set = s.elapsed().as_secs_f64();
     let s = Instant::now();
     eprintln!(
-        "[2/5] validation set: {} images of unseen procedural instances (val split)",
+        "[2/7] validation set: {} images of unseen procedural instances (val split)",
         a.val_images
     );
     let val_samples = build_set(a, Split::Val, a.val_images, &val_dir, true)?;
@@ -168,7 +178,7 @@ pub fn run(a: &DemoOptions) -> anyhow::Result<()> {
     opts.checkpoint_every = 1;
     opts.resume = train::checkpoint::latest_checkpoint(&run_dir)?.is_some();
     eprintln!(
-        "[3/5] training: {} epochs of {train_samples} samples, {} points, batch {}{}",
+        "[3/7] training: {} epochs of {train_samples} samples, {} points, batch {}{}",
         a.epochs,
         a.points,
         a.batch,
@@ -197,16 +207,31 @@ pub fn run(a: &DemoOptions) -> anyhow::Result<()> {
 
     let val = sarnet_trainer::data::open(&val_dir)?;
     let s = Instant::now();
-    eprintln!("[4/5] evaluating the untrained network on {val_samples} validation instances");
+    eprintln!("[4/7] evaluating the untrained network on {val_samples} validation instances");
     let (m0, e0, _) =
         evaluate(a, &opts.init.weights(a.seed), &val, &a.out.join("eval-untrained"), "untrained")?;
     t.eval_untrained = s.elapsed().as_secs_f64();
     let s = Instant::now();
-    eprintln!("[5/5] evaluating the trained network");
+    eprintln!("[5/7] evaluating the trained network");
     let trained = load_model(&summary.model)?;
     let (m1, e1, instances) = evaluate(a, &trained, &val, &a.out.join("eval-trained"), "trained")?;
     t.eval_trained = s.elapsed().as_secs_f64();
     m1.write_metrics_json(&a.out.join("metrics.json"))?;
+
+    let s = Instant::now();
+    eprintln!(
+        "[6/7] segmenter: {} epochs on the first {} training samples' detector masks, {} points",
+        a.segmenter_epochs, a.segmenter_samples, a.segmenter_points
+    );
+    let seg_log = segmenter::train(a, &train_dir, &val_dir)?;
+    t.segmenter = s.elapsed().as_secs_f64();
+    let s = Instant::now();
+    eprintln!(
+        "[7/7] the trained network on simulated detector masks, without and with the segmenter"
+    );
+    let raw = segmenter::score(a, &trained, &val, "eval-detector-masks", false)?;
+    let purified = segmenter::score(a, &trained, &val, "eval-detector-masks-segmenter", true)?;
+    t.eval_masks = s.elapsed().as_secs_f64();
 
     let overlays = draw_overlays(a, &val, &instances)?;
     let report = report_md(
@@ -219,6 +244,12 @@ pub fn run(a: &DemoOptions) -> anyhow::Result<()> {
         [&m0, &m1],
         [&e0, &e1],
         &overlays,
+        &report::MaskTable {
+            true_masks: (&m1, &e1),
+            raw: &raw,
+            purified: &purified,
+            seg_log: &seg_log,
+        },
     );
     write_bytes_atomic(&a.out.join("report.md"), report.as_bytes())
         .with_context(|| a.out.join("report.md").display().to_string())?;

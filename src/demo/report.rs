@@ -1,8 +1,10 @@
 //! The demo's `report.md` and its untrained-vs-trained table.
 
+use super::segmenter::MaskScore;
 use super::{DemoOptions, Timings};
 use sarnet_trainer::eval::ErrorSummary;
 use sarnet_trainer::metrics::{EvalResult, Statistic, SummaryMetric};
+use sarnet_trainer::segmenter::train::SegEpochRecord;
 use sarnet_trainer::train::TrainOptions;
 use std::fmt::Write as _;
 
@@ -30,6 +32,56 @@ pub(super) fn side_by_side(m: [&EvalResult; 2], e: [&ErrorSummary; 2]) -> String
     s
 }
 
+/// The trained SAR-Net fed three ways, and the segmenter's log.
+pub(super) struct MaskTable<'a> {
+    pub(super) true_masks: (&'a EvalResult, &'a ErrorSummary),
+    pub(super) raw: &'a MaskScore,
+    pub(super) purified: &'a MaskScore,
+    pub(super) seg_log: &'a [SegEpochRecord],
+}
+
+/// The true-mask / detector-mask / purified table (markdown).
+pub(super) fn mask_table(t: &MaskTable<'_>) -> String {
+    let mut s = String::from(
+        "| trained SAR-Net on the validation set | true masks | detector masks | detector masks \
+         + segmenter |\n|---|---:|---:|---:|\n",
+    );
+    let cols: [(&EvalResult, &ErrorSummary); 3] =
+        [t.true_masks, (&t.raw.metrics, &t.raw.errors), (&t.purified.metrics, &t.purified.errors)];
+    type Row = (&'static str, fn(&ErrorSummary) -> f64);
+    let rows: [Row; 3] = [
+        ("within 10° and 5 cm (%)", |e| e.all.within_10deg_5cm_percent),
+        ("median rotation error (°)", |e| e.all.rotation_deg_median),
+        ("median translation error (cm)", |e| e.all.translation_cm_median),
+    ];
+    for (name, f) in rows {
+        let _ = writeln!(
+            s,
+            "| {name} | {:.2} | {:.2} | {:.2} |",
+            f(cols[0].1),
+            f(cols[1].1),
+            f(cols[2].1)
+        );
+    }
+    let ap = |r: &EvalResult| {
+        fmt(r.value(Statistic::Ap, SummaryMetric::Deg10Cm5, None).map(|x| x * 100.0))
+    };
+    let _ = writeln!(
+        s,
+        "| mAP {} (%) | {} | {} | {} |",
+        SummaryMetric::Deg10Cm5.key(),
+        ap(cols[0].0),
+        ap(cols[1].0),
+        ap(cols[2].0)
+    );
+    let _ = writeln!(
+        s,
+        "| points reaching SAR-Net (mean) | stored subset | {} | {} |",
+        t.raw.counts.mean_points, t.purified.counts.mean_points
+    );
+    s
+}
+
 #[allow(clippy::too_many_arguments)]
 pub(super) fn report_md(
     a: &DemoOptions,
@@ -41,6 +93,7 @@ pub(super) fn report_md(
     m: [&EvalResult; 2],
     e: [&ErrorSummary; 2],
     overlays: &[String],
+    masks: &MaskTable<'_>,
 ) -> String {
     let mut s = String::from("# sarnet demo\n\n");
     let _ = writeln!(
@@ -80,8 +133,14 @@ pub(super) fn report_md(
     let _ = writeln!(
         s,
         "- Wall time: training set {:.0} s, validation set {:.0} s, training {:.0} s, \
-         evaluation {:.0} s + {:.0} s.\n",
-        t.train_set, t.val_set, t.training, t.eval_untrained, t.eval_trained
+         evaluation {:.0} s + {:.0} s, segmenter {:.0} s, detector-mask evaluations {:.0} s.\n",
+        t.train_set,
+        t.val_set,
+        t.training,
+        t.eval_untrained,
+        t.eval_trained,
+        t.segmenter,
+        t.eval_masks
     );
     s.push_str("## Untrained vs trained\n\n");
     s.push_str(
@@ -90,6 +149,24 @@ pub(super) fn report_md(
          hidden handle); mAP values are means over the six classes, in percent.\n\n",
     );
     s.push_str(&side_by_side(m, e));
+    s.push_str("\n## Detector masks and the segmenter\n\n");
+    let last = masks.seg_log.last();
+    let _ = writeln!(
+        s,
+        "A reduced 3D-GCN segmenter ({} epochs on the first {} training samples, {} points; \
+         `segmenter/model.safetensors`, curves in `segmenter/curves.png`) purifies the points \
+         of the validation set's simulated detector masks (loose, wobbly, bleeding onto the \
+         table and neighbours, see the dataset config's `detector_mask`). Its last validation \
+         point accuracy is {} and object IoU {}. The trained SAR-Net is scored on the true \
+         masks, on the detector masks as they are, and on the detector masks after the \
+         segmenter (SAR-Net then gets every point that is left, as in the reference):\n",
+        a.segmenter_epochs,
+        a.segmenter_samples,
+        a.segmenter_points,
+        fmt(last.and_then(|r| r.val_accuracy).map(|v| v * 100.0)) + " %",
+        fmt(last.and_then(|r| r.val_object_iou).map(|v| v * 100.0)) + " %"
+    );
+    s.push_str(&mask_table(masks));
     s.push_str("\n## Trained model, per class\n\nNOCS metrics (`eval-trained/metrics.json`, also `metrics.json`):\n\n```\n");
     s.push_str(&m[1].table());
     s.push_str("```\n\nPose errors (`eval-trained/errors.json`):\n\n```\n");

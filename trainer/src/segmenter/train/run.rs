@@ -63,6 +63,8 @@ pub struct SegTrainOptions {
     pub backend: Backend,
     pub checkpoint_every: u64,
     pub resume: bool,
+    /// Train on the first this many samples of the set only (the demo's reduced run).
+    pub max_samples: Option<usize>,
 }
 
 impl SegTrainOptions {
@@ -81,6 +83,7 @@ impl SegTrainOptions {
             backend: Backend::Cpu,
             checkpoint_every: 1,
             resume: false,
+            max_samples: None,
         }
     }
 
@@ -319,19 +322,25 @@ pub fn train_segmenter(
     let ckpt_dir = opts.out.join("checkpoints");
     std::fs::create_dir_all(&ckpt_dir).map_err(Error::io(&ckpt_dir))?;
     let lr = opts.lr();
-    let categories: Vec<Category> = train_set
-        .manifest()
-        .category_counts
-        .iter()
-        .filter(|(_, &n)| n > 0)
-        .map(|(c, _)| *c)
-        .collect();
+    let train_samples = opts.max_samples.map_or(train_set.len(), |m| m.min(train_set.len()));
+    // The categories the segmenter sees (its file records them; predict refuses others).
+    let categories: Vec<Category> = if train_samples == train_set.len() {
+        let counts = &train_set.manifest().category_counts;
+        counts.iter().filter(|(_, &n)| n > 0).map(|(c, _)| *c).collect()
+    } else {
+        let mut seen = std::collections::BTreeSet::new();
+        for i in 0..train_samples {
+            let c = train_set.sample(i)?.category;
+            seen.extend(Category::from_index(usize::from(c)));
+        }
+        seen.into_iter().collect()
+    };
     let identity = SegRunIdentity {
         batch: opts.batch,
         micro_batch: opts.micro_batch,
         points: opts.points,
         seed: opts.seed,
-        train_samples: train_set.len(),
+        train_samples,
         lr_bits: lr.to_bits(),
     };
     let log_path = opts.out.join("log.jsonl");
@@ -375,7 +384,7 @@ pub fn train_segmenter(
     let n = opts.points;
     for epoch in start..opts.epochs {
         let started = Instant::now();
-        let order = epoch_order(opts.seed, epoch, train_set.len());
+        let order = epoch_order(opts.seed, epoch, train_samples);
         let (mut loss_sum, mut samples) = (0.0f64, 0usize);
         for (k, indices) in order.chunks(opts.batch).enumerate() {
             let b = batch_of(&train_set, indices, q, n, opts.seed, epoch)?;
