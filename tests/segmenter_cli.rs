@@ -156,3 +156,21 @@ fn eval_scores_simulated_detector_masks_with_and_without_the_segmenter() {
         .arg(seg.join("checkpoints/epoch-0001.safetensors")));
     assert!(!bad.status.success());
 }
+
+#[test]
+fn bench_predict_prints_every_stage() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out =
+        run_ok(sarnet(tmp.path()).args(["bench", "predict", "--points", "816", "--runs", "1"]));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ms = &report["ms_per_instance"];
+    let mut sum = 0.0;
+    for stage in ["backproject", "segmenter", "outlier_filter", "sarnet", "pose"] {
+        let v = ms[stage].as_f64().unwrap_or_else(|| panic!("{stage} missing: {report}"));
+        assert!(v > 0.0, "{stage}: {v}");
+        sum += v;
+    }
+    assert!((ms["total"].as_f64().unwrap() - sum).abs() < 1e-6 * sum.max(1.0), "{report}");
+    let kept = report["points_kept"].as_array().unwrap();
+    assert!(kept[1].as_u64().unwrap() <= kept[0].as_u64().unwrap());
+}

@@ -19,6 +19,29 @@ pub enum BenchCommand {
     /// `--vs-torch` also runs the PyTorch version of the network
     /// (scripts/bench_torch_reference.py) and prints the ratios.
     Train(TrainBenchArgs),
+    /// Inference pipeline per instance on a synthetic frame (a sphere on a table, a loose
+    /// mask): milliseconds of backproject, segmenter, outlier_filter, sarnet, pose and total
+    /// (medians), at --points back-projected points.
+    Predict(PredictBenchArgs),
+}
+
+#[derive(Args)]
+pub struct PredictBenchArgs {
+    /// Points back-projected from the mask (the segmenter's input; the reference uses 2048).
+    #[arg(long, default_value_t = 2048)]
+    points: usize,
+    /// Timed runs (after one warm-up run); the medians are printed.
+    #[arg(long, default_value_t = 10)]
+    runs: usize,
+    /// Compute backend (cpu, or wgpu / cuda where built in).
+    #[arg(long, default_value = "cpu")]
+    backend: sarnet_trainer::model::Backend,
+}
+
+fn predict(a: PredictBenchArgs) -> anyhow::Result<()> {
+    let report = sarnet_trainer::eval::bench::bench_predict(a.points, a.runs, a.backend)?;
+    println!("{}", serde_json::to_string_pretty(&report)?);
+    Ok(())
 }
 
 #[derive(Args)]
@@ -155,6 +178,7 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
             Ok(())
         }
         BenchCommand::Dataset(a) => super::dataset::bench(a),
+        BenchCommand::Predict(a) => predict(a),
         BenchCommand::Train(a) => {
             let opts = sarnet_trainer::train::BenchOptions {
                 backend: a.compute.backend,

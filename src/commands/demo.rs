@@ -51,7 +51,7 @@ pub struct DemoArgs {
     #[arg(long, default_value_t = 300)]
     segmenter_samples: usize,
     /// Segmenter epochs.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 2)]
     segmenter_epochs: u64,
     /// Points per sample for the segmenter (the reference uses 2048; at least 816).
     #[arg(long, default_value_t = 1024)]

@@ -24,6 +24,11 @@ pub(crate) struct MaskScore {
     pub(crate) counts: PurificationCounts,
 }
 
+/// The demo segmenter's learning rate: the reference's 1.2e-3 without its scaling to the
+/// batch (8 here, 48 there), so that the few hundred steps show learning, as the SAR-Net part
+/// of the demo also uses a higher rate than the reference rule.
+pub(crate) const DEMO_SEGMENTER_LR: f64 = 1.2e-3;
+
 /// Trains (or resumes) the demo's segmenter into `OUT/segmenter/`; returns its log.
 pub(crate) fn train(
     a: &DemoOptions,
@@ -37,6 +42,7 @@ pub(crate) fn train(
     opts.points = a.segmenter_points;
     opts.batch = 8;
     opts.micro_batch = 4;
+    opts.lr = Some(DEMO_SEGMENTER_LR);
     opts.max_samples = Some(a.segmenter_samples);
     opts.seed = a.seed;
     opts.backend = a.backend;

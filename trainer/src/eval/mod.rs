@@ -9,8 +9,10 @@
 //! * [`purify`]: the 3D-GCN segmenter and the outlier filter between the two normalisations;
 //! * [`outlier_filter`]: open3d's statistical outlier removal;
 //! * [`predict`]: one instance of a depth image (`sarnet predict`);
-//! * [`overlay`]: posed boxes and axes drawn over an image.
+//! * [`overlay`]: posed boxes and axes drawn over an image;
+//! * [`bench`]: milliseconds per stage of the inference pipeline (`sarnet bench predict`).
 
+pub mod bench;
 pub mod instance;
 pub mod observation;
 pub mod outlier_filter;

@@ -13,7 +13,7 @@ use super::error::{Error, Result};
 use super::file::load_model;
 use super::network::{CoarseShape, SarNet, SarNetInput, SarNetOutput};
 use super::storage::{
-    parse, read_categories, read_f32, read_file, safetensors_bytes, write_atomic,
+    parse, read_categories, read_f32, read_file, read_points, safetensors_bytes, write_atomic,
 };
 use super::weights::tensor_values;
 
@@ -54,11 +54,7 @@ impl HostInput {
     pub fn read(path: &Path) -> Result<Self> {
         let bytes = read_file(path)?;
         let st = parse(&bytes, path)?;
-        let (shape, points) = read_f32(&st, "points", &[None, None, Some(3)], path)?;
-        let (batch, n) = (shape[0], shape[1]);
-        if batch == 0 {
-            return Err(Error::format(path, "`points` has an empty batch"));
-        }
+        let (batch, n, points) = read_points(&st, path)?;
         if n < MIN_POINTS {
             return Err(Error::format(
                 path,

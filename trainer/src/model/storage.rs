@@ -139,6 +139,15 @@ pub fn read_ints(st: &SafeTensors<'_>, name: &str, path: &Path) -> Result<(Vec<u
     Ok((view.shape().to_vec(), values))
 }
 
+/// Reads the f32 tensor `points` `[B, N, 3]` of an input file (B ≥ 1): B, N and the values.
+pub fn read_points(st: &SafeTensors<'_>, path: &Path) -> Result<(usize, usize, Vec<f32>)> {
+    let (shape, points) = read_f32(st, "points", &[None, None, Some(3)], path)?;
+    if shape[0] == 0 {
+        return Err(Error::format(path, "`points` has an empty batch"));
+    }
+    Ok((shape[0], shape[1], points))
+}
+
 /// Reads the integer tensor `category` `[batch]` of an input file, each a category index
 /// `0..=5` (bottle … mug).
 pub fn read_categories(st: &SafeTensors<'_>, batch: usize, path: &Path) -> Result<Vec<usize>> {

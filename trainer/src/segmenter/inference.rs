@@ -16,7 +16,7 @@ use super::graph::{check_point_count, PoolDraws, SampleGraph};
 use super::network::{Gcn3d, SegInput};
 use crate::model::error::{Error, Result};
 use crate::model::storage::{
-    parse, read_categories, read_f32, read_file, read_ints, safetensors_bytes, write_atomic,
+    parse, read_categories, read_file, read_ints, read_points, safetensors_bytes, write_atomic,
 };
 use crate::model::weights::tensor_values;
 
@@ -82,11 +82,7 @@ impl SegmentFileInput {
     pub fn read(path: &Path) -> Result<Self> {
         let bytes = read_file(path)?;
         let st = parse(&bytes, path)?;
-        let (shape, points) = read_f32(&st, "points", &[None, None, Some(3)], path)?;
-        let (batch, n) = (shape[0], shape[1]);
-        if batch == 0 {
-            return Err(Error::format(path, "`points` has an empty batch"));
-        }
+        let (batch, n, points) = read_points(&st, path)?;
         check_point_count(n).map_err(|m| Error::format(path, format!("`points`: {m}")))?;
         if let Some(i) = points.iter().position(|v| !v.is_finite() || v.abs() > MAX_COORDINATE) {
             return Err(Error::format(
