@@ -39,8 +39,12 @@ fn panel(
         .y_label_area_size(60)
         .build_cartesian_2d(x, y)
         .map_err(|e| s(&e))?;
+    // About one label per epoch, printed as whole numbers.
+    let epochs = (chart.x_range().end - 0.5).round().max(1.0) as usize;
     chart
         .configure_mesh()
+        .x_labels(epochs.clamp(2, 10))
+        .x_label_formatter(&|v| format!("{v:.0}"))
         .x_desc("epoch")
         .y_desc(y_desc)
         .label_style((FONT, 13))
