@@ -17,9 +17,9 @@ use sarnet_renderer::normalisation::Normalisation;
 
 use super::observation::{back_project_instance, DepthAndMask};
 use super::outlier_filter::{statistical_inliers, OUTLIER_NEIGHBOURS, OUTLIER_STD_RATIO};
+use super::predict::estimate_one;
 use crate::model::error::{Error, Result};
 use crate::model::{predict, Backend, HostInput, HostWeights};
-use crate::pose::{estimate_pose, InstanceOutputs};
 use crate::segmenter::{logits, object_mask, PoolDraws, SegWeights};
 
 /// The stages timed, in pipeline order.
@@ -136,13 +136,7 @@ pub fn bench_predict(points: usize, runs: usize, backend: Backend) -> Result<Pre
         };
         let out = predict(&sarnet, &input);
         lap(3, &mut t);
-        let v3 = |s: &[f32]| -> Vec<Vector3<f64>> {
-            s.chunks_exact(3).map(|p| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
-        };
-        let (k, sa, votes) = (v3(&input.template), v3(&out.sa), v3(&out.oc));
-        let size = Vector3::new(out.os[0] as f64, out.os[1] as f64, out.os[2] as f64);
-        let outputs = InstanceOutputs { template: &k, sa: &sa, votes: &votes, size };
-        let _ = estimate_pose(&outputs, &obs, &seg, &mut rng);
+        let _ = estimate_one(&input, &out, &obs, &seg, &mut rng);
         lap(4, &mut t);
     }
     for r in 0..runs {

@@ -21,9 +21,10 @@ use super::overlay::{BoxStyle, Picture};
 use super::purify::{purify, PointsKept, Purifier};
 use crate::model::architecture::TEMPLATE_POINTS;
 use crate::model::error::{Error, Result};
-use crate::model::{load_model, predict, Backend, HostInput, SarNet};
+use crate::model::{load_model, predict, Backend, HostInput, HostOutput, SarNet};
 use crate::pose::{estimate_pose, InstanceOutputs, PoseEstimate, RotationSource};
 use crate::segmenter::load_segmenter;
+use sarnet_renderer::normalisation::Normalisation;
 
 /// What `sarnet predict` writes to `pose.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -171,6 +172,23 @@ pub fn predict_files(req: &PredictRequest) -> anyhow::Result<Prediction> {
     Ok(prediction)
 }
 
+/// The pose of the single instance of `input` from the network's output `out` (test mode),
+/// with the two normalisation frames of its cloud; None when the output is not finite.
+pub fn estimate_one<R: rand::Rng + ?Sized>(
+    input: &HostInput,
+    out: &HostOutput,
+    obs: &Normalisation,
+    seg: &Normalisation,
+    rng: &mut R,
+) -> Option<PoseEstimate> {
+    let v3 = |s: &[f32]| -> Vec<Vector3<f64>> {
+        s.chunks_exact(3).map(|p| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
+    };
+    let (k, sa, votes) = (v3(&input.template), v3(&out.sa), v3(&out.oc));
+    let size = Vector3::new(out.os[0] as f64, out.os[1] as f64, out.os[2] as f64);
+    estimate_pose(&InstanceOutputs { template: &k, sa: &sa, votes: &votes, size }, obs, seg, rng)
+}
+
 /// Predicts instance `id` of category `category` (0..=5) with `template` (36 points).
 /// `points` are back-projected from the mask (the reference uses 2048), then purified by
 /// `purifier`; what is left is the network input.
@@ -199,19 +217,7 @@ pub fn predict_depth_instance(
         categories: vec![category],
     };
     let out = predict(model, &input);
-    let v3 = |s: &[f32]| -> Vec<Vector3<f64>> {
-        s.chunks_exact(3).map(|p| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
-    };
-    let k = v3(&input.template);
-    let sa = v3(&out.sa);
-    let votes = v3(&out.oc);
-    let outputs = InstanceOutputs {
-        template: &k,
-        sa: &sa,
-        votes: &votes,
-        size: Vector3::new(out.os[0] as f64, out.os[1] as f64, out.os[2] as f64),
-    };
-    let estimate = estimate_pose(&outputs, &cloud.obs, &cloud.seg, &mut rng)
+    let estimate = estimate_one(&input, &out, &cloud.obs, &cloud.seg, &mut rng)
         .ok_or_else(|| Error::Invalid("the network output is not finite".into()))?;
     let (r0, c0, r1, c1) = cloud.bbox;
     Ok((

@@ -14,12 +14,13 @@ use rand_chacha::ChaCha8Rng;
 
 use super::instance::InstanceResult;
 use super::observation::BackProjected;
+use super::predict::estimate_one;
 use super::purify::{purify, Purifier, PurifyError};
 use super::set::{image_records, EvalSetOptions, SetEvaluation};
 use crate::data::{self, DatasetReader};
 use crate::model::error::{Error, Result};
 use crate::model::{predict, HostInput, SarNet};
-use crate::pose::{estimate_pose, InstanceOutputs, PoseEstimate, RotationSource};
+use crate::pose::{PoseEstimate, RotationSource};
 
 /// Which mask's points an evaluation starts from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -114,18 +115,10 @@ pub fn evaluate_set_purified(
                     categories: vec![category.index()],
                 };
                 let out = predict(model, &input);
-                let v3 = |s: &[f32]| -> Vec<Vector3<f64>> {
-                    s.chunks_exact(3)
-                        .map(|p| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64))
-                        .collect()
-                };
-                let (k, sa, votes) = (v3(&input.template), v3(&out.sa), v3(&out.oc));
-                let size = Vector3::new(out.os[0] as f64, out.os[1] as f64, out.os[2] as f64);
-                let outputs = InstanceOutputs { template: &k, sa: &sa, votes: &votes, size };
                 let mut rng = ChaCha8Rng::seed_from_u64(
                     opts.seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
                 );
-                estimate_pose(&outputs, &cloud.obs, &cloud.seg, &mut rng)
+                estimate_one(&input, &out, &cloud.obs, &cloud.seg, &mut rng)
                     .ok_or_else(|| bad("the network output is not finite".into()))?
             }
             Err(PurifyError::TooFewPoints(_)) => {
