@@ -141,6 +141,15 @@ fn eval_scores_simulated_detector_masks_with_and_without_the_segmenter() {
     let (plain, _) = eval("e_true", &[]);
     let (raw, log) = eval("e_sim", &["--masks", "simulated"]);
     assert!(log.contains("purification: {\"instances\""), "{log}");
+    let mean_points = |log: &str| -> u64 {
+        let line = log.lines().find_map(|l| l.strip_prefix("purification: ")).unwrap();
+        serde_json::from_str::<serde_json::Value>(line).unwrap()["mean_points"].as_u64().unwrap()
+    };
+    // A perfect segmenter keeps the labelled object points only: fewer than the mask holds.
+    let (oracle, oracle_log) = eval("e_obj", &["--masks", "simulated-object"]);
+    assert_eq!(oracle.len(), raw.len());
+    assert_eq!(mean_points(&log), 2048, "{log}");
+    assert!(mean_points(&oracle_log) < 2048, "{oracle_log}");
     let (purified, log) =
         eval("e_seg", &["--masks", "simulated", "--segmenter", model.to_str().unwrap()]);
     assert!(log.contains("\"too_few_points\""), "{log}");

@@ -51,8 +51,9 @@ pub struct EvalArgs {
     #[arg(long)]
     quiet: bool,
     /// Which mask's points each instance starts from: `true` (the rendered mask, the stored
-    /// sample) or `simulated` (the simulated detector mask of a set built with
-    /// `--segmentation`).
+    /// sample), `simulated` (the simulated detector mask of a set built with
+    /// `--segmentation`) or `simulated-object` (the detector mask's points that the stored
+    /// labels call the object: a perfect segmenter, the bound any purification can reach).
     #[arg(long, default_value = "true")]
     masks: MaskSource,
     /// 3D-GCN segmenter file: keep the points it labels as the object before SAR-Net, as the
@@ -84,7 +85,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     };
-    let staged = a.masks == MaskSource::Simulated || a.segmenter.is_some() || a.outlier_filter;
+    let staged = a.masks.is_simulated() || a.segmenter.is_some() || a.outlier_filter;
     let evaluation = if staged {
         let segmenter = match &a.segmenter {
             Some(path) => {

@@ -3,8 +3,9 @@
 //! cloud goes through [`super::purify`] as in `predict`, and SAR-Net gets every point that
 //! is left (a variable count, as the reference).
 //!
-//! The cloud is the stored sample's (the true mask; `--masks true`) or the stored
-//! detector-mask points (`--masks simulated`), back in GL metres. An instance left with
+//! The cloud is the stored sample's (the true mask; `--masks true`), the stored
+//! detector-mask points (`--masks simulated`) or those of them labelled as the object
+//! (`--masks simulated-object`, a perfect segmenter), back in GL metres. An instance left with
 //! fewer than 32 points gets the reference's failure treatment, a prediction that can never
 //! match (identity rotation at the camera centre, zero size), and is counted.
 
@@ -30,6 +31,17 @@ pub enum MaskSource {
     True,
     /// The simulated detector mask of a `--segmentation` set.
     Simulated,
+    /// The simulated detector mask's points that its stored labels call the object: what a
+    /// perfect segmenter would keep. The upper bound of any purification, which tells the
+    /// pixels a detector mask loses apart from the points a segmenter gets wrong.
+    SimulatedObject,
+}
+
+impl MaskSource {
+    /// Whether the clouds come from the simulated detector masks.
+    pub fn is_simulated(self) -> bool {
+        matches!(self, MaskSource::Simulated | MaskSource::SimulatedObject)
+    }
 }
 
 impl std::str::FromStr for MaskSource {
@@ -38,7 +50,10 @@ impl std::str::FromStr for MaskSource {
         match s {
             "true" => Ok(MaskSource::True),
             "simulated" => Ok(MaskSource::Simulated),
-            _ => Err(format!("unknown mask source '{s}' (expected true or simulated)")),
+            "simulated-object" => Ok(MaskSource::SimulatedObject),
+            _ => Err(format!(
+                "unknown mask source '{s}' (expected true, simulated or simulated-object)"
+            )),
         }
     }
 }
@@ -83,11 +98,17 @@ pub fn evaluate_set_purified(
             MaskSource::True => {
                 sample.points.iter().map(|p| gl(p, &sample.centroid, sample.radius)).collect()
             }
-            MaskSource::Simulated => {
+            MaskSource::Simulated | MaskSource::SimulatedObject => {
                 let g = sample.segmentation.as_ref().ok_or_else(|| {
                     bad("no segmentation fields: --masks simulated needs a set built with --segmentation".into())
                 })?;
-                g.points.iter().map(|p| gl(p, &g.centroid, g.radius)).collect()
+                let keep_all = masks == MaskSource::Simulated;
+                g.points
+                    .iter()
+                    .zip(&g.labels)
+                    .filter(|(_, &label)| keep_all || label == 1)
+                    .map(|(p, _)| gl(p, &g.centroid, g.radius))
+                    .collect()
             }
         };
         let n_in = cloud_gl.len();
