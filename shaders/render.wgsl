@@ -12,6 +12,13 @@
 // distance. The renderer reads the depth buffer back and returns
 // z = near / depth. No varying is needed for depth and mask images, which
 // keeps per-triangle set-up on software rasterizers minimal.
+//
+// Colour (fs_*_color): a lit, shaded RGB image of the same geometry.
+// Lambertian diffuse from up to two directional lights plus an ambient
+// term, and a Blinn-Phong specular lobe; the normal is the triangle's own
+// (from the screen-space derivatives of the camera-space position), turned
+// towards the camera because meshes from the wild are drawn two-sided.
+// The result is gamma-encoded (sRGB-like, exponent 1/2.2) into RGBA8.
 
 struct Draw {
     // Object (normalized NOCS frame) to OpenCV camera, metres; includes the
@@ -24,6 +31,14 @@ struct Draw {
     // x: the mask value this draw writes (object k has k + 1, 255 for the
     // support plane).
     ids: vec4<u32>,
+    // rgb: linear albedo of this draw; w: specular strength.
+    albedo: vec4<f32>,
+    // xyz: direction towards light k in the OpenCV camera frame (unit);
+    // w: its intensity (0 = off).
+    light0: vec4<f32>,
+    light1: vec4<f32>,
+    // x: ambient intensity; y: specular exponent.
+    shading: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> draw: Draw;
@@ -49,6 +64,8 @@ struct FullVertex {
     @builtin(position) clip: vec4<f32>,
     // Canonical NOCS coordinate + 0.5 (the coord.png convention).
     @location(0) nocs: vec3<f32>,
+    // OpenCV camera-frame position, metres (for shading).
+    @location(1) cam: vec3<f32>,
 };
 
 @vertex
@@ -56,7 +73,29 @@ fn vs_full(@location(0) position: vec3<f32>) -> FullVertex {
     var out: FullVertex;
     out.clip = clip_position(position);
     out.nocs = position + vec3<f32>(0.5, 0.5, 0.5);
+    out.cam = (draw.model * vec4<f32>(position, 1.0)).xyz;
     return out;
+}
+
+fn light_term(n: vec3<f32>, v: vec3<f32>, light: vec4<f32>) -> vec2<f32> {
+    let l = light.xyz;
+    let diffuse = max(dot(n, l), 0.0) * light.w;
+    let h = normalize(l + v);
+    let lit = select(0.0, 1.0, dot(n, l) > 0.0);
+    let specular = lit * pow(max(dot(n, h), 0.0), draw.shading.y) * light.w;
+    return vec2<f32>(diffuse, specular);
+}
+
+fn shade(cam: vec3<f32>) -> vec4<f32> {
+    var n = normalize(cross(dpdx(cam), dpdy(cam)));
+    let v = normalize(-cam);
+    if (dot(n, v) < 0.0) {
+        n = -n;
+    }
+    let t = light_term(n, v, draw.light0) + light_term(n, v, draw.light1);
+    let linear = draw.albedo.rgb * (draw.shading.x + t.x) + vec3<f32>(draw.albedo.w * t.y);
+    let encoded = pow(clamp(linear, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(1.0 / 2.2));
+    return vec4<f32>(encoded, 1.0);
 }
 
 struct FullOut {
@@ -69,5 +108,33 @@ fn fs_full(in: FullVertex) -> FullOut {
     var out: FullOut;
     out.id = draw.ids.x;
     out.nocs = vec4<f32>(in.nocs * draw.params.y, 1.0);
+    return out;
+}
+
+struct ColorOut {
+    @location(0) id: u32,
+    @location(1) color: vec4<f32>,
+};
+
+@fragment
+fn fs_color(in: FullVertex) -> ColorOut {
+    var out: ColorOut;
+    out.id = draw.ids.x;
+    out.color = shade(in.cam);
+    return out;
+}
+
+struct FullColorOut {
+    @location(0) id: u32,
+    @location(1) nocs: vec4<f32>,
+    @location(2) color: vec4<f32>,
+};
+
+@fragment
+fn fs_full_color(in: FullVertex) -> FullColorOut {
+    var out: FullColorOut;
+    out.id = draw.ids.x;
+    out.nocs = vec4<f32>(in.nocs * draw.params.y, 1.0);
+    out.color = shade(in.cam);
     return out;
 }

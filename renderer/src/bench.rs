@@ -43,6 +43,9 @@ pub struct RenderBench {
     /// Per file mesh found closed and outward facing: images per second culled over
     /// images per second two-sided, measured in this run.
     pub culling_speedup: BTreeMap<String, f64>,
+    /// `scene_4_objects_color` (depth, mask and the shaded colour image) over
+    /// `scene_4_objects` (depth and mask), images per second, measured in this run.
+    pub color_ratio: f64,
     pub peak_rss_mb: f64,
 }
 
@@ -86,7 +89,15 @@ fn run_case(
     name: &str,
     frames: &[FrameRequest],
 ) -> Result<BenchCase, RenderError> {
-    let outputs = Outputs::default();
+    run_case_with(renderer, name, frames, Outputs::default())
+}
+
+fn run_case_with(
+    renderer: &mut DepthRenderer,
+    name: &str,
+    frames: &[FrameRequest],
+    outputs: Outputs,
+) -> Result<BenchCase, RenderError> {
     // Warm up: the first frames compile shaders and fault in memory.
     renderer
         .render_batch(&frames[..frames.len().min(32)], outputs, |_, _| Ok::<(), RenderError>(()))?;
@@ -138,7 +149,10 @@ fn one_object_requests<'a>(
     k: Intrinsics,
 ) -> Vec<FrameRequest<'a>> {
     let item = |model| DrawItem { mesh, model, mask_id: 1, nocs: true };
-    models.iter().map(|&m| FrameRequest { intrinsics: k, items: vec![item(m)] }).collect()
+    models
+        .iter()
+        .map(|&m| FrameRequest { intrinsics: k, items: vec![item(m)], shading: None })
+        .collect()
 }
 
 /// Runs the procedural cases and one or two per file of `mesh_files`, `frames` images each.
@@ -158,6 +172,7 @@ pub fn bench_render(frames: usize, mesh_files: &[PathBuf]) -> Result<RenderBench
                 mask_id: 1,
                 nocs: true,
             }],
+            shading: None,
         })
         .collect();
     let mut cases = vec![run_case(&mut renderer, "mug_single", &single)?];
@@ -190,10 +205,14 @@ pub fn bench_render(frames: usize, mesh_files: &[PathBuf]) -> Result<RenderBench
                 mask_id: MASK_BACKGROUND,
                 nocs: false,
             });
-            FrameRequest { intrinsics: k, items }
+            FrameRequest { intrinsics: k, items, shading: None }
         })
         .collect();
     cases.push(run_case(&mut renderer, "scene_4_objects", &scenes)?);
+    let color = Outputs { nocs: false, color: true };
+    cases.push(run_case_with(&mut renderer, "scene_4_objects_color", &scenes, color)?);
+    let n = cases.len();
+    let color_ratio = cases[n - 1].images_per_second / cases[n - 2].images_per_second;
 
     // File meshes, each drawn two-sided (as every file mesh was) and, where it is detected
     // closed and outward facing, culled (as it is drawn now): the same poses for both.
@@ -226,6 +245,7 @@ pub fn bench_render(frames: usize, mesh_files: &[PathBuf]) -> Result<RenderBench
         software_adapter: ctx.is_software(),
         cases,
         culling_speedup,
+        color_ratio,
         peak_rss_mb: peak_rss_mb(),
     })
 }

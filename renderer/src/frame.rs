@@ -1,5 +1,5 @@
 //! A rendered image as the renderer returns it and the dataset code reads
-//! it: metric depth, instance mask and, when asked for, the NOCS map.
+//! it: metric depth, instance mask and, when asked for, the NOCS map and the colour image.
 
 /// Mask value of pixels that show no object (the NOCS convention).
 pub const MASK_BACKGROUND: u8 = 255;
@@ -15,6 +15,8 @@ pub struct Frame {
     pub mask: Vec<u8>,
     /// RGB8 NOCS map (3 bytes a pixel), when asked for.
     pub nocs: Option<Vec<u8>>,
+    /// RGB8 colour image (lit and shaded, gamma-encoded), when asked for.
+    pub color: Option<Vec<u8>>,
 }
 
 impl Frame {

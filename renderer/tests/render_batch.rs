@@ -26,11 +26,12 @@ fn batches_match_single_renders_in_order_and_survive_sink_errors() {
                 mask_id: 1,
                 nocs: true,
             }],
+            shading: None,
         })
         .collect();
     let mut frames = Vec::new();
     let stats = r
-        .render_batch(&requests, Outputs { nocs: true }, |i, f| {
+        .render_batch(&requests, Outputs { nocs: true, color: false }, |i, f| {
             frames.push((i, f));
             Ok::<(), RenderError>(())
         })
@@ -55,17 +56,22 @@ fn batches_match_single_renders_in_order_and_survive_sink_errors() {
     for i in [0usize, 17, 39] {
         // The same frame index gives the same tile, so the same bits.
         let mut single = None;
-        r.render_indexed(i as u64, &requests[i..=i], Outputs { nocs: true }, |_, f| {
-            single = Some(f);
-            Ok::<(), RenderError>(())
-        })
+        r.render_indexed(
+            i as u64,
+            &requests[i..=i],
+            Outputs { nocs: true, color: false },
+            |_, f| {
+                single = Some(f);
+                Ok::<(), RenderError>(())
+            },
+        )
         .unwrap();
         assert!(
             single.unwrap() == frames[i].1,
             "frame {i} differs between batch and single render"
         );
         // In another tile it may differ only in the last bits.
-        let tile0 = r.render(&requests[i], Outputs { nocs: true }).unwrap();
+        let tile0 = r.render(&requests[i], Outputs { nocs: true, color: false }).unwrap();
         let (a, b) = (&tile0, &frames[i].1);
         let flips = a.mask.iter().zip(&b.mask).filter(|(x, y)| x != y).count();
         let object = a.count_mask(1);
@@ -98,7 +104,7 @@ fn batches_match_single_renders_in_order_and_survive_sink_errors() {
     assert_eq!(err.unwrap_err(), Stop);
     // ... and the renderer still works afterwards.
     let mut again = Vec::new();
-    r.render_indexed(5, &requests[5..7], Outputs { nocs: true }, |_, f| {
+    r.render_indexed(5, &requests[5..7], Outputs { nocs: true, color: false }, |_, f| {
         again.push(f);
         Ok::<(), RenderError>(())
     })
@@ -161,8 +167,8 @@ fn culling_a_detected_closed_mesh_changes_nothing_but_microns_at_silhouettes() {
             let model = model_matrix(&rows, 0.2, &[0.02, -0.01, 0.6]);
             let mut frame = |mesh: &sarnet_renderer::gpu::GpuMesh| {
                 let item = DrawItem { mesh, model, mask_id: 1, nocs: true };
-                let req = FrameRequest { intrinsics: k, items: vec![item] };
-                r.render(&req, Outputs { nocs: true }).unwrap()
+                let req = FrameRequest { intrinsics: k, items: vec![item], shading: None };
+                r.render(&req, Outputs { nocs: true, color: false }).unwrap()
             };
             let (f2, f1) = (frame(&two_sided), frame(&culled));
             assert!(f1.count_mask(1) > 1000, "{rel} view {view}: object not in view");

@@ -16,12 +16,16 @@ pub struct RenderArgs {
     scene: PathBuf,
     /// Output directory (created): depth.exr (float32 metres, channel Z),
     /// depth.png (uint16 mm), mask.png (object k = k+1, 255 background),
-    /// coord.png (NOCS map) and meta.json.
+    /// coord.png (NOCS map), color.png (lit, shaded RGB: two directional
+    /// lights, one colour per category, a wood-coloured plane) and meta.json.
     #[arg(long)]
     out: PathBuf,
     /// Skip the NOCS coordinate map (coord.png).
     #[arg(long)]
     no_coord: bool,
+    /// Skip the colour image (color.png).
+    #[arg(long)]
+    no_color: bool,
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
@@ -30,7 +34,8 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         eprintln!("warning: {w}");
     }
     let mut renderer = DepthRenderer::new()?;
-    let rendered = loaded.render(&mut renderer, Outputs { nocs: !a.no_coord })?;
+    let rendered =
+        loaded.render(&mut renderer, Outputs { nocs: !a.no_coord, color: !a.no_color })?;
     // Staged: the folder is replaced whole, never a mix of two renders.
     let staged = StagedDir::new(&a.out, &format!("render --out {}", a.out.display()))?;
     rendered.write(staged.path())?;

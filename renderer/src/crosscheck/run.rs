@@ -169,7 +169,7 @@ pub fn crosscheck(
     let mut sarnet_render_s = 0.0;
     for (l, dir) in loaded.iter().zip(&dirs) {
         let start = Instant::now();
-        let rendered = l.render(&mut renderer, Outputs { nocs: false })?;
+        let rendered = l.render(&mut renderer, Outputs::default())?;
         sarnet_render_s += start.elapsed().as_secs_f64();
         rendered.write(&dir.join("sarnet"))?;
     }

@@ -267,6 +267,7 @@ mod tests {
             depth: vec![depth; 64 * 48],
             mask: vec![MASK_BACKGROUND; 64 * 48],
             nocs: None,
+            color: None,
         };
         (k, frame)
     }

@@ -9,6 +9,8 @@
 //! `bench` compile without the `gpu` feature.
 
 #[cfg(feature = "gpu")]
+pub mod appearance;
+#[cfg(feature = "gpu")]
 pub mod bench;
 #[cfg(feature = "gpu")]
 pub mod build;

@@ -26,6 +26,8 @@ pub enum Purpose {
     DetectorMask = 6,
     /// The subset of a detector mask's pixels kept as segmentation points (sub = instance id).
     SegmentationSubsample = 7,
+    /// Lights and colours of an image's colour render (`dataset::appearance`).
+    Appearance = 8,
 }
 
 /// A seeded stream of uniform numbers.

@@ -9,7 +9,7 @@ mod renderer;
 mod tiles;
 
 pub use context::{GpuContext, RenderError};
-pub use frame::{DrawItem, FrameRequest, Outputs};
+pub use frame::{DrawItem, FrameRequest, Light, Material, Outputs, Shading};
 pub use mesh_buffers::GpuMesh;
 pub use renderer::{DepthRenderer, RenderStats};
 pub use tiles::TileLayout;

@@ -1,8 +1,10 @@
 //! The depth renderer: targets and pipelines created once, frames rendered
 //! in tiled batches with two batches in flight.
 
-use super::pipeline::{DrawUniform, Pipelines, MASK_FORMAT, NEAR, NOCS_FORMAT, ZBUF_FORMAT};
-use super::{FrameRequest, GpuContext, GpuMesh, Outputs, RenderError, TileLayout};
+use super::pipeline::{
+    DrawUniform, Pipelines, COLOR_FORMAT, MASK_FORMAT, NEAR, NOCS_FORMAT, ZBUF_FORMAT,
+};
+use super::{FrameRequest, GpuContext, GpuMesh, Outputs, RenderError, Shading, TileLayout};
 use crate::frame::{Frame, MASK_BACKGROUND};
 use crate::mesh::TriMesh;
 use std::time::{Duration, Instant};
@@ -30,8 +32,9 @@ struct Targets {
     zbuf: wgpu::Texture,
     mask: wgpu::Texture,
     nocs: wgpu::Texture,
-    /// Views of zbuf, mask, nocs.
-    views: [wgpu::TextureView; 3],
+    color: wgpu::Texture,
+    /// Views of zbuf, mask, nocs, color.
+    views: [wgpu::TextureView; 4],
 }
 
 impl Targets {
@@ -53,13 +56,23 @@ impl Targets {
         let zbuf = make("zbuf", ZBUF_FORMAT, rt);
         let mask = make("mask", MASK_FORMAT, rt);
         let nocs = make("nocs", NOCS_FORMAT, rt);
+        let color = make("color", COLOR_FORMAT, rt);
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
-        let views = [view(&zbuf), view(&mask), view(&nocs)];
-        Targets { layout, zbuf, mask, nocs, views }
+        let views = [view(&zbuf), view(&mask), view(&nocs), view(&color)];
+        Targets { layout, zbuf, mask, nocs, color, views }
     }
 }
 
-/// Read-back buffers: 0 depth buffer (f32), 1 mask (u8), 2 NOCS (RGBA8).
+/// The targets a pass with `outputs` reads back: 0 depth buffer (f32), 1 mask (u8),
+/// 2 NOCS (RGBA8), 3 colour (RGBA8).
+fn read_targets(outputs: Outputs) -> impl Iterator<Item = usize> {
+    [true, true, outputs.nocs, outputs.color]
+        .into_iter()
+        .enumerate()
+        .filter_map(|(k, on)| on.then_some(k))
+}
+
+/// Bytes per pixel of read-back buffer `k` (see [`read_targets`]).
 fn bytes_per_pixel(k: usize) -> u32 {
     if k == 1 {
         1
@@ -101,7 +114,7 @@ struct Slot {
     uniforms: wgpu::Buffer,
     uniform_slots: u64,
     bind_group: wgpu::BindGroup,
-    readback: [wgpu::Buffer; 3],
+    readback: [wgpu::Buffer; 4],
 }
 
 impl Slot {
@@ -142,7 +155,12 @@ impl Slot {
             uniforms,
             uniform_slots,
             bind_group,
-            readback: [rb("depth readback", 4), rb("mask readback", 1), rb("nocs readback", 4)],
+            readback: [
+                rb("depth readback", 4),
+                rb("mask readback", 1),
+                rb("nocs readback", 4),
+                rb("color readback", 4),
+            ],
         }
     }
 }
@@ -155,6 +173,8 @@ struct InFlight {
     tile0: u32,
     count: u32,
     outputs: Outputs,
+    /// The colour image's background of each frame.
+    requests_background: Vec<[u8; 3]>,
     submission: wgpu::SubmissionIndex,
 }
 
@@ -300,9 +320,8 @@ impl DepthRenderer {
     /// Waits for a batch whose frames are not wanted and unmaps its buffers.
     fn discard(&self, f: InFlight) {
         let _ = self.wait(Some(f.submission));
-        let n = if f.outputs.nocs { 3 } else { 2 };
-        for buf in self.slots[f.slot].readback.iter().take(n) {
-            buf.unmap();
+        for k in read_targets(f.outputs) {
+            self.slots[f.slot].readback[k].unmap();
         }
     }
 
@@ -374,11 +393,13 @@ impl DepthRenderer {
         let layout = targets.layout;
         let slot = &self.slots[slot_index];
         let mut uniforms = Vec::new();
+        let neutral = Shading::neutral();
         for r in chunk {
             let proj = r.intrinsics.clip_constants();
-            for item in &r.items {
-                let u =
-                    DrawUniform::new(&item.model, proj, item.nocs && outputs.nocs, item.mask_id);
+            let shading = r.shading.as_ref().unwrap_or(&neutral);
+            for (i, item) in r.items.iter().enumerate() {
+                let nocs = item.nocs && outputs.nocs;
+                let u = DrawUniform::new(&item.model, proj, nocs, item.mask_id, shading, i);
                 let mut bytes = [0u8; UNIFORM_SLOT as usize];
                 bytes[..std::mem::size_of::<DrawUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
                 uniforms.extend_from_slice(&bytes);
@@ -404,6 +425,9 @@ impl DepthRenderer {
             let mut colors = vec![attach(&targets.views[1], f64::from(MASK_BACKGROUND))];
             if outputs.nocs {
                 colors.push(attach(&targets.views[2], 0.0));
+            }
+            if outputs.color {
+                colors.push(attach(&targets.views[3], 0.0));
             }
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("frames"),
@@ -435,7 +459,7 @@ impl DepthRenderer {
                 pass.set_scissor_rect(x, y, layout.width, layout.height);
                 for item in &r.items {
                     if bound != Some(item.mesh.closed) {
-                        pass.set_pipeline(self.pipelines.get(outputs.nocs, item.mesh.closed));
+                        pass.set_pipeline(self.pipelines.get(outputs, item.mesh.closed));
                         bound = Some(item.mesh.closed);
                     }
                     pass.set_bind_group(0, &slot.bind_group, &[(draw * UNIFORM_SLOT) as u32]);
@@ -453,9 +477,10 @@ impl DepthRenderer {
                 (&targets.zbuf, wgpu::TextureAspect::DepthOnly),
                 (&targets.mask, wgpu::TextureAspect::All),
                 (&targets.nocs, wgpu::TextureAspect::All),
+                (&targets.color, wgpu::TextureAspect::All),
             ];
-            let n = if outputs.nocs { 3 } else { 2 };
-            for (k, (tex, aspect)) in textures.into_iter().enumerate().take(n) {
+            for k in read_targets(outputs) {
+                let (tex, aspect) = textures[k];
                 encoder.copy_texture_to_buffer(
                     wgpu::TexelCopyTextureInfo {
                         texture: tex,
@@ -483,14 +508,26 @@ impl DepthRenderer {
         self.ctx.take_error()?;
         if readback {
             let (aw, _) = layout.atlas_size();
-            let n = if outputs.nocs { 3 } else { 2 };
-            for (k, buf) in slot.readback.iter().take(n).enumerate() {
+            for k in read_targets(outputs) {
+                let buf = &slot.readback[k];
                 let len = u64::from(padded_row(aw, bytes_per_pixel(k)))
                     * u64::from(rows_read(k, &layout, tile0 + count));
                 buf.slice(..len).map_async(wgpu::MapMode::Read, |_| {});
             }
         }
-        Ok(InFlight { slot: slot_index, first, tile0, count, outputs, submission })
+        let requests_background = chunk
+            .iter()
+            .map(|r| r.shading.as_ref().map_or(neutral.background, |s| s.background))
+            .collect();
+        Ok(InFlight {
+            slot: slot_index,
+            first,
+            tile0,
+            count,
+            outputs,
+            requests_background,
+            submission,
+        })
     }
 
     fn wait(&self, submission: Option<wgpu::SubmissionIndex>) -> Result<(), RenderError> {
@@ -516,22 +553,24 @@ impl DepthRenderer {
             self.targets.as_ref().ok_or_else(|| RenderError::Gpu("no targets".into()))?.layout;
         let slot = &self.slots[f.slot];
         let (aw, _) = layout.atlas_size();
-        let n = if f.outputs.nocs { 3 } else { 2 };
         let mut frames: Vec<Frame> = Vec::with_capacity(f.count as usize);
         {
-            let mut views = Vec::with_capacity(n);
-            for (k, buf) in slot.readback.iter().take(n).enumerate() {
+            let mut views = [None, None, None, None];
+            for k in read_targets(f.outputs) {
                 let len = u64::from(padded_row(aw, bytes_per_pixel(k)))
                     * u64::from(rows_read(k, &layout, f.tile0 + f.count));
-                let view = buf
+                let view = slot.readback[k]
                     .slice(..len)
                     .get_mapped_range()
                     .map_err(|e| RenderError::Gpu(format!("read-back map failed: {e}")))?;
-                views.push(view);
+                views[k] = Some(view);
             }
+            let missing = || RenderError::Gpu("a read-back buffer was not mapped".into());
+            let zview = views[0].as_ref().ok_or_else(missing)?;
+            let mview = views[1].as_ref().ok_or_else(missing)?;
             let (w, h) = (layout.width as usize, layout.height as usize);
             // Mapped ranges start at offset 0 of their buffer, which is aligned.
-            let zbuf: &[f32] = bytemuck::try_cast_slice(&views[0][..]).map_err(|e| {
+            let zbuf: &[f32] = bytemuck::try_cast_slice(&zview[..]).map_err(|e| {
                 RenderError::Gpu(format!("depth read-back is not f32-aligned: {e}"))
             })?;
             for i in 0..f.count {
@@ -540,6 +579,7 @@ impl DepthRenderer {
                 let mut depth = vec![0f32; w * h];
                 let mut mask = vec![0u8; w * h];
                 let mut nocs = f.outputs.nocs.then(|| vec![0u8; w * h * 3]);
+                let mut color = f.outputs.color.then(|| vec![0u8; w * h * 3]);
                 let drow = padded_row(aw, 4) as usize;
                 let mrow = padded_row(aw, 1) as usize;
                 for y in 0..h {
@@ -548,12 +588,20 @@ impl DepthRenderer {
                         *z = depth_from_zbuf(d);
                     }
                     mask[y * w..(y + 1) * w]
-                        .copy_from_slice(&views[1][(oy + y) * mrow + ox..(oy + y) * mrow + ox + w]);
-                    if let Some(nocs) = nocs.as_mut() {
-                        let src =
-                            &views[2][(oy + y) * drow + ox * 4..(oy + y) * drow + (ox + w) * 4];
+                        .copy_from_slice(&mview[(oy + y) * mrow + ox..(oy + y) * mrow + ox + w]);
+                    for (k, out) in [(2, nocs.as_mut()), (3, color.as_mut())] {
+                        let (Some(out), Some(view)) = (out, views[k].as_ref()) else { continue };
+                        let src = &view[(oy + y) * drow + ox * 4..(oy + y) * drow + (ox + w) * 4];
                         for (x, px) in src.chunks_exact(4).enumerate() {
-                            nocs[(y * w + x) * 3..(y * w + x) * 3 + 3].copy_from_slice(&px[..3]);
+                            out[(y * w + x) * 3..(y * w + x) * 3 + 3].copy_from_slice(&px[..3]);
+                        }
+                    }
+                }
+                if let Some(color) = color.as_mut() {
+                    let request = &f.requests_background[i as usize];
+                    for (px, &z) in color.chunks_exact_mut(3).zip(&depth) {
+                        if z == 0.0 {
+                            px.copy_from_slice(request);
                         }
                     }
                 }
@@ -563,11 +611,12 @@ impl DepthRenderer {
                     depth,
                     mask,
                     nocs,
+                    color,
                 });
             }
         }
-        for buf in slot.readback.iter().take(n) {
-            buf.unmap();
+        for k in read_targets(f.outputs) {
+            slot.readback[k].unmap();
         }
         stats.readback += t1.elapsed();
         for (i, frame) in frames.into_iter().enumerate() {

@@ -4,7 +4,9 @@ use super::load::{model_matrix, plane_mesh};
 use super::{LoadedObject, LoadedScene, SceneError, SceneObject};
 use crate::camera::Intrinsics;
 use crate::frame::{Frame, MASK_BACKGROUND};
-use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs, RenderError};
+use crate::gpu::{
+    DepthRenderer, DrawItem, FrameRequest, GpuMesh, Material, Outputs, RenderError, Shading,
+};
 use crate::image_io;
 use crate::Category;
 use serde::{Deserialize, Serialize};
@@ -83,7 +85,13 @@ impl LoadedScene {
                 nocs: false,
             });
         }
-        FrameRequest { intrinsics: self.intrinsics, items }
+        let mut shading = Shading::neutral();
+        shading.materials = self
+            .masked_objects()
+            .map(|(_, o, _)| Material { albedo: category_albedo(o.category), specular: 0.3 })
+            .collect();
+        shading.materials.push(Material { albedo: PLANE_ALBEDO, specular: 0.0 });
+        FrameRequest { intrinsics: self.intrinsics, items, shading: Some(shading) }
     }
 
     /// Renders the scene (depth, mask and, if asked, the NOCS map).
@@ -128,6 +136,22 @@ impl LoadedScene {
     }
 }
 
+/// Linear albedo of the support plane in `sarnet render`'s colour image (a light wood).
+const PLANE_ALBEDO: [f32; 3] = [0.45, 0.33, 0.2];
+
+/// Linear albedo of each category's objects in `sarnet render`'s colour image, one
+/// distinct colour per category.
+fn category_albedo(c: Category) -> [f32; 3] {
+    match c {
+        Category::Bottle => [0.1, 0.45, 0.15],
+        Category::Bowl => [0.7, 0.7, 0.65],
+        Category::Camera => [0.08, 0.08, 0.09],
+        Category::Can => [0.65, 0.08, 0.06],
+        Category::Laptop => [0.35, 0.36, 0.4],
+        Category::Mug => [0.1, 0.2, 0.6],
+    }
+}
+
 const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// Errors of `render_scene_to_dir`.
@@ -142,12 +166,13 @@ pub enum RenderSceneError {
 }
 
 /// Every file [`RenderedScene::write`] may write.
-pub const RENDER_FILES: [&str; 5] =
-    ["depth.exr", "depth.png", "mask.png", "coord.png", "meta.json"];
+pub const RENDER_FILES: [&str; 6] =
+    ["depth.exr", "depth.png", "mask.png", "coord.png", "color.png", "meta.json"];
 
 impl RenderedScene {
     /// Writes `depth.exr`, `depth.png`, `mask.png`, `coord.png` (when the
-    /// NOCS map was rendered) and `meta.json` into `dir` (created).
+    /// NOCS map was rendered), `color.png` (when the colour image was) and
+    /// `meta.json` into `dir` (created).
     pub fn write(&self, dir: &Path) -> std::io::Result<()> {
         std::fs::create_dir_all(dir)
             .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", dir.display())))?;
@@ -163,6 +188,9 @@ impl RenderedScene {
         if let Some(nocs) = &f.nocs {
             image_io::write_png_rgb8(&dir.join("coord.png"), f.width, f.height, nocs)?;
         }
+        if let Some(color) = &f.color {
+            image_io::write_png_rgb8(&dir.join("color.png"), f.width, f.height, color)?;
+        }
         let mut json = serde_json::to_string_pretty(&self.meta).map_err(std::io::Error::other)?;
         json.push('\n');
         crate::atomic_file::write_bytes_atomic(&dir.join("meta.json"), json.as_bytes())
@@ -176,7 +204,7 @@ pub fn render_scene_to_dir(
     out: &Path,
 ) -> Result<(LoadedScene, RenderedScene), RenderSceneError> {
     let loaded = LoadedScene::read(scene)?;
-    let rendered = loaded.render(renderer, Outputs { nocs: true })?;
+    let rendered = loaded.render(renderer, Outputs { nocs: true, color: false })?;
     rendered.write(out)?;
     Ok((loaded, rendered))
 }

@@ -22,6 +22,6 @@ pub fn render_one(
     nocs: bool,
 ) -> Frame {
     let item = DrawItem { mesh, model, mask_id, nocs };
-    let request = FrameRequest { intrinsics: k, items: vec![item] };
-    r.render(&request, Outputs { nocs }).unwrap()
+    let request = FrameRequest { intrinsics: k, items: vec![item], shading: None };
+    r.render(&request, Outputs { nocs, color: false }).unwrap()
 }

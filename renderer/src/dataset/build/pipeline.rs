@@ -12,6 +12,7 @@ use super::accumulate::{Accumulator, FileOutcome, ImageOutput};
 use super::models::Models;
 use super::options::BuildOptions;
 use super::plan::Plan;
+use crate::dataset::appearance::image_shading;
 use crate::dataset::extract::{extract_frame, InstanceSpec};
 use crate::dataset::format::nocs_files::{write_image_files, MetaLine};
 use crate::dataset::format::sample::SkipReason;
@@ -73,7 +74,7 @@ pub(super) fn build_file(
             (chosen, placed)
         })
         .collect();
-    let requests = frame_requests(scene, &plans);
+    let requests = frame_requests(scene, first, &plans);
     let most = plans.len() * opts.objects_per_image.1 as usize;
     let seg_points = if opts.segmentation { opts.config.detector_mask.points } else { 0 };
     let acc =
@@ -82,7 +83,7 @@ pub(super) fn build_file(
     let process = |j: usize, frame: Frame| process_frame(scene, k, first, j, &plans[j], frame);
 
     let (tx, rx) = mpsc::sync_channel::<(usize, Frame)>(FRAMES_IN_FLIGHT);
-    let outputs = Outputs { nocs: opts.keep_images };
+    let outputs = Outputs { nocs: opts.keep_images, color: opts.keep_images };
     let rendered = std::thread::scope(|threads| {
         let render = threads.spawn(move || {
             renderer.render_batch(&requests, outputs, |j, frame| {
@@ -148,15 +149,18 @@ impl Folder {
     }
 }
 
-/// The draw list of every image: its objects, then the table.
+/// The draw list of every image (`first`, `first + 1`, …): its objects, then the table,
+/// and, for kept images, the colour image's shading.
 fn frame_requests<'a>(
     scene: &FileScene<'a>,
+    first: u64,
     plans: &[(Vec<ModelKey>, ImagePlan)],
 ) -> Vec<FrameRequest<'a>> {
     let intrinsics = scene.opts.config.intrinsics();
     plans
         .iter()
-        .map(|(chosen, plan)| {
+        .zip(first..)
+        .map(|((chosen, plan), image)| {
             let mut items: Vec<DrawItem> = plan
                 .objects
                 .iter()
@@ -178,7 +182,11 @@ fn frame_requests<'a>(
                 mask_id: MASK_BACKGROUND,
                 nocs: false,
             });
-            FrameRequest { intrinsics, items }
+            let shading = scene
+                .opts
+                .keep_images
+                .then(|| image_shading(scene.opts.seed, image, plan.objects.len()));
+            FrameRequest { intrinsics, items, shading }
         })
         .collect()
 }

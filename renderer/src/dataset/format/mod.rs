@@ -46,7 +46,8 @@ pub const FORMAT_VERSION: u32 = 1;
 /// Version 2: shards record their build id and a checksum record
 /// `shard-NNNNN.sha256` is written beside each. Version 3: the kinect and
 /// realsense models add stereo shadows and mixed pixels at depth edges.
-pub const GENERATOR_VERSION: u32 = 3;
+/// Version 4: `--keep-images` also writes the colour render `_color.png`.
+pub const GENERATOR_VERSION: u32 = 4;
 /// Most samples one shard file holds.
 pub const MAX_SAMPLES_PER_SHARD: usize = 4096;
 /// Name of the build description file.

@@ -10,6 +10,8 @@
 //! - `XXXX_coord.png`: the NOCS map, RGB = canonical (x, y, z) + 0.5 with
 //!   blue flipped (255 − b), which the NOCS loader undoes with `z = 1 − z`;
 //!   background pixels are 0.
+//! - `XXXX_color.png`: the lit, shaded colour render (RGB8), when the frame
+//!   has one (`dataset::appearance`).
 //! - `XXXX_meta.txt`: one `inst_id cls_id synset model_id` line per object
 //!   (cls_id = category index + 1).
 
@@ -66,8 +68,9 @@ pub fn encode_coord(frame: &Frame) -> Option<Vec<u8>> {
     Some(out)
 }
 
-/// Writes `{stem}_depth.png`, `_mask.png`, `_coord.png` (when the frame has
-/// a NOCS map) and `_meta.txt` into `dir` (created).
+/// Writes `{stem}_color.png` (when the frame has a colour image), `_depth.png`,
+/// `_mask.png`, `_coord.png` (when it has a NOCS map) and `_meta.txt` into `dir`
+/// (created); `_meta.txt` last, so an image whose meta file exists is complete.
 pub fn write_image_files(
     dir: &Path,
     stem: &str,
@@ -78,6 +81,10 @@ pub fn write_image_files(
     std::fs::create_dir_all(dir)
         .map_err(|e| DatasetError::io(dir, format!("cannot create: {e}")))?;
     let (w, h) = (frame.width, frame.height);
+    if let Some(color) = &frame.color {
+        let p = dir.join(format!("{stem}_color.png"));
+        write_png_rgb8(&p, w, h, color).map_err(|e| write_error(&p, e))?;
+    }
     let p = dir.join(format!("{stem}_depth.png"));
     write_png_rgb8(&p, w, h, &encode_depth_rgb(sensor_depth)).map_err(|e| write_error(&p, e))?;
     let p = dir.join(format!("{stem}_mask.png"));
@@ -116,6 +123,7 @@ mod tests {
             depth: vec![1.2345, 0.0],
             mask: vec![1, MASK_BACKGROUND],
             nocs: Some(vec![10, 20, 30, 40, 50, 60]),
+            color: None,
         };
         let objects = [MetaLine { instance_id: 1, category: Category::Mug, model_id: "abc" }];
         write_image_files(dir.path(), "0003", &frame, &frame.depth, &objects).unwrap();
