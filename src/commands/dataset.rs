@@ -1,8 +1,9 @@
-//! `sarnet dataset …`: build, merge, check and preview SAR-Net training sets.
+//! `sarnet dataset …`: build, merge, check, preview and export SAR-Net training sets.
 
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use sarnet_renderer::dataset::config::{DatasetConfig, DEFAULT_CONFIG_JSON};
+use sarnet_renderer::dataset::export::{export, ExportFormat, ExportOptions};
 use sarnet_renderer::dataset::format::manifest::recorded_command_line;
 use sarnet_renderer::dataset::preview::{load_sample, write_ply, write_preview_png, Layers};
 use sarnet_renderer::dataset::{self, BuildOptions, NoiseKind, SourceSpec};
@@ -33,6 +34,42 @@ pub enum DatasetCommand {
     Preview(PreviewArgs),
     /// Print the built-in dataset config (a starting point for --config).
     Config,
+    /// Write a finished build in a layout other tools read: `nocs` (the NOCS CAMERA
+    /// release, for SPD, DPDN and the methods on their preprocessing) or
+    /// `sarnet-reference` (the SAR-Net reference trainer's processed files and json).
+    /// Streams, resumes (rerun the same command), takes `--shard I/N`; prints JSON.
+    Export(ExportArgs),
+}
+
+#[derive(Args)]
+pub struct ExportArgs {
+    /// The finished dataset folder (with manifest.json). `nocs` needs a build made with
+    /// --keep-images: it copies the kept colour, mask and coord images and derives the
+    /// depth files from the kept depth (it does not render again).
+    #[arg(long)]
+    data: PathBuf,
+    /// nocs: ROOT/CAMERA/{split}/{05d}/{04d}_{color,depth,mask,coord}.png and _meta.txt
+    /// (10 images a folder, numbered without gaps over the images SPD keeps),
+    /// ROOT/camera_full_depths, ROOT/obj_models/{split}/{synset}/{model}/model.obj and
+    /// bbox.txt, ROOT/camera -> CAMERA, empty Real/ folders, for a val build
+    /// ROOT/results/nocs_results/val/*.pkl (numpy, via scripts/nocs_results_pkl.py with
+    /// $SARNET_PYTHON, .venv/bin/python or python3), and ROOT/sarnet_export.json (which
+    /// build image each exported image is). Export a train and a val build into one ROOT
+    /// to fill both splits. sarnet-reference: ROOT/camera_{split}_processed/<category>/
+    /// <model_id>/<k>_{obsv.obj,SA.obj,SC.obj,rot.txt,sOC.txt,OS.txt},
+    /// ROOT/template_FPS/ and ROOT/camera_{split}.json (entry k = sample k).
+    #[arg(long)]
+    format: ExportFormat,
+    /// The export root (created).
+    #[arg(long)]
+    out: PathBuf,
+    /// Export only share I of N (nocs: the 10-image folders f with f mod N = I;
+    /// sarnet-reference: the samples k with k mod N = I), for cluster array jobs.
+    #[arg(long, default_value = "0/1", value_parser = parse_shard)]
+    shard: (u32, u32),
+    /// Draw no progress bars.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -214,6 +251,18 @@ pub fn run(c: DatasetCommand) -> anyhow::Result<()> {
         }
         DatasetCommand::Config => {
             print!("{DEFAULT_CONFIG_JSON}");
+            Ok(())
+        }
+        DatasetCommand::Export(a) => {
+            let opts = ExportOptions {
+                data: a.data,
+                format: a.format,
+                out: a.out,
+                shard: a.shard,
+                progress: !a.quiet,
+            };
+            let summary = export(&opts)?;
+            println!("{}", serde_json::to_string(&summary)?);
             Ok(())
         }
     }

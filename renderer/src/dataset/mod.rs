@@ -18,6 +18,8 @@ pub mod check;
 pub mod config;
 pub mod detector_mask;
 pub(crate) mod error;
+#[cfg(feature = "gpu")]
+pub mod export;
 pub mod extract;
 pub mod format;
 pub mod geometry;

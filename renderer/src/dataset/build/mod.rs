@@ -22,8 +22,8 @@ mod accumulate;
 mod models;
 mod options;
 mod pipeline;
-mod plan;
-mod progress;
+pub(crate) mod plan;
+pub(crate) mod progress;
 mod stale;
 
 pub use options::BuildOptions;

@@ -16,18 +16,18 @@ use crate::Category;
 use std::collections::BTreeMap;
 
 /// The fixed facts of a build: catalogue, shard unit and templates.
-pub(super) struct Plan {
-    pub(super) catalogue: Catalogue,
+pub(crate) struct Plan {
+    pub(crate) catalogue: Catalogue,
     /// (category, weight, models) for `choose_models`, in category order.
     pools: Vec<(Category, f64, usize)>,
     images: u64,
-    pub(super) images_per_file: u64,
-    pub(super) files: usize,
+    pub(crate) images_per_file: u64,
+    pub(crate) files: usize,
     templates: BTreeMap<Category, (Vec<u8>, String)>,
 }
 
 impl Plan {
-    pub(super) fn new(opts: &BuildOptions) -> Result<Plan, DatasetError> {
+    pub(crate) fn new(opts: &BuildOptions) -> Result<Plan, DatasetError> {
         let images_per_file = opts.images_per_file()?;
         let files = opts.images.div_ceil(images_per_file) as usize;
         let wanted: Vec<Category> = opts
@@ -72,7 +72,7 @@ impl Plan {
         Ok((template_obj_text(&points).into_bytes(), model.mesh))
     }
 
-    pub(super) fn params(&self, opts: &BuildOptions) -> (BuildParams, Vec<(String, Vec<u8>)>) {
+    pub(crate) fn params(&self, opts: &BuildOptions) -> (BuildParams, Vec<(String, Vec<u8>)>) {
         let mut entries = BTreeMap::new();
         let mut files = Vec::new();
         for (c, (bytes, from)) in &self.templates {
@@ -117,11 +117,11 @@ impl Plan {
         first..(first + self.images_per_file).min(self.images)
     }
 
-    pub(super) fn model(&self, key: &ModelKey) -> &ModelRef {
+    pub(crate) fn model(&self, key: &ModelKey) -> &ModelRef {
         &self.catalogue.by_category[&key.category][key.index]
     }
 
-    pub(super) fn choose(&self, opts: &BuildOptions, image: u64) -> Vec<ModelKey> {
+    pub(crate) fn choose(&self, opts: &BuildOptions, image: u64) -> Vec<ModelKey> {
         choose_models(opts.seed, image, opts.objects_per_image, &self.pools)
     }
 }

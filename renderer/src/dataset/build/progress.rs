@@ -3,7 +3,7 @@
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// A progress bar over `len` things called `unit` (hidden unless `show`).
-pub(super) fn progress_bar(show: bool, len: u64, unit: &str) -> ProgressBar {
+pub(crate) fn progress_bar(show: bool, len: u64, unit: &str) -> ProgressBar {
     if !show {
         return ProgressBar::hidden();
     }
