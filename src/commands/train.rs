@@ -86,7 +86,7 @@ pub fn train(a: TrainArgs) -> anyhow::Result<()> {
         }
         eprintln!(
             "epoch {}: loss {:.4} (sa {:.4} sc {:.4} oc {:.4} os {:.4}){val}, lr {:.2e}, {:.1} samples/s",
-            e.epoch, e.train.total, e.train.sa, e.train.sc, e.train.oc, e.train.os, e.lr, e.samples_per_second
+            e.epoch, e.train.total, e.train.sa, e.train.sc, e.train.oc, e.train.os, e.lr, e.throughput.samples_per_second
         );
     })?;
     println!("{}", serde_json::to_string_pretty(&summary)?);

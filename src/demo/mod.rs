@@ -200,7 +200,7 @@ pub fn run(a: &DemoOptions) -> anyhow::Result<()> {
                         p.rotation_deg_median, p.translation_cm_median
                     )
                 }),
-            e.samples_per_second
+            e.throughput.samples_per_second
         );
     })?;
     t.training = s.elapsed().as_secs_f64();

@@ -53,7 +53,7 @@ pub(crate) fn train(
             r.epoch,
             r.train_loss,
             r.val_object_iou.map_or(String::new(), |v| format!(", val object IoU {v:.3}")),
-            r.samples_per_second
+            r.throughput.samples_per_second
         );
     })
     .with_context(|| format!("training the segmenter in {}", run.display()))

@@ -87,7 +87,7 @@ fn overfits_64_samples() {
         if r.epoch % 10 == 9 {
             eprintln!(
                 "epoch {} lr {:.1e} {:?} ({:.1} samples/s)",
-                r.epoch, r.lr, r.train, r.samples_per_second
+                r.epoch, r.lr, r.train, r.throughput.samples_per_second
             )
         }
     })

@@ -164,8 +164,11 @@ fn draw_rates(area: &Area, log: &[EpochRecord]) -> DrawResult {
     let s = |e: &dyn std::fmt::Display| e.to_string();
     let lr_color = RGBColor(148, 103, 189);
     let sps_color = RGBColor(140, 86, 75);
-    let sps_max =
-        log.iter().map(|r| r.samples_per_second).filter(|v| v.is_finite()).fold(0.0, f64::max);
+    let sps_max = log
+        .iter()
+        .map(|r| r.throughput.samples_per_second)
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
     let mut chart = ChartBuilder::on(area)
         .caption("Learning rate and throughput", (FONT, 22))
         .margin(12)
@@ -193,7 +196,7 @@ fn draw_rates(area: &Area, log: &[EpochRecord]) -> DrawResult {
     chart
         .draw_series(lr.iter().map(|&p| Circle::new(p, 2, lr_color.filled())))
         .map_err(|e| s(&e))?;
-    let sps = points(log, |r| Some(r.samples_per_second));
+    let sps = points(log, |r| Some(r.throughput.samples_per_second));
     chart
         .draw_secondary_series(DashedLineSeries::new(sps.clone(), 6, 4, sps_color.stroke_width(2)))
         .map_err(|e| s(&e))?

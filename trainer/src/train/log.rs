@@ -61,12 +61,28 @@ pub struct EpochRecord {
     /// it holds the ground truth of `sarnet dataset build`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub val_pose: Option<ValPose>,
+    /// Samples, seconds and samples per second of the training pass.
+    #[serde(flatten)]
+    pub throughput: Throughput,
+}
+
+/// How much an epoch's training pass did and how fast: the last fields of a line of a
+/// pose or segmenter `log.jsonl`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Throughput {
     /// Training samples seen.
     pub samples: usize,
     /// Wall-clock seconds of the training pass.
     pub seconds: f64,
     /// Training throughput (forward, backward, step).
     pub samples_per_second: f64,
+}
+
+impl Throughput {
+    /// `samples` in `seconds` (a zero time counts as a nanosecond).
+    pub fn new(samples: usize, seconds: f64) -> Self {
+        Throughput { samples, seconds, samples_per_second: samples as f64 / seconds.max(1e-9) }
+    }
 }
 
 /// Reads `log.jsonl`, naming the file and line on error. A missing file is an empty log.
@@ -86,11 +102,28 @@ pub fn read_log(path: &Path) -> Result<Vec<EpochRecord>> {
 }
 
 /// Writes the whole log atomically, one record per line.
-pub fn write_log(path: &Path, records: &[EpochRecord]) -> Result<()> {
+pub fn write_log<R: Serialize>(path: &Path, records: &[R]) -> Result<()> {
     let mut text = String::new();
     for r in records {
         text.push_str(&serde_json::to_string(r).expect("log records serialise"));
         text.push('\n');
     }
     write_atomic(path, text.as_bytes())
+}
+
+/// The end of an epoch of either training loop: appends `record` to `log`, rewrites
+/// `log_path` and the curves (`write_curves`) from the whole log, then hands the record to
+/// `on_epoch`.
+pub fn log_epoch<R: Serialize + Clone>(
+    log: &mut Vec<R>,
+    record: R,
+    log_path: &Path,
+    write_curves: impl FnOnce(&[R]) -> Result<()>,
+    on_epoch: impl FnOnce(&R),
+) -> Result<()> {
+    log.push(record.clone());
+    write_log(log_path, log)?;
+    write_curves(log)?;
+    on_epoch(&record);
+    Ok(())
 }

@@ -16,7 +16,7 @@ use super::checkpoint::{
 };
 use super::curves::{write_curves, CURVES_FILE};
 use super::loader::{BatchSpec, BatchStream};
-use super::log::{write_log, EpochRecord, LossRecord};
+use super::log::{log_epoch, EpochRecord, LossRecord, Throughput};
 use super::options::TrainOptions;
 use super::resume::resume_from;
 use super::run_folder::{log_path, model_path, write_templates};
@@ -160,14 +160,10 @@ pub fn train(opts: &TrainOptions, mut on_epoch: impl FnMut(&EpochRecord)) -> Res
             train: train_losses,
             val,
             val_pose,
-            samples,
-            seconds,
-            samples_per_second: samples as f64 / seconds.max(1e-9),
+            throughput: Throughput::new(samples, seconds),
         };
-        log.push(record.clone());
-        write_log(&log_path, &log)?;
-        write_curves(&opts.out.join(CURVES_FILE), &log)?;
-        on_epoch(&record);
+        let curves = |log: &[EpochRecord]| write_curves(&opts.out.join(CURVES_FILE), log);
+        log_epoch(&mut log, record, &log_path, curves, &mut on_epoch)?;
         let done = epoch + 1;
         if done % opts.checkpoint_every == 0 || done == opts.epochs {
             let checkpoint = Checkpoint {

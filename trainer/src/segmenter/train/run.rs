@@ -31,7 +31,6 @@ use super::state::{
 use crate::data::sampling::{epoch_order, point_subset};
 use crate::model::backend::Backend;
 use crate::model::error::{Error, Result};
-use crate::model::storage::write_atomic;
 use crate::model::weights::{tensor_values, transpose};
 use crate::segmenter::architecture::{CLASSES, GRAPH_CONVS, HEAD};
 use crate::segmenter::graph::{check_point_count, PoolDraws, SampleGraph};
@@ -39,6 +38,7 @@ use crate::segmenter::inference::object_mask;
 use crate::segmenter::network::{Gcn3d, SegInput};
 use crate::segmenter::{save_segmenter, SegWeights};
 use crate::train::checkpoint::{checkpoint_path, latest_checkpoint};
+use crate::train::log::{log_epoch, Throughput};
 
 /// Reference batch and learning rate (`config_seg3d.py`).
 pub const REFERENCE_BATCH: usize = 48;
@@ -108,9 +108,8 @@ pub struct SegEpochRecord {
     /// Mean over validation instances of the IoU of the predicted and the true object points.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub val_object_iou: Option<f64>,
-    pub samples: usize,
-    pub seconds: f64,
-    pub samples_per_second: f64,
+    #[serde(flatten)]
+    pub throughput: Throughput,
 }
 
 /// The points, labels and category of samples, as the network and the loss take them.
@@ -274,12 +273,6 @@ fn validate(
     ))
 }
 
-fn write_log(path: &Path, log: &[SegEpochRecord]) -> Result<()> {
-    let text: String =
-        log.iter().map(|r| serde_json::to_string(r).expect("records serialise") + "\n").collect();
-    write_atomic(path, text.as_bytes())
-}
-
 fn read_log(path: &Path, epochs: u64) -> Result<Vec<SegEpochRecord>> {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
@@ -431,14 +424,10 @@ pub fn train_segmenter(
             val_loss,
             val_accuracy,
             val_object_iou,
-            samples,
-            seconds,
-            samples_per_second: samples as f64 / seconds.max(1e-9),
+            throughput: Throughput::new(samples, seconds),
         };
-        log.push(record.clone());
-        write_log(&log_path, &log)?;
-        write_seg_curves(&opts.out.join("curves.png"), &log)?;
-        on_epoch(&record);
+        let curves = |log: &[SegEpochRecord]| write_seg_curves(&opts.out.join("curves.png"), log);
+        log_epoch(&mut log, record, &log_path, curves, &mut on_epoch)?;
         let done = epoch + 1;
         if done % opts.checkpoint_every == 0 || done == opts.epochs {
             SegCheckpoint {
