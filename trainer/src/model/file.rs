@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::architecture::{total_params, LAYERS};
 use super::error::{Error, Result};
 use super::storage::{
-    metadata_entry, parse, read_f32, read_file, safetensors_bytes, write_atomic, NamedF32,
+    parse, read_f32, read_with_metadata, safetensors_bytes, write_atomic, NamedF32,
 };
 use super::weights::{HostLayer, HostWeights};
 
@@ -89,11 +89,8 @@ pub fn save_model(path: &Path, weights: &HostWeights) -> Result<()> {
 /// Reads a model file written by [`save_model`], checking its metadata, every tensor's name,
 /// dtype and shape, and that no unexpected tensor is present.
 pub fn load_model(path: &Path) -> Result<HostWeights> {
-    let bytes = read_file(path)?;
-    let meta = metadata_entry(&bytes, path)?
-        .ok_or_else(|| Error::format(path, "not a sarnet model file (no `sarnet` metadata)"))?;
-    let meta: ModelMetadata = serde_json::from_str(&meta)
-        .map_err(|e| Error::format(path, format!("bad `sarnet` metadata: {e}")))?;
+    let missing = "not a sarnet model file (no `sarnet` metadata)";
+    let (bytes, meta): (_, ModelMetadata) = read_with_metadata(path, missing, "`sarnet`")?;
     if meta.format == SEGMENTER_FORMAT {
         return Err(Error::format(
             path,

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use safetensors::tensor::TensorView;
 use safetensors::{Dtype, SafeTensors};
+use serde::de::DeserializeOwned;
 
 use super::error::{Error, Result};
 
@@ -55,6 +56,21 @@ pub fn read_file(path: &Path) -> Result<Vec<u8>> {
     use sarnet_renderer::{atomic_file::without_path, input_file};
     input_file::read_regular(path, input_file::MAX_BINARY_FILE_BYTES)
         .map_err(|e| Error::io(path)(without_path(path, e)))
+}
+
+/// Reads a sarnet safetensors file with its `sarnet` metadata entry parsed as `M`: the file's
+/// bytes (for its tensors) and the metadata. `missing` is the error for a file without the
+/// entry; a malformed entry is `bad {what} metadata: …`.
+pub fn read_with_metadata<M: DeserializeOwned>(
+    path: &Path,
+    missing: &str,
+    what: &str,
+) -> Result<(Vec<u8>, M)> {
+    let bytes = read_file(path)?;
+    let json = metadata_entry(&bytes, path)?.ok_or_else(|| Error::format(path, missing))?;
+    let meta = serde_json::from_str(&json)
+        .map_err(|e| Error::format(path, format!("bad {what} metadata: {e}")))?;
+    Ok((bytes, meta))
 }
 
 /// Parses safetensors bytes, naming `path` in the error.

@@ -16,7 +16,7 @@ use super::schedule::StepLr;
 use crate::model::error::{Error, Result};
 use crate::model::file::{named_tensors, weights_from_safetensors};
 use crate::model::storage::{
-    f32_bytes, metadata_entry, parse, read_file, safetensors_bytes, write_atomic, NamedF32,
+    f32_bytes, parse, read_with_metadata, safetensors_bytes, write_atomic, NamedF32,
 };
 use crate::model::weights::HostWeights;
 use sarnet_renderer::dataset::format::hash::hex;
@@ -168,11 +168,8 @@ impl Checkpoint {
 
     /// Reads a checkpoint, checking its format, every tensor and its content checksum.
     pub fn load(path: &Path) -> Result<Self> {
-        let bytes = read_file(path)?;
-        let meta = metadata_entry(&bytes, path)?
-            .ok_or_else(|| Error::format(path, "not a sarnet checkpoint (no `sarnet` metadata)"))?;
-        let meta: CheckpointMeta = serde_json::from_str(&meta)
-            .map_err(|e| Error::format(path, format!("bad checkpoint metadata: {e}")))?;
+        let missing = "not a sarnet checkpoint (no `sarnet` metadata)";
+        let (bytes, meta): (_, CheckpointMeta) = read_with_metadata(path, missing, "checkpoint")?;
         if meta.format != CHECKPOINT_FORMAT || meta.version != CHECKPOINT_VERSION {
             return Err(Error::format(
                 path,

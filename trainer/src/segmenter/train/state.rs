@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::model::error::{Error, Result};
 use crate::model::storage::{
-    metadata_entry, parse, read_f32, read_file, safetensors_bytes, write_atomic, NamedF32,
+    parse, read_f32, read_with_metadata, safetensors_bytes, write_atomic, NamedF32,
 };
 use crate::segmenter::architecture::params;
 use crate::segmenter::weights::SegWeights;
@@ -106,11 +106,9 @@ impl SegCheckpoint {
 
     /// Reads a checkpoint written by [`SegCheckpoint::save`], checking every tensor.
     pub fn load(path: &Path) -> Result<Self> {
-        let bytes = read_file(path)?;
-        let meta = metadata_entry(&bytes, path)?
-            .ok_or_else(|| Error::format(path, "not a segmenter checkpoint (no metadata)"))?;
-        let meta: SegCheckpointMeta = serde_json::from_str(&meta)
-            .map_err(|e| Error::format(path, format!("bad checkpoint metadata: {e}")))?;
+        let missing = "not a segmenter checkpoint (no metadata)";
+        let (bytes, meta): (_, SegCheckpointMeta) =
+            read_with_metadata(path, missing, "checkpoint")?;
         if meta.format != SEG_CHECKPOINT_FORMAT {
             return Err(Error::format(
                 path,
