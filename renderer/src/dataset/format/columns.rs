@@ -343,4 +343,13 @@ impl Columns {
             other => panic!("no shard tensor named {other}"),
         }
     }
+
+    /// Every f32 column with its tensor name, in [`TENSORS`] then [`SEGMENTATION_TENSORS`]
+    /// order (the segmentation columns are empty in a set without them).
+    pub fn f32_columns(&self) -> impl Iterator<Item = (&'static str, &[f32])> {
+        TENSORS.iter().chain(&SEGMENTATION_TENSORS).filter_map(|t| match self.column(t.name) {
+            ColumnData::F32(values) => Some((t.name, values)),
+            _ => None,
+        })
+    }
 }

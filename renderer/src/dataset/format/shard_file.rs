@@ -213,22 +213,7 @@ impl ShardFile {
         let bad =
             |message: String| DatasetError::Sample { path: self.path.clone(), sample: i, message };
         // Checked on the decoded columns, before they are regrouped into points.
-        let fields: [(&str, &[f32]); 13] = [
-            ("points", &c.points),
-            ("sym_points", &c.sym_points),
-            ("rotation", &c.rotation),
-            ("center", &c.center),
-            ("size", &c.size),
-            ("centroid", &c.centroid),
-            ("radius", &c.radius),
-            ("nocs_scale", &c.nocs_scale),
-            ("extents", &c.extents),
-            ("pose_cv", &c.pose_cv),
-            ("seg_points", &c.seg_points),
-            ("seg_centroid", &c.seg_centroid),
-            ("seg_radius", &c.seg_radius),
-        ];
-        for (name, values) in fields {
+        for (name, values) in c.f32_columns() {
             if let Some(j) = values.iter().position(|v| !v.is_finite()) {
                 return Err(bad(format!(
                     "`{name}` has a non-finite value ({}) at flat index {j}",
