@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{procedural_build, run_ok, sarnet};
+use common::{procedural_build, run_err, run_ok, sarnet};
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use rand::SeedableRng;
 use sarnet_renderer::normalisation::Normalisation;
@@ -49,6 +49,12 @@ fn predict(cwd: &Path, model: &Path, depth: &str, mask: &str, ds: &Path) -> Comm
         .arg("--templates")
         .arg(ds);
     c
+}
+
+/// The file of image `index` of the fixture set `ds` that ends in `suffix` (`_depth.png`,
+/// `_mask.png`, `_meta.txt`).
+fn image_file(ds: &Path, index: u32, suffix: &str) -> String {
+    format!("{}{suffix}", ds.join(format!("images/00000/{index:04}")).display())
 }
 
 fn v3(p: &[f32]) -> Vector3<f64> {
@@ -127,9 +133,8 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
     let category = Category::from_index(usize::from(sample.category)).unwrap().name();
     let out = tmp.path().join("pose.json");
     let overlay = tmp.path().join("overlay.png");
-    let img = ds.join(format!("images/00000/{:04}", truth.image_index));
-    let depth = format!("{}_depth.png", img.display());
-    let mask = format!("{}_mask.png", img.display());
+    let depth = image_file(ds, truth.image_index, "_depth.png");
+    let mask = image_file(ds, truth.image_index, "_mask.png");
     let stdout = run_ok(
         predict(tmp.path(), model, &depth, &mask, ds)
             .args(["--instance", &truth.instance_id.to_string()])
@@ -190,18 +195,11 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
 #[test]
 fn predict_names_the_problem_with_bad_input() {
     let (tmp, ds, model) = fixture();
-    let img = ds.join("images/00000/0000");
-    let depth = format!("{}_depth.png", img.display());
-    let mask = format!("{}_mask.png", img.display());
+    let depth = image_file(ds, 0, "_depth.png");
+    let mask = image_file(ds, 0, "_mask.png");
     // `sarnet predict` with `mask` and `extra`, which must fail; its stderr.
     let fails = |mask: &str, extra: &[&str]| {
-        let out = predict(tmp.path(), model, &depth, mask, ds)
-            .args(["--out", "p.json"])
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(!out.status.success());
-        String::from_utf8_lossy(&out.stderr).into_owned()
+        run_err(predict(tmp.path(), model, &depth, mask, ds).args(["--out", "p.json"]).args(extra))
     };
     let err = fails(&mask, &["--instance", "77", "--category", "mug"]);
     assert!(err.contains("no pixel with instance id 77"), "{err}");
@@ -217,7 +215,7 @@ fn predict_names_the_problem_with_bad_input() {
         let err = fails(&mask, &["--instance", "1", "--category", "mug", "--points", points]);
         assert!(err.contains("--points must be between 32 and 65536"), "{points}: {err}");
     }
-    let meta = format!("{}_meta.txt", img.display());
+    let meta = image_file(ds, 0, "_meta.txt");
     let err = fails(&meta, &["--category", "mug", "--instance", "1"]);
     assert!(err.contains("_meta.txt") && err.contains("not a PNG"), "{err}");
 }
@@ -225,9 +223,8 @@ fn predict_names_the_problem_with_bad_input() {
 #[test]
 fn predict_reports_what_each_purification_stage_kept() {
     let (tmp, ds, model) = fixture();
-    let img = ds.join("images/00000/0000");
-    let depth = format!("{}_depth.png", img.display());
-    let mask = format!("{}_mask.png", img.display());
+    let depth = image_file(ds, 0, "_depth.png");
+    let mask = image_file(ds, 0, "_mask.png");
     let segmenter = tmp.path().join("segmenter.safetensors");
     let checkpoint = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("trainer/tests/fixtures/segmenter/checkpoint.pth");
@@ -249,14 +246,14 @@ fn predict_reports_what_each_purification_stage_kept() {
     let (sample, _, _) = data::read(&set, 0).unwrap();
     let category = Category::from_index(usize::from(sample.category)).unwrap().name();
     let id = sample.instance_id.to_string();
+    // `sarnet predict` of this instance with `model` and `extra`.
+    let predict_instance = |model: &Path, extra: &[&str]| {
+        let mut c = predict(tmp.path(), model, &depth, &mask, ds);
+        c.args(["--instance", &id, "--category", category, "--out", "p.json"]).args(extra);
+        c
+    };
     let pose = |extra: &[&str]| -> serde_json::Value {
-        let out = run_ok(
-            predict(tmp.path(), model, &depth, &mask, ds)
-                .args(["--instance", &id, "--category", category, "--out", "p.json"])
-                .args(extra),
-        )
-        .stdout;
-        serde_json::from_slice(&out).unwrap()
+        serde_json::from_slice(&run_ok(&mut predict_instance(model, extra)).stdout).unwrap()
     };
     // Default: the outlier filter runs (predict is for real data) and drops some points.
     let filtered = pose(&[]);
@@ -281,15 +278,7 @@ fn predict_reports_what_each_purification_stage_kept() {
     assert!(n_seg <= 2048 && kept["outlier_filter"].as_u64().unwrap() <= n_seg, "{kept}");
 
     // The two model files swapped, and a segmenter below its smallest point count, are named.
-    let fails = |model: &Path, extra: &[&str]| {
-        let out = predict(tmp.path(), model, &depth, &mask, ds)
-            .args(["--instance", &id, "--category", category, "--out", "p.json"])
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(!out.status.success());
-        String::from_utf8_lossy(&out.stderr).into_owned()
-    };
+    let fails = |model: &Path, extra: &[&str]| run_err(&mut predict_instance(model, extra));
     let e = fails(&segmenter, &[]);
     assert!(e.contains("segmenter.safetensors") && e.contains("not a SAR-Net pose model"), "{e}");
     let e = fails(model, &["--segmenter", model.to_str().unwrap()]);

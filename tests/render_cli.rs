@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{command as sarnet, run_ok};
+use common::{command as sarnet, run_err, run_ok};
 use sarnet_renderer::image_io::{read_depth_exr, read_png};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -189,14 +189,6 @@ fn nearer_objects_occlude_farther_ones() {
         }
     }
     assert!(near_px > 1000 && far_px > 1000, "{near_px} {far_px}");
-}
-
-fn run_err(cmd: &mut Command) -> String {
-    let out = cmd.output().expect("sarnet runs");
-    assert!(!out.status.success(), "expected failure");
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(!err.contains("panicked"), "panic: {err}");
-    err
 }
 
 #[test]

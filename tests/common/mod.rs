@@ -42,6 +42,15 @@ pub fn run_ok(cmd: &mut Command) -> Output {
     out
 }
 
+/// Runs `cmd`; panics unless it fails cleanly (no panic); returns its stderr.
+pub fn run_err(cmd: &mut Command) -> String {
+    let out = run(cmd);
+    assert!(!out.status.success(), "expected failure: {cmd:?}");
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!err.contains("panicked"), "panic: {err}");
+    err
+}
+
 /// `dataset build` of `images` procedural images of `split` into `ds` with `seed`,
 /// then `rest`.
 pub fn procedural_build(split: &str, images: &str, seed: &str, rest: &[&str]) -> Vec<String> {
