@@ -12,7 +12,7 @@
 
 mod common;
 
-use common::{files, procedural_build, run_ok, sarnet};
+use common::{files, one_epoch_on_ds, procedural_build, run_ok, sarnet};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -55,27 +55,23 @@ fn fixed_seed_outputs_match_the_golden_hashes() {
         "17",
         &["--images-per-file", "4", "--keep-images", "--noise", "realsense", "--quiet"],
     )));
-    run_ok(sarnet(cwd).args([
+    run_ok(sarnet(cwd).args(one_epoch_on_ds(
         "train",
-        "--data",
-        "ds",
-        "--out",
-        "run",
-        "--epochs",
-        "1",
-        "--batch",
-        "4",
-        "--points",
-        "64",
-        "--seed",
-        "5",
-        "--init",
-        "kaiming",
-        "--lr",
-        "1e-3",
-        "--workers",
-        "1",
-    ]));
+        &[
+            "--batch",
+            "4",
+            "--points",
+            "64",
+            "--seed",
+            "5",
+            "--init",
+            "kaiming",
+            "--lr",
+            "1e-3",
+            "--workers",
+            "1",
+        ],
+    )));
     run_ok(sarnet(cwd).args([
         "eval",
         "--model",

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{procedural_build, run, run_ok, sarnet};
+use common::{one_epoch_on_ds, procedural_build, run, run_ok, sarnet};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -103,17 +103,8 @@ fn train_segmenter_logs_validation_iou_and_resumes_bit_for_bit() {
 fn train_segmenter_names_a_set_without_segmentation_fields() {
     let tmp = tempfile::tempdir().unwrap();
     run_ok(sarnet(tmp.path()).args(procedural_build("train", "1", "1", &["--quiet"])));
-    let out = run(sarnet(tmp.path()).args([
-        "train-segmenter",
-        "--data",
-        "ds",
-        "--out",
-        "run",
-        "--epochs",
-        "1",
-        "--points",
-        "816",
-    ]));
+    let out =
+        run(sarnet(tmp.path()).args(one_epoch_on_ds("train-segmenter", &["--points", "816"])));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("ds") && err.contains("--segmentation"), "{err}");
 }

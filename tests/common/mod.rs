@@ -70,3 +70,10 @@ pub fn procedural_build(split: &str, images: &str, seed: &str, rest: &[&str]) ->
     ];
     head.iter().chain(rest).map(|s| s.to_string()).collect()
 }
+
+/// `COMMAND --data ds --out run --epochs 1` (one epoch on the set [`procedural_build`]
+/// writes, into `run`), then `rest`.
+pub fn one_epoch_on_ds(command: &str, rest: &[&str]) -> Vec<String> {
+    let head = [command, "--data", "ds", "--out", "run", "--epochs", "1"];
+    head.iter().chain(rest).map(|s| s.to_string()).collect()
+}
