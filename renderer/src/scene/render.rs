@@ -17,11 +17,11 @@ pub struct ObjectMeta {
     pub id: u8,
     pub category: Category,
     pub mesh: String,
-    /// Object to OpenCV camera, row-major.
+    /// The scene's [`SceneObject::rotation`](super::SceneObject::rotation).
     pub rotation: [[f64; 3]; 3],
-    /// Metres.
+    /// The scene's [`SceneObject::translation`](super::SceneObject::translation).
     pub translation: [f64; 3],
-    /// Metres: diagonal of the bounding box.
+    /// The scene's [`SceneObject::nocs_scale`](super::SceneObject::nocs_scale).
     pub nocs_scale: f64,
     /// Extents of the normalized mesh (diagonal 1), object axes.
     pub extents: [f32; 3],
