@@ -42,6 +42,15 @@ pub fn run_ok(cmd: &mut Command) -> Output {
     out
 }
 
+/// Runs `cmd`; panics unless it fails cleanly (no panic); returns its stderr.
+pub fn run_err(cmd: &mut Command) -> String {
+    let out = run(cmd);
+    assert!(!out.status.success(), "expected failure: {cmd:?}");
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!err.contains("panicked"), "panic: {err}");
+    err
+}
+
 /// `dataset build` of `images` procedural images of `split` into `ds` with `seed`,
 /// then `rest`.
 pub fn procedural_build(split: &str, images: &str, seed: &str, rest: &[&str]) -> Vec<String> {
@@ -59,5 +68,12 @@ pub fn procedural_build(split: &str, images: &str, seed: &str, rest: &[&str]) ->
         "--seed",
         seed,
     ];
+    head.iter().chain(rest).map(|s| s.to_string()).collect()
+}
+
+/// `COMMAND --data ds --out run --epochs 1` (one epoch on the set [`procedural_build`]
+/// writes, into `run`), then `rest`.
+pub fn one_epoch_on_ds(command: &str, rest: &[&str]) -> Vec<String> {
+    let head = [command, "--data", "ds", "--out", "run", "--epochs", "1"];
     head.iter().chain(rest).map(|s| s.to_string()).collect()
 }
