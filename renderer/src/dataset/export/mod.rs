@@ -88,6 +88,23 @@ pub struct ExportSummary {
     pub items_per_second: f64,
 }
 
+impl ExportSummary {
+    /// The counts of a run; `export` fills in the rest.
+    fn counts(total: u64, mine: u64, written: u64, left_out: u64) -> ExportSummary {
+        ExportSummary {
+            format: String::new(),
+            split: String::new(),
+            out: PathBuf::new(),
+            items_total: total,
+            items_mine: mine,
+            items_written: written,
+            images_left_out: left_out,
+            seconds: 0.0,
+            items_per_second: 0.0,
+        }
+    }
+}
+
 /// Runs an export (or the share `--shard` names).
 pub fn export(opts: &ExportOptions) -> Result<ExportSummary, DatasetError> {
     let (index, count) = opts.shard;
@@ -186,17 +203,12 @@ fn export_nocs(
     }
     let records: Vec<ExportedImage> = exported.iter().map(|(e, _)| *e).collect();
     export_index::update(&opts.out, split, &opts.data, &p, &records)?;
-    Ok(ExportSummary {
-        format: String::new(),
-        split: String::new(),
-        out: PathBuf::new(),
-        items_total: exported.len() as u64,
-        items_mine: mine.len() as u64,
-        items_written: written.into_inner(),
-        images_left_out: p.images - exported.len() as u64,
-        seconds: 0.0,
-        items_per_second: 0.0,
-    })
+    Ok(ExportSummary::counts(
+        exported.len() as u64,
+        mine.len() as u64,
+        written.into_inner(),
+        p.images - exported.len() as u64,
+    ))
 }
 
 /// Handle visibility of every stored sample, by (image, instance id).

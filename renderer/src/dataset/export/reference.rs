@@ -146,15 +146,5 @@ pub(super) fn export_reference(opts: &ExportOptions) -> Result<ExportSummary, Da
         .collect();
     let json = root.join(format!("camera_{split}.json"));
     write(&json, &to_json_text(&entries))?;
-    Ok(ExportSummary {
-        format: String::new(),
-        split: String::new(),
-        out: PathBuf::new(),
-        items_total: reader.len() as u64,
-        items_mine: mine.len() as u64,
-        items_written: written.into_inner(),
-        images_left_out: 0,
-        seconds: 0.0,
-        items_per_second: 0.0,
-    })
+    Ok(ExportSummary::counts(reader.len() as u64, mine.len() as u64, written.into_inner(), 0))
 }
