@@ -151,7 +151,9 @@ fn run_torch(
 
 #[derive(Args)]
 pub struct RenderBenchArgs {
-    /// Images rendered per case (after a warm-up).
+    /// Images rendered per case (after a warm-up). The cases: a single mug, four objects on
+    /// a plane, the same four with the colour image (`color_ratio`: its images per second
+    /// over the depth-only case's, same run), and the mesh files.
     #[arg(long, default_value_t = 512)]
     frames: usize,
     /// Instead: render the same 20 scenes with sarnet and with Blender

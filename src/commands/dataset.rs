@@ -110,7 +110,8 @@ pub struct BuildArgs {
     /// Points per template: 16, 36 or 128.
     #[arg(long, default_value_t = 36)]
     template_points: usize,
-    /// Also write NOCS CAMERA-style images/<file>/<frame>_depth.png,
+    /// Also write NOCS CAMERA-style images/<file>/<frame>_color.png (a lit,
+    /// shaded render with lights and colours drawn per image), _depth.png,
     /// _mask.png, _coord.png and _meta.txt.
     #[arg(long)]
     keep_images: bool,

@@ -1,6 +1,7 @@
 //! `sarnet demo`: parses the options of the demo pipeline (`sarnet::demo`).
 
 use clap::Args;
+use sarnet_renderer::dataset::NoiseKind;
 use sarnet_trainer::model::Backend;
 use sarnet_trainer::train::Init;
 use std::path::PathBuf;
@@ -56,6 +57,11 @@ pub struct DemoArgs {
     /// Points per sample for the segmenter (the reference uses 2048; at least 816).
     #[arg(long, default_value_t = 1024)]
     segmenter_points: usize,
+    /// Depth-sensor model of both sets: none (clean renders), kinect or realsense (axial
+    /// noise, stereo shadows, edge dropout and mixed pixels, missing pixels, quantisation;
+    /// see the dataset config's `noise` section).
+    #[arg(long, default_value = "none")]
+    noise: NoiseKind,
 }
 
 pub fn run(a: DemoArgs) -> anyhow::Result<()> {
@@ -75,5 +81,6 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         segmenter_samples: a.segmenter_samples,
         segmenter_epochs: a.segmenter_epochs,
         segmenter_points: a.segmenter_points,
+        noise: a.noise,
     })
 }

@@ -18,7 +18,7 @@ mod segmenter;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use sarnet_renderer::atomic_file::write_bytes_atomic;
-use sarnet_renderer::dataset::{self, BuildOptions, SourceSpec};
+use sarnet_renderer::dataset::{self, BuildOptions, NoiseKind, SourceSpec};
 use sarnet_renderer::mesh::lists::Split;
 use sarnet_trainer::data::DatasetReader;
 use sarnet_trainer::eval::{
@@ -70,6 +70,8 @@ pub struct DemoOptions {
     pub segmenter_epochs: u64,
     /// Points per sample for the segmenter (the reference uses 2048; at least 816).
     pub segmenter_points: usize,
+    /// Depth-sensor model of both sets.
+    pub noise: NoiseKind,
 }
 
 /// Wall time of each stage, seconds.
@@ -104,6 +106,7 @@ fn build_set(
     let mut opts =
         BuildOptions::new(SourceSpec::Procedural, split, dir.to_path_buf(), images, seed);
     opts.keep_images = keep_images;
+    opts.noise = a.noise;
     opts.segmentation = true;
     opts.images_per_file = Some(images_per_file(images));
     opts.progress = !a.quiet;

@@ -116,6 +116,14 @@ pub(super) fn report_md(
          training (the val split, `val/`).",
         a.val_images
     );
+    let noise = match a.noise {
+        sarnet_renderer::dataset::NoiseKind::None => "clean rendered depth".to_string(),
+        other => format!(
+            "the `{}` sensor model (`--noise`)",
+            serde_json::to_string(&other).unwrap_or_default().trim_matches('"')
+        ),
+    };
+    let _ = writeln!(s, "- Depth of both sets: {noise}.");
     let lr = opts.lr.unwrap_or(1e-4 * opts.batch as f64 / 8.0);
     let _ = writeln!(
         s,
