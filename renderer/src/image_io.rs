@@ -156,10 +156,24 @@ fn write_png(
     depth: png::BitDepth,
     data: &[u8],
 ) -> io::Result<()> {
+    write_png_with(path, (width, height), color, depth, data, png::Compression::Balanced)
+}
+
+/// How hard an exported PNG is compressed: `Fast` (fdeflate) writes several times faster
+/// than the default, with files a little larger.
+fn write_png_with(
+    path: &Path,
+    (width, height): (u32, u32),
+    color: png::ColorType,
+    depth: png::BitDepth,
+    data: &[u8],
+    compression: png::Compression,
+) -> io::Result<()> {
     write_atomic(path, |w| {
         let mut enc = png::Encoder::new(w, width, height);
         enc.set_color(color);
         enc.set_depth(depth);
+        enc.set_compression(compression);
         let mut writer = enc.write_header().map_err(io::Error::other)?;
         writer.write_image_data(data).map_err(io::Error::other)?;
         writer.finish().map_err(io::Error::other)
@@ -184,6 +198,19 @@ pub fn depth_to_mm(depth: &[f32]) -> Vec<u16> {
 pub fn write_png_u16(path: &Path, width: u32, height: u32, values: &[u16]) -> io::Result<()> {
     let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_be_bytes()).collect();
     write_png(path, width, height, png::ColorType::Grayscale, png::BitDepth::Sixteen, &bytes)
+}
+
+/// [`write_png_u16`] with fast compression (exports, where speed matters more than size).
+pub fn write_png_u16_fast(path: &Path, width: u32, height: u32, values: &[u16]) -> io::Result<()> {
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_be_bytes()).collect();
+    let (c, d) = (png::ColorType::Grayscale, png::BitDepth::Sixteen);
+    write_png_with(path, (width, height), c, d, &bytes, png::Compression::Fast)
+}
+
+/// [`write_png_rgb8`] with fast compression.
+pub fn write_png_rgb8_fast(path: &Path, width: u32, height: u32, rgb: &[u8]) -> io::Result<()> {
+    let (c, d) = (png::ColorType::Rgb, png::BitDepth::Eight);
+    write_png_with(path, (width, height), c, d, rgb, png::Compression::Fast)
 }
 
 /// Writes a uint8 single-channel PNG (e.g. an instance mask).

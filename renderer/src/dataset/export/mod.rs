@@ -86,6 +86,10 @@ pub struct ExportSummary {
     pub images_left_out: u64,
     pub seconds: f64,
     pub items_per_second: f64,
+    /// Wall time of each stage (NOCS: `check` reads every kept mask and depth, `setup`
+    /// recovers the scenes and writes obj_models, `write` the images, `ground_truth` the
+    /// val pickles).
+    pub stage_seconds: BTreeMap<String, f64>,
 }
 
 impl ExportSummary {
@@ -101,6 +105,7 @@ impl ExportSummary {
             images_left_out: left_out,
             seconds: 0.0,
             items_per_second: 0.0,
+            stage_seconds: BTreeMap::new(),
         }
     }
 }
@@ -150,6 +155,12 @@ fn export_nocs(
         ));
     }
     let (index, count) = opts.shard;
+    let mut stages = BTreeMap::new();
+    let mut clock = Instant::now();
+    let mut lap = |name: &str, stages: &mut BTreeMap<String, f64>| {
+        stages.insert(name.to_string(), clock.elapsed().as_secs_f64());
+        clock = Instant::now();
+    };
     // Pass 1: which images SPD keeps (all of them, so every share numbers them alike).
     let bar = progress_bar(opts.progress, p.images, "images checked");
     let checked: Vec<Option<Vec<kept_image::InstanceBox>>> = (0..p.images)
@@ -163,6 +174,7 @@ fn export_nocs(
         })
         .collect::<Result<_, DatasetError>>()?;
     bar.finish_and_clear();
+    lap("check", &mut stages);
     let exported: Vec<(ExportedImage, &Vec<kept_image::InstanceBox>)> = checked
         .iter()
         .enumerate()
@@ -178,6 +190,7 @@ fn export_nocs(
     nocs::prepare_root(&opts.out, split)?;
     set.load_meshes(0..p.images)?;
     nocs::write_obj_models(&set, &opts.out, split)?;
+    lap("setup", &mut stages);
 
     let bar = progress_bar(opts.progress, mine.len() as u64, "images exported");
     let written = AtomicU64::new(0);
@@ -192,6 +205,7 @@ fn export_nocs(
         Ok::<(), DatasetError>(())
     })?;
     bar.finish_and_clear();
+    lap("write", &mut stages);
 
     if split == "val" {
         let handles = handle_visibility(&opts.data)?;
@@ -200,15 +214,18 @@ fn export_nocs(
             .map(|(e, boxes)| nocs::gt_record(&set, &opts.out, e, boxes, &handles))
             .collect::<Result<Vec<_>, _>>()?;
         results_pkl::write(&opts.out, &format!("{index}-of-{count}"), &records)?;
+        lap("ground_truth", &mut stages);
     }
     let records: Vec<ExportedImage> = exported.iter().map(|(e, _)| *e).collect();
     export_index::update(&opts.out, split, &opts.data, &p, &records)?;
-    Ok(ExportSummary::counts(
+    let mut summary = ExportSummary::counts(
         exported.len() as u64,
         mine.len() as u64,
         written.into_inner(),
         p.images - exported.len() as u64,
-    ))
+    );
+    summary.stage_seconds = stages;
+    Ok(summary)
 }
 
 /// Handle visibility of every stored sample, by (image, instance id).

@@ -34,7 +34,7 @@ use crate::dataset::format::kept_image;
 use crate::dataset::format::nocs_files::encode_depth_rgb;
 use crate::dataset::DatasetError;
 use crate::frame::MASK_BACKGROUND;
-use crate::image_io::{write_png_rgb8, write_png_u16};
+use crate::image_io::{write_png_rgb8_fast, write_png_u16_fast};
 use crate::Category;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -115,12 +115,13 @@ pub fn write_image(
         .map(|(&mm, &m)| if m as u8 == MASK_BACKGROUND { 0.0 } else { f32::from(mm) / 1000.0 })
         .collect();
     let path = kept_file(&dst, "_depth.png");
-    write_png_rgb8(&path, w, h, &encode_depth_rgb(&objects)).map_err(|e| write_error(&path, e))?;
+    write_png_rgb8_fast(&path, w, h, &encode_depth_rgb(&objects))
+        .map_err(|e| write_error(&path, e))?;
     let full =
         root.join("camera_full_depths").join(split).join(format!("{:05}", image.number / 10));
     std::fs::create_dir_all(&full).map_err(|e| DatasetError::io(&full, e))?;
     let path = full.join(format!("{:04}_composed.png", image.number % 10));
-    write_png_u16(&path, w, h, &depth_mm).map_err(|e| write_error(&path, e))?;
+    write_png_u16_fast(&path, w, h, &depth_mm).map_err(|e| write_error(&path, e))?;
     let meta = kept_file(&src, "_meta.txt");
     let text = std::fs::read_to_string(&meta).map_err(|e| DatasetError::io(&meta, e))?;
     if let Some(line) = text.lines().find(|l| l.split(' ').nth(3) == Some(SPD_DROPPED_MODEL)) {
