@@ -327,6 +327,10 @@ pub struct DatasetBenchArgs {
     /// Depth-sensor model: none, kinect or realsense.
     #[arg(long, default_value = "none")]
     noise: NoiseKind,
+    /// Also write the segmenter's fields (simulated detector masks), as `dataset build
+    /// --segmentation`.
+    #[arg(long)]
+    segmentation: bool,
     /// Keep the dataset in this folder (default: a temporary folder, removed).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -337,9 +341,11 @@ pub fn bench(a: DatasetBenchArgs) -> anyhow::Result<()> {
     let mut opts =
         BuildOptions::new(SourceSpec::Procedural, Split::Train, PathBuf::new(), a.images, 0);
     opts.objects_per_image = a.objects_per_image;
-    opts.noise = a.noise;
     opts.command_line = vec!["sarnet".into(), "bench".into(), "dataset".into()];
-    let r = sarnet_renderer::dataset::bench::bench_dataset(opts, a.out)?;
+    let plain = opts.clone();
+    opts.noise = a.noise;
+    opts.segmentation = a.segmentation;
+    let r = sarnet_renderer::dataset::bench::bench_dataset_vs_plain(opts, plain, a.out)?;
     println!("{}", serde_json::to_string_pretty(&r)?);
     Ok(())
 }

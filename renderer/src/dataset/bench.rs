@@ -29,7 +29,41 @@ pub struct DatasetBench {
     pub steady_instances_per_second: f64,
     /// Minutes a 60,000-instance SAR-Net(small) set takes at these rates.
     pub minutes_for_60k_instances: f64,
+    /// Minutes the paper-scale 623,143-instance SAR-Net(small) set takes at these rates.
+    pub minutes_for_paper_set: f64,
+    /// Whether the segmenter's fields were written.
+    pub segmentation: bool,
     pub peak_rss_mb: f64,
+}
+
+/// Instances of the paper's SAR-Net(small) training set.
+pub const PAPER_SET_INSTANCES: f64 = 623_143.0;
+
+/// A build with the sensor model or segmentation fields and, in the same run, the plain
+/// build (no noise, no segmentation) it is compared with.
+#[derive(Debug, Clone, Serialize)]
+pub struct DatasetBenchVsPlain {
+    #[serde(flatten)]
+    pub this: DatasetBench,
+    /// The plain build of the same images, when `this` is not plain itself.
+    pub plain: Option<DatasetBench>,
+    /// `this` over `plain`, steady instances per second.
+    pub ratio_to_plain: Option<f64>,
+}
+
+/// Runs `plain` first (unless `opts` is the plain build), then `opts`.
+pub fn bench_dataset_vs_plain(
+    opts: BuildOptions,
+    plain: BuildOptions,
+    out: Option<PathBuf>,
+) -> Result<DatasetBenchVsPlain, DatasetError> {
+    let is_plain = opts.noise == plain.noise && opts.segmentation == plain.segmentation;
+    let base = if is_plain { None } else { Some(bench_dataset(plain, None)?) };
+    let this = bench_dataset(opts, out)?;
+    let ratio = base
+        .as_ref()
+        .map(|b| this.steady_instances_per_second / b.steady_instances_per_second.max(1e-9));
+    Ok(DatasetBenchVsPlain { this, plain: base, ratio_to_plain: ratio })
 }
 
 /// Builds `images` procedural images into `out` (a fresh temporary folder
@@ -68,6 +102,9 @@ pub fn bench_dataset(
         setup_seconds: s.setup_seconds,
         steady_instances_per_second: steady_rate,
         minutes_for_60k_instances: (s.setup_seconds + 60_000.0 / steady_rate.max(1e-9)) / 60.0,
+        minutes_for_paper_set: (s.setup_seconds + PAPER_SET_INSTANCES / steady_rate.max(1e-9))
+            / 60.0,
+        segmentation: opts.segmentation,
         peak_rss_mb: peak_rss_mb(),
     })
 }
