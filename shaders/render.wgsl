@@ -14,11 +14,12 @@
 // keeps per-triangle set-up on software rasterizers minimal.
 //
 // Colour (fs_*_color): a lit, shaded RGB image of the same geometry.
-// Lambertian diffuse from up to two directional lights plus an ambient
-// term, and a Blinn-Phong specular lobe; the normal is the triangle's own
-// (from the screen-space derivatives of the camera-space position), turned
-// towards the camera because meshes from the wild are drawn two-sided.
-// The result is gamma-encoded (sRGB-like, exponent 1/2.2) into RGBA8.
+// Lambertian diffuse from two directional lights (a key and a fill) plus
+// an ambient term, and a Blinn-Phong highlight of the key light; the
+// normal is the triangle's own (from the screen-space derivatives of the
+// camera-space position), turned towards the camera because meshes from
+// the wild are drawn two-sided. The result is gamma-encoded with exponent
+// 1/2 (a square root) into RGBA8.
 
 struct Draw {
     // Object (normalized NOCS frame) to OpenCV camera, metres; includes the
@@ -77,25 +78,21 @@ fn vs_full(@location(0) position: vec3<f32>) -> FullVertex {
     return out;
 }
 
-fn light_term(n: vec3<f32>, v: vec3<f32>, light: vec4<f32>) -> vec2<f32> {
-    let l = light.xyz;
-    let diffuse = max(dot(n, l), 0.0) * light.w;
-    let h = normalize(l + v);
-    let lit = select(0.0, 1.0, dot(n, l) > 0.0);
-    let specular = lit * pow(max(dot(n, h), 0.0), draw.shading.y) * light.w;
-    return vec2<f32>(diffuse, specular);
-}
-
 fn shade(cam: vec3<f32>) -> vec4<f32> {
     var n = normalize(cross(dpdx(cam), dpdy(cam)));
     let v = normalize(-cam);
     if (dot(n, v) < 0.0) {
         n = -n;
     }
-    let t = light_term(n, v, draw.light0) + light_term(n, v, draw.light1);
-    let linear = draw.albedo.rgb * (draw.shading.x + t.x) + vec3<f32>(draw.albedo.w * t.y);
-    let encoded = pow(clamp(linear, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(1.0 / 2.2));
-    return vec4<f32>(encoded, 1.0);
+    // Key light: diffuse and a Blinn-Phong highlight; fill light: diffuse only.
+    let key = draw.light0;
+    let nl = dot(n, key.xyz);
+    let h = normalize(key.xyz + v);
+    let specular = select(0.0, pow(max(dot(n, h), 0.0), draw.shading.y) * key.w, nl > 0.0);
+    let diffuse = max(nl, 0.0) * key.w + max(dot(n, draw.light1.xyz), 0.0) * draw.light1.w;
+    let linear = draw.albedo.rgb * (draw.shading.x + diffuse) + vec3<f32>(draw.albedo.w * specular);
+    // Display gamma 2: a square root, far cheaper than pow on software rasterizers.
+    return vec4<f32>(sqrt(clamp(linear, vec3<f32>(0.0), vec3<f32>(1.0))), 1.0);
 }
 
 struct FullOut {
@@ -111,13 +108,27 @@ fn fs_full(in: FullVertex) -> FullOut {
     return out;
 }
 
+struct ColorVertex {
+    @builtin(position) clip: vec4<f32>,
+    @location(1) cam: vec3<f32>,
+};
+
+// Colour without the NOCS map: only the camera-space position is interpolated.
+@vertex
+fn vs_color(@location(0) position: vec3<f32>) -> ColorVertex {
+    var out: ColorVertex;
+    out.clip = clip_position(position);
+    out.cam = (draw.model * vec4<f32>(position, 1.0)).xyz;
+    return out;
+}
+
 struct ColorOut {
     @location(0) id: u32,
     @location(1) color: vec4<f32>,
 };
 
 @fragment
-fn fs_color(in: FullVertex) -> ColorOut {
+fn fs_color(in: ColorVertex) -> ColorOut {
     var out: ColorOut;
     out.id = draw.ids.x;
     out.color = shade(in.cam);

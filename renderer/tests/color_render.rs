@@ -49,10 +49,10 @@ fn a_plane_facing_the_camera_has_the_lambertian_value_and_depth_and_mask_do_not_
         assert_eq!(plain.mask, lit.mask);
         assert!(plain.color.is_none());
         let color = lit.color.expect("colour image");
-        // Centre pixel: the plane. Expected: (albedo · cos θ)^(1/2.2), 8 bits.
+        // Centre pixel: the plane. Expected: (albedo · cos θ)^(1/2), 8 bits.
         let c = 3 * (24 * 64 + 32);
         let lambert = (albedo as f64 * deg.to_radians().cos()).max(0.0);
-        let want = 255.0 * lambert.powf(1.0 / 2.2);
+        let want = 255.0 * lambert.sqrt();
         for ch in 0..3 {
             let got = f64::from(color[c + ch]);
             assert!((got - want).abs() <= 1.5, "{deg}°: channel {ch} is {got}, expected {want:.1}");

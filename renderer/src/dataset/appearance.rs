@@ -15,7 +15,7 @@
 use super::rng::{Purpose, Stream};
 use crate::gpu::{Light, Material, Shading};
 
-/// Linear RGB of a colour given in HSV (h in [0, 1)), gamma-decoded with 2.2 so it looks
+/// Linear RGB of a colour given in HSV (h in [0, 1)), gamma-decoded with 2 (squared) so it looks
 /// like the HSV colour once the shader encodes it again.
 fn hsv_to_linear(h: f64, s: f64, v: f64) -> [f32; 3] {
     let i = (h * 6.0).floor();
@@ -29,7 +29,7 @@ fn hsv_to_linear(h: f64, s: f64, v: f64) -> [f32; 3] {
         4 => [t, p, v],
         _ => [v, p, q],
     };
-    rgb.map(|c| c.powf(2.2) as f32)
+    rgb.map(|c| (c * c) as f32)
 }
 
 /// A unit direction within `spread` radians of `axis` (unit), uniform in angle.
@@ -103,6 +103,6 @@ mod tests {
         assert_eq!(hsv_to_linear(0.0, 1.0, 1.0), [1.0, 0.0, 0.0]);
         assert_eq!(hsv_to_linear(1.0 / 3.0, 1.0, 1.0), [0.0, 1.0, 0.0]);
         let g = hsv_to_linear(0.5, 0.0, 0.5);
-        assert!((g[0] - 0.5f32.powf(2.2)).abs() < 1e-6 && g[0] == g[2]);
+        assert!((g[0] - 0.25).abs() < 1e-6 && g[0] == g[2]);
     }
 }

@@ -150,11 +150,11 @@ impl Pipelines {
         let color = [t(MASK_FORMAT), t(COLOR_FORMAT)];
         let full_color = [t(MASK_FORMAT), t(NOCS_FORMAT), t(COLOR_FORMAT)];
         let (vd, fd, vf, ff) = ("vs_depth_mask", "fs_depth_mask", "vs_full", "fs_full");
-        let (fc, ffc) = ("fs_color", "fs_full_color");
+        let (vc, fc, ffc) = ("vs_color", "fs_color", "fs_full_color");
         let variants = [
             [make(vd, fd, &dm, false), make(vd, fd, &dm, true)],
             [make(vf, ff, &full, false), make(vf, ff, &full, true)],
-            [make(vf, fc, &color, false), make(vf, fc, &color, true)],
+            [make(vc, fc, &color, false), make(vc, fc, &color, true)],
             [make(vf, ffc, &full_color, false), make(vf, ffc, &full_color, true)],
         ];
         Pipelines { bind_group_layout, variants }

@@ -47,7 +47,8 @@ pub const FORMAT_VERSION: u32 = 1;
 /// `shard-NNNNN.sha256` is written beside each. Version 3: the kinect and
 /// realsense models add stereo shadows and mixed pixels at depth edges.
 /// Version 4: `--keep-images` also writes the colour render `_color.png`.
-pub const GENERATOR_VERSION: u32 = 4;
+/// Version 5: its shading is cheaper (fill light without highlight, gamma 2).
+pub const GENERATOR_VERSION: u32 = 5;
 /// Most samples one shard file holds.
 pub const MAX_SAMPLES_PER_SHARD: usize = 4096;
 /// Name of the build description file.
