@@ -174,7 +174,7 @@ struct InFlight {
     count: u32,
     outputs: Outputs,
     /// The colour image's background of each frame.
-    requests_background: Vec<[u8; 3]>,
+    backgrounds: Vec<[u8; 3]>,
     submission: wgpu::SubmissionIndex,
 }
 
@@ -515,19 +515,11 @@ impl DepthRenderer {
                 buf.slice(..len).map_async(wgpu::MapMode::Read, |_| {});
             }
         }
-        let requests_background = chunk
+        let backgrounds = chunk
             .iter()
             .map(|r| r.shading.as_ref().map_or(neutral.background, |s| s.background))
             .collect();
-        Ok(InFlight {
-            slot: slot_index,
-            first,
-            tile0,
-            count,
-            outputs,
-            requests_background,
-            submission,
-        })
+        Ok(InFlight { slot: slot_index, first, tile0, count, outputs, backgrounds, submission })
     }
 
     fn wait(&self, submission: Option<wgpu::SubmissionIndex>) -> Result<(), RenderError> {
@@ -598,10 +590,10 @@ impl DepthRenderer {
                     }
                 }
                 if let Some(color) = color.as_mut() {
-                    let request = &f.requests_background[i as usize];
+                    let background = &f.backgrounds[i as usize];
                     for (px, &z) in color.chunks_exact_mut(3).zip(&depth) {
                         if z == 0.0 {
-                            px.copy_from_slice(request);
+                            px.copy_from_slice(background);
                         }
                     }
                 }

@@ -23,7 +23,8 @@ pub struct InstanceBox {
     pub valid_pixels: u64,
 }
 
-/// The files of kept image `stem` (`DIR/images/00000/0000`).
+/// The file `suffix` of a stem (`DIR/images/00000/0000` + `_mask.png`); the exports'
+/// own stems too.
 pub fn kept_file(stem: &Path, suffix: &str) -> PathBuf {
     let mut s = stem.as_os_str().to_owned();
     s.push(suffix);

@@ -195,10 +195,7 @@ fn export_nocs(
     let bar = progress_bar(opts.progress, mine.len() as u64, "images exported");
     let written = AtomicU64::new(0);
     mine.par_iter().try_for_each(|(e, _)| {
-        let done = nocs::exported_stem(&opts.out, split, e.number);
-        let existed = kept_image::kept_file(&done, "_meta.txt").is_file();
-        nocs::write_image(&set, &opts.out, split, e)?;
-        if !existed {
+        if nocs::write_image(&set, &opts.out, split, e)? {
             written.fetch_add(1, Ordering::Relaxed);
         }
         bar.inc(1);

@@ -80,16 +80,17 @@ pub fn prepare_root(root: &Path, split: &str) -> Result<(), DatasetError> {
     Ok(())
 }
 
-/// Writes exported image `image.number` from the build's kept image `image.image_index`.
+/// Writes exported image `image.number` from the build's kept image `image.image_index`;
+/// false when a previous run finished it (its `_meta.txt` exists).
 pub fn write_image(
     set: &RebuiltSet,
     root: &Path,
     split: &str,
     image: &ExportedImage,
-) -> Result<(), DatasetError> {
+) -> Result<bool, DatasetError> {
     let dst = exported_stem(root, split, image.number);
     if kept_file(&dst, "_meta.txt").is_file() {
-        return Ok(());
+        return Ok(false);
     }
     let p = set.params();
     let src = kept_image(&set.dir, p.images_per_file, image.image_index);
@@ -131,7 +132,7 @@ pub fn write_image(
         ));
     }
     copy(&meta, &kept_file(&dst, "_meta.txt"))?;
-    Ok(())
+    Ok(true)
 }
 
 /// Writes the `obj_models` of every mesh the set's images show (already loaded).

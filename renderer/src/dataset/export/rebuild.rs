@@ -7,6 +7,7 @@
 use crate::dataset::build::plan::Plan;
 use crate::dataset::build::BuildOptions;
 use crate::dataset::format::manifest::{read_manifest, BuildParams, Manifest};
+use crate::dataset::format::TEMPLATE_DIR;
 use crate::dataset::scene_plan::{place, ImagePlan, ModelKey};
 use crate::dataset::source::{ModelRef, SourceSpec};
 use crate::dataset::DatasetError;
@@ -60,13 +61,9 @@ fn options_of(dir: &Path, p: &BuildParams) -> Result<BuildOptions, DatasetError>
             opts.lists = parent.to_path_buf();
         }
     }
-    // Templates were either sampled (recomputed identically) or read from a folder.
-    if let Some(entry) = p.templates.values().next() {
-        let from = Path::new(&entry.from);
-        if from.extension().is_some_and(|e| e == "obj") && from.is_file() {
-            opts.templates = from.parent().map(Path::to_path_buf);
-        }
-    }
+    // The build keeps the templates it used: read those instead of sampling or finding
+    // them again (the recorded origin differs, which `open` allows).
+    opts.templates = Some(dir.join(TEMPLATE_DIR));
     Ok(opts)
 }
 

@@ -18,6 +18,7 @@
 //!
 //! `_rot.txt` is written last: a sample whose `_rot.txt` exists is complete.
 
+use super::kept_image::kept_file as with;
 use super::{ExportOptions, ExportSummary};
 use crate::atomic_file::write_bytes_atomic;
 use crate::dataset::build::progress::progress_bar;
@@ -53,12 +54,6 @@ fn sample_stem(root: &Path, split: &str, category: Category, model_id: &str, k: 
         .join(category.name())
         .join(model_id)
         .join(format!("{k}_"))
-}
-
-fn with(stem: &Path, file: &str) -> PathBuf {
-    let mut s = stem.as_os_str().to_owned();
-    s.push(file);
-    PathBuf::from(s)
 }
 
 pub(super) fn export_reference(opts: &ExportOptions) -> Result<ExportSummary, DatasetError> {
