@@ -20,6 +20,13 @@
 // camera-space position), turned towards the camera because meshes from
 // the wild are drawn two-sided. The result is gamma-encoded with exponent
 // 1/2 (a square root) into RGBA8.
+//
+// Textured colour (vs_textured, fs_*_color_textured): meshes whose file
+// gives materials carry per-vertex texture coordinates, a texture layer
+// and a material colour (group 1 holds the mesh's texture array). The
+// albedo is the material colour times the texel, decoded with gamma 2 (the
+// inverse of the output encoding), or the draw's per-instance albedo for
+// vertices whose material gives no colour (factor.a = 0).
 
 struct Draw {
     // Object (normalized NOCS frame) to OpenCV camera, metres; includes the
@@ -78,7 +85,7 @@ fn vs_full(@location(0) position: vec3<f32>) -> FullVertex {
     return out;
 }
 
-fn shade(cam: vec3<f32>) -> vec4<f32> {
+fn shade(cam: vec3<f32>, albedo: vec3<f32>) -> vec4<f32> {
     var n = normalize(cross(dpdx(cam), dpdy(cam)));
     let v = normalize(-cam);
     if (dot(n, v) < 0.0) {
@@ -90,7 +97,7 @@ fn shade(cam: vec3<f32>) -> vec4<f32> {
     let h = normalize(key.xyz + v);
     let specular = select(0.0, pow(max(dot(n, h), 0.0), draw.shading.y) * key.w, nl > 0.0);
     let diffuse = max(nl, 0.0) * key.w + max(dot(n, draw.light1.xyz), 0.0) * draw.light1.w;
-    let linear = draw.albedo.rgb * (draw.shading.x + diffuse) + vec3<f32>(draw.albedo.w * specular);
+    let linear = albedo * (draw.shading.x + diffuse) + vec3<f32>(draw.albedo.w * specular);
     // Display gamma 2: a square root, far cheaper than pow on software rasterizers.
     return vec4<f32>(sqrt(clamp(linear, vec3<f32>(0.0), vec3<f32>(1.0))), 1.0);
 }
@@ -131,7 +138,7 @@ struct ColorOut {
 fn fs_color(in: ColorVertex) -> ColorOut {
     var out: ColorOut;
     out.id = draw.ids.x;
-    out.color = shade(in.cam);
+    out.color = shade(in.cam, draw.albedo.rgb);
     return out;
 }
 
@@ -146,6 +153,58 @@ fn fs_full_color(in: FullVertex) -> FullColorOut {
     var out: FullColorOut;
     out.id = draw.ids.x;
     out.nocs = vec4<f32>(in.nocs * draw.params.y, 1.0);
-    out.color = shade(in.cam);
+    out.color = shade(in.cam, draw.albedo.rgb);
+    return out;
+}
+
+@group(1) @binding(0) var surface_texture: texture_2d_array<f32>;
+@group(1) @binding(1) var surface_sampler: sampler;
+
+struct TexturedVertex {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) nocs: vec3<f32>,
+    @location(1) cam: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    // The texture layer (-1: none) and the material colour (a: 1 to use it).
+    @location(3) @interpolate(flat) layer: i32,
+    @location(4) @interpolate(flat) factor: vec4<f32>,
+};
+
+@vertex
+fn vs_textured(
+    @location(0) position: vec3<f32>,
+    @location(1) uv_layer: vec4<f32>,
+    @location(2) factor: vec4<f32>,
+) -> TexturedVertex {
+    var out: TexturedVertex;
+    out.clip = clip_position(position);
+    out.nocs = position + vec3<f32>(0.5, 0.5, 0.5);
+    out.cam = (draw.model * vec4<f32>(position, 1.0)).xyz;
+    out.uv = uv_layer.xy;
+    out.layer = i32(uv_layer.z);
+    out.factor = factor;
+    return out;
+}
+
+fn textured_albedo(in: TexturedVertex) -> vec3<f32> {
+    let texel = textureSample(surface_texture, surface_sampler, in.uv, max(in.layer, 0)).rgb;
+    let decoded = select(vec3<f32>(1.0), texel * texel, in.layer >= 0);
+    return mix(draw.albedo.rgb, in.factor.rgb * decoded, in.factor.a);
+}
+
+@fragment
+fn fs_color_textured(in: TexturedVertex) -> ColorOut {
+    var out: ColorOut;
+    out.id = draw.ids.x;
+    out.color = shade(in.cam, textured_albedo(in));
+    return out;
+}
+
+@fragment
+fn fs_full_color_textured(in: TexturedVertex) -> FullColorOut {
+    var out: FullColorOut;
+    out.id = draw.ids.x;
+    out.nocs = vec4<f32>(in.nocs * draw.params.y, 1.0);
+    out.color = shade(in.cam, textured_albedo(in));
     return out;
 }

@@ -106,7 +106,7 @@ fn procedural_meshes(a: ProceduralArgs) -> anyhow::Result<()> {
 }
 
 fn info(a: InfoArgs) -> anyhow::Result<()> {
-    let opts = LoadOptions { up_axis: a.up_axis, max_triangles: a.max_triangles };
+    let opts = LoadOptions { up_axis: a.up_axis, max_triangles: a.max_triangles, appearance: true };
     let n = load_normalized(&a.file, &opts)?;
     let src = n.info.source_aabb;
     let out = serde_json::json!({
@@ -120,6 +120,12 @@ fn info(a: InfoArgs) -> anyhow::Result<()> {
         "normalize_scale": n.info.scale,
         // Closed and outward facing: rendered with back faces culled, else two-sided.
         "closed_outward": sarnet_renderer::mesh::is_closed_outward(&n.mesh),
+        // What the colour image uses of the file's materials (null: none).
+        "appearance": n.mesh.surface.as_ref().map(|s| serde_json::json!({
+            "materials": s.materials.len(),
+            "coloured_materials": s.materials.iter().filter(|m| m.color.is_some()).count(),
+            "textures": s.textures.iter().map(|t| format!("{}x{}", t.width, t.height)).collect::<Vec<_>>(),
+        })),
         "warnings": n.warnings,
     });
     println!("{}", serde_json::to_string_pretty(&out)?);

@@ -100,12 +100,14 @@ impl ModelRef {
         matches!(self.locator, Locator::Procedural { .. })
     }
 
-    /// Loads the mesh, normalized into the NOCS canonical frame.
-    pub fn load(&self, up_axis: UpAxis) -> Result<TriMesh, DatasetError> {
+    /// Loads the mesh, normalized into the NOCS canonical frame; with
+    /// `appearance`, also the file's textures and material colours (for
+    /// colour images).
+    pub fn load(&self, up_axis: UpAxis, appearance: bool) -> Result<TriMesh, DatasetError> {
         match &self.locator {
             Locator::Procedural { seed } => Ok(procedural::generate(self.category, *seed).mesh),
             Locator::File(path) => {
-                let opts = LoadOptions { up_axis, ..Default::default() };
+                let opts = LoadOptions { up_axis, appearance, ..Default::default() };
                 Ok(load_normalized(path, &opts)?.mesh)
             }
         }

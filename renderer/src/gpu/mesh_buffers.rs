@@ -1,6 +1,6 @@
 //! Meshes uploaded to the GPU once and drawn many times.
 
-use super::GpuContext;
+use super::{GpuContext, GpuSurface, SurfaceBinding};
 use crate::mesh::TriMesh;
 use wgpu::util::DeviceExt;
 
@@ -10,19 +10,22 @@ pub struct GpuMesh {
     pub(crate) indices: wgpu::Buffer,
     pub(crate) index_count: u32,
     pub(crate) closed: bool,
+    /// The mesh's own textures and material colours, when its file gives any.
+    pub(crate) surface: Option<GpuSurface>,
 }
 
 impl GpuMesh {
-    /// Uploads a mesh whose faces are drawn from both sides.
-    pub fn upload(ctx: &GpuContext, mesh: &TriMesh) -> GpuMesh {
-        Self::upload_with(ctx, mesh, false)
-    }
-
     /// Uploads a mesh. `closed` promises a closed mesh wound
     /// counter-clockwise seen from outside (as the procedural meshes are):
     /// its back faces are culled, which draws faster and looks the same
-    /// from any viewpoint outside it.
-    pub fn upload_with(ctx: &GpuContext, mesh: &TriMesh, closed: bool) -> GpuMesh {
+    /// from any viewpoint outside it. A visible [`TriMesh::surface`] is
+    /// uploaded too (bound with `binding`).
+    pub fn upload_with(
+        ctx: &GpuContext,
+        binding: &SurfaceBinding,
+        mesh: &TriMesh,
+        closed: bool,
+    ) -> GpuMesh {
         let vertices = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("mesh vertices"),
             contents: bytemuck::cast_slice(&mesh.positions),
@@ -33,12 +36,22 @@ impl GpuMesh {
             contents: bytemuck::cast_slice(&mesh.indices),
             usage: wgpu::BufferUsages::INDEX,
         });
-        GpuMesh { vertices, indices, index_count: (mesh.indices.len() * 3) as u32, closed }
+        let surface = mesh
+            .surface
+            .as_ref()
+            .filter(|s| s.is_visible() && s.uvs.len() == mesh.positions.len())
+            .map(|s| GpuSurface::upload(ctx, binding, s));
+        GpuMesh { vertices, indices, index_count: (mesh.indices.len() * 3) as u32, closed, surface }
     }
 
     /// Whether back faces are culled.
     pub fn closed(&self) -> bool {
         self.closed
+    }
+
+    /// Whether the colour image uses the mesh's own textures and colours.
+    pub fn textured(&self) -> bool {
+        self.surface.is_some()
     }
 
     /// Number of triangles.

@@ -59,20 +59,42 @@ impl DrawUniform {
 
 /// The pipelines: with and without the NOCS and colour targets, each drawing both
 /// faces (meshes from the wild) or culling back faces (closed meshes with
-/// outward winding, which look the same and draw faster).
+/// outward winding, which look the same and draw faster); the colour ones
+/// also for meshes with their own textures and material colours.
 pub struct Pipelines {
     pub bind_group_layout: wgpu::BindGroupLayout,
     /// Indexed by [nocs + 2 color][closed as usize].
     pub variants: [[wgpu::RenderPipeline; 2]; 4],
+    /// Colour passes of textured meshes, indexed by [nocs][closed as usize].
+    pub textured: [[wgpu::RenderPipeline; 2]; 2],
+    /// Group 1 of the textured pipelines: a mesh's texture array and the sampler.
+    pub surface: SurfaceBinding,
+}
+
+/// How a textured mesh binds its textures ([`super::GpuSurface`]).
+pub struct SurfaceBinding {
+    pub layout: wgpu::BindGroupLayout,
+    /// Bilinear within a level, linear between mip levels, repeating.
+    pub sampler: wgpu::Sampler,
 }
 
 impl Pipelines {
-    /// The pipeline for a pass with `outputs` and a mesh that is closed or not.
-    pub fn get(&self, outputs: Outputs, closed: bool) -> &wgpu::RenderPipeline {
+    /// The pipeline for a pass with `outputs` and a mesh that is closed or
+    /// not, and textured or not (which matters to colour passes only).
+    pub fn get(&self, outputs: Outputs, closed: bool, textured: bool) -> &wgpu::RenderPipeline {
+        if outputs.color && textured {
+            return &self.textured[usize::from(outputs.nocs)][usize::from(closed)];
+        }
         let kind = usize::from(outputs.nocs) + 2 * usize::from(outputs.color);
         &self.variants[kind][usize::from(closed)]
     }
 }
+
+/// Per-vertex data of textured meshes beside the positions: (u, v, layer,
+/// 0) and the material colour (rgb, a = 1 to use it).
+const SURFACE_ATTRIBUTES: [wgpu::VertexAttribute; 2] =
+    wgpu::vertex_attr_array![1 => Float32x4, 2 => Float32x4];
+const POSITION_ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float32x3];
 
 impl Pipelines {
     pub fn new(device: &wgpu::Device) -> Pipelines {
@@ -95,25 +117,40 @@ impl Pipelines {
                 count: None,
             }],
         });
+        let surface = SurfaceBinding::new(device);
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("render layout"),
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
         });
+        let textured_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("textured render layout"),
+            bind_group_layouts: &[Some(&bind_group_layout), Some(&surface.layout)],
+            immediate_size: 0,
+        });
+        let positions = Some(wgpu::VertexBufferLayout {
+            array_stride: 12,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &POSITION_ATTRIBUTES,
+        });
+        let attributes = Some(wgpu::VertexBufferLayout {
+            array_stride: 32,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &SURFACE_ATTRIBUTES,
+        });
+        let plain_buffers = [positions.clone()];
+        let textured_buffers = [positions, attributes];
         let make =
             |vs: &str, fs: &str, targets: &[Option<wgpu::ColorTargetState>], closed: bool| {
+                let textured = vs == "vs_textured";
                 device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                     label: Some(fs),
-                    layout: Some(&layout),
+                    layout: Some(if textured { &textured_layout } else { &layout }),
                     vertex: wgpu::VertexState {
                         module: &module,
                         entry_point: Some(vs),
                         compilation_options: Default::default(),
-                        buffers: &[Some(wgpu::VertexBufferLayout {
-                            array_stride: 12,
-                            step_mode: wgpu::VertexStepMode::Vertex,
-                            attributes: &wgpu::vertex_attr_array![0 => Float32x3],
-                        })],
+                        buffers: if textured { &textured_buffers } else { &plain_buffers },
                     },
                     primitive: wgpu::PrimitiveState {
                         topology: wgpu::PrimitiveTopology::TriangleList,
@@ -157,6 +194,47 @@ impl Pipelines {
             [make(vc, fc, &color, false), make(vc, fc, &color, true)],
             [make(vf, ffc, &full_color, false), make(vf, ffc, &full_color, true)],
         ];
-        Pipelines { bind_group_layout, variants }
+        let (vt, fct, ffct) = ("vs_textured", "fs_color_textured", "fs_full_color_textured");
+        let textured = [
+            [make(vt, fct, &color, false), make(vt, fct, &color, true)],
+            [make(vt, ffct, &full_color, false), make(vt, ffct, &full_color, true)],
+        ];
+        Pipelines { bind_group_layout, variants, textured, surface }
+    }
+}
+
+impl SurfaceBinding {
+    fn new(device: &wgpu::Device) -> SurfaceBinding {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("surface textures"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("surface sampler"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
+        SurfaceBinding { layout, sampler }
     }
 }

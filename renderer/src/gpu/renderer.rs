@@ -207,12 +207,12 @@ impl DepthRenderer {
 
     /// Uploads a mesh for drawing, both faces drawn.
     pub fn upload(&self, mesh: &TriMesh) -> GpuMesh {
-        GpuMesh::upload(&self.ctx, mesh)
+        GpuMesh::upload_with(&self.ctx, &self.pipelines.surface, mesh, false)
     }
 
     /// Uploads a closed, outward-wound mesh (see `GpuMesh::upload_with`).
     pub fn upload_closed(&self, mesh: &TriMesh) -> GpuMesh {
-        GpuMesh::upload_with(&self.ctx, mesh, true)
+        GpuMesh::upload_with(&self.ctx, &self.pipelines.surface, mesh, true)
     }
 
     /// Renders one frame.
@@ -444,7 +444,7 @@ impl DepthRenderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            let mut bound: Option<bool> = None;
+            let mut bound: Option<(bool, bool)> = None;
             let mut draw = 0u64;
             for (i, r) in chunk.iter().enumerate() {
                 let (x, y) = layout.origin(tile0 + i as u32);
@@ -458,11 +458,17 @@ impl DepthRenderer {
                 );
                 pass.set_scissor_rect(x, y, layout.width, layout.height);
                 for item in &r.items {
-                    if bound != Some(item.mesh.closed) {
-                        pass.set_pipeline(self.pipelines.get(outputs, item.mesh.closed));
-                        bound = Some(item.mesh.closed);
+                    let surface = item.mesh.surface.as_ref().filter(|_| outputs.color);
+                    let key = (item.mesh.closed, surface.is_some());
+                    if bound != Some(key) {
+                        pass.set_pipeline(self.pipelines.get(outputs, key.0, key.1));
+                        bound = Some(key);
                     }
                     pass.set_bind_group(0, &slot.bind_group, &[(draw * UNIFORM_SLOT) as u32]);
+                    if let Some(s) = surface {
+                        pass.set_bind_group(1, &s.bind_group, &[]);
+                        pass.set_vertex_buffer(1, s.attributes.slice(..));
+                    }
                     pass.set_vertex_buffer(0, item.mesh.vertices.slice(..));
                     pass.set_index_buffer(item.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
                     pass.draw_indexed(0..item.mesh.index_count, 0, 0..1);

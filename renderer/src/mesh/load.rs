@@ -5,10 +5,13 @@
 //! soup; [`load_normalized`] then brings it into the NOCS canonical frame.
 //! Malformed input is reported as a [`MeshError`] naming the file, never a
 //! panic; missing materials and textures are only warnings, since depth
-//! rendering needs positions alone.
+//! rendering needs positions alone. With [`LoadOptions::appearance`] the
+//! loaders also read texture coordinates, material colours and base-colour
+//! textures for the colour image ([`crate::mesh::Surface`]).
 
 mod accessor;
 mod gltf;
+mod gltf_surface;
 mod mtl;
 mod obj;
 mod obj_scan;
@@ -28,11 +31,15 @@ pub struct LoadOptions {
     /// Files with more triangles than this fail with
     /// [`MeshError::TooManyTriangles`] (checked before the mesh is built).
     pub max_triangles: usize,
+    /// Also read what the colour image needs: texture coordinates,
+    /// materials and their base-colour textures ([`TriMesh::surface`]).
+    /// Off, the files' materials are only checked for missing files.
+    pub appearance: bool,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        LoadOptions { up_axis: UpAxis::Y, max_triangles: DEFAULT_MAX_TRIANGLES }
+        LoadOptions { up_axis: UpAxis::Y, max_triangles: DEFAULT_MAX_TRIANGLES, appearance: false }
     }
 }
 

@@ -4,6 +4,7 @@
 
 mod error;
 mod normalize;
+mod surface;
 mod trimesh;
 
 pub mod closed;
@@ -15,4 +16,5 @@ pub mod write;
 pub use closed::is_closed_outward;
 pub use error::MeshError;
 pub use normalize::{normalize_nocs, NormalizeInfo, UpAxis};
+pub use surface::{Surface, SurfaceMaterial, Texture, MAX_TEXTURE_SIDE};
 pub use trimesh::{Aabb, TriMesh};

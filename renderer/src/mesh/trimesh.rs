@@ -1,7 +1,7 @@
 //! The triangle-soup mesh type shared by the loaders, the procedural
 //! generator and the renderer.
 
-use super::MeshError;
+use super::{MeshError, Surface};
 use std::path::Path;
 
 /// Axis-aligned bounding box.
@@ -37,11 +37,15 @@ impl Aabb {
 pub struct TriMesh {
     pub positions: Vec<[f32; 3]>,
     pub indices: Vec<[u32; 3]>,
+    /// The file's texture coordinates and materials, one entry per vertex
+    /// (only the colour image uses it); `None` for procedural meshes and
+    /// meshes loaded without their appearance.
+    pub surface: Option<Surface>,
 }
 
 impl TriMesh {
     pub fn new(positions: Vec<[f32; 3]>, indices: Vec<[u32; 3]>) -> Self {
-        TriMesh { positions, indices }
+        TriMesh { positions, indices, surface: None }
     }
 
     pub fn num_triangles(&self) -> usize {
@@ -51,6 +55,11 @@ impl TriMesh {
     /// Appends another mesh (its indices are shifted).
     pub fn append(&mut self, other: &TriMesh) {
         let base = self.positions.len() as u32;
+        if self.surface.is_some() || other.surface.is_some() {
+            let own = self.positions.len();
+            let surface = self.surface.get_or_insert_with(|| Surface::plain(own));
+            surface.append(other.surface.as_ref(), other.positions.len());
+        }
         self.positions.extend_from_slice(&other.positions);
         self.indices.extend(other.indices.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
     }

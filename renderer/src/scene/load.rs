@@ -92,7 +92,12 @@ impl LoadedScene {
                         }
                         None => {
                             let p = resolve(base, &o.mesh);
-                            let opts = LoadOptions { up_axis: o.up_axis, ..Default::default() };
+                            // The appearance too: `render` draws the colour image.
+                            let opts = LoadOptions {
+                                up_axis: o.up_axis,
+                                appearance: true,
+                                ..Default::default()
+                            };
                             let n = load_normalized(&p, &opts).map_err(err)?;
                             warnings.extend(n.warnings);
                             if n.dropped_degenerate > 0 {

@@ -51,7 +51,7 @@ pub(super) fn load_models(
     for chunk in used.chunks(LOAD_CHUNK) {
         let meshes: Vec<TriMesh> = chunk
             .par_iter()
-            .map(|key| plan.model(key).load(opts.up_axis))
+            .map(|key| plan.model(key).load(opts.up_axis, opts.keep_images))
             .collect::<Result<_, _>>()?;
         for (key, mesh) in chunk.iter().zip(meshes) {
             let e = mesh.aabb().map(|b| b.extents()).unwrap_or_default();

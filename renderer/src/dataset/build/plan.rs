@@ -66,7 +66,7 @@ impl Plan {
             return Ok((bytes, path.display().to_string()));
         }
         let model = template_model(&opts.source, c, opts.config.procedural.pool_size, &opts.lists)?;
-        let mesh = model.load(opts.up_axis)?;
+        let mesh = model.load(opts.up_axis, false)?;
         let t = &opts.config.templates;
         let points = template_from_mesh(&mesh, c, n, t.surface_samples, t.sampling_seed);
         Ok((template_obj_text(&points).into_bytes(), model.mesh))

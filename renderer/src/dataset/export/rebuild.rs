@@ -106,8 +106,10 @@ impl RebuiltSet {
         let todo: Vec<ModelKey> =
             used.into_iter().filter(|k| !self.meshes.contains_key(k)).collect();
         let up = self.opts.up_axis;
-        let loaded: Vec<TriMesh> =
-            todo.par_iter().map(|k| self.plan.model(k).load(up)).collect::<Result<_, _>>()?;
+        let loaded: Vec<TriMesh> = todo
+            .par_iter()
+            .map(|k| self.plan.model(k).load(up, false))
+            .collect::<Result<_, _>>()?;
         self.meshes.extend(todo.into_iter().zip(loaded));
         Ok(())
     }

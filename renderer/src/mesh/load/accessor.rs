@@ -30,6 +30,23 @@ pub(super) fn read_positions(
     })
 }
 
+/// Reads a VEC2 accessor as f32 texture coordinates (float, or normalized
+/// unsigned bytes and shorts, as glTF allows for TEXCOORD_n).
+pub(super) fn read_uvs(
+    acc: &Accessor,
+    buffers: &[Vec<u8>],
+    max_elements: usize,
+) -> Result<Vec<[f32; 2]>, String> {
+    if acc.dimensions() != Dimensions::Vec2 {
+        return Err(format!("has type {:?}, expected Vec2", acc.dimensions()));
+    }
+    let (ty, norm) = (acc.data_type(), acc.normalized());
+    let s = ty.size();
+    read(acc, buffers, max_elements, [0.0; 2], &|b| {
+        [component(ty, norm, &b[..s]), component(ty, norm, &b[s..2 * s])]
+    })
+}
+
 /// Reads a SCALAR unsigned-integer accessor as u32 indices.
 pub(super) fn read_indices(
     acc: &Accessor,
@@ -78,8 +95,12 @@ fn component(ty: DataType, normalized: bool, b: &[u8]) -> f32 {
     }
 }
 
-/// The bytes of a buffer view, checked against its buffer.
-fn view_bytes<'b>(view: &::gltf::buffer::View, buffers: &'b [Vec<u8>]) -> Result<&'b [u8], String> {
+/// The bytes of a buffer view (of an accessor or an embedded image),
+/// checked against its buffer.
+pub(super) fn view_bytes<'b>(
+    view: &::gltf::buffer::View,
+    buffers: &'b [Vec<u8>],
+) -> Result<&'b [u8], String> {
     let buffer = view.buffer().index();
     let data = buffers.get(buffer).ok_or_else(|| format!("buffer {buffer} is not loaded"))?;
     let (start, len) = (view.offset(), view.length());

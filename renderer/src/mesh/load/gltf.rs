@@ -6,6 +6,7 @@
 //! below 12, bad percent-encoding). Buffers are read here, accessors by
 //! [`super::accessor`], and images are only checked for existence.
 
+use super::gltf_surface::GltfAppearance;
 use super::{accessor, finish, malformed, LoadOptions, LoadedMesh};
 use crate::mesh::{MeshError, TriMesh};
 use ::gltf::json;
@@ -62,7 +63,10 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
     }
 
     let max_elements = opts.max_triangles.saturating_mul(3).saturating_add(2);
-    let mut decoded: HashMap<usize, Vec<TriMesh>> = HashMap::new();
+    let appearance =
+        opts.appearance.then(|| GltfAppearance::new(path, &doc, &buffers, &mut warnings));
+    let (mut uvs, mut vertex_material) = (Vec::new(), Vec::new());
+    let mut decoded: HashMap<usize, Vec<Primitive>> = HashMap::new();
     let mut merged = TriMesh::default();
     let mut parts = 0;
     for (mesh_index, matrix) in &instances {
@@ -77,15 +81,19 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
                 &buffers,
                 max_elements,
                 merged.num_triangles(),
+                appearance.as_ref(),
                 &mut warnings,
             )?;
             decoded.insert(*mesh_index, prims);
         }
         for prim in &decoded[mesh_index] {
-            merged.append(&transformed(prim, matrix));
+            merged.append(&transformed(&prim.mesh, matrix));
+            uvs.extend_from_slice(&prim.uvs);
+            vertex_material.extend(std::iter::repeat_n(prim.material, prim.uvs.len()));
             parts += 1;
         }
     }
+    merged.surface = appearance.and_then(|a| a.finish(uvs, vertex_material));
     if merged.num_triangles() == 0 {
         let detail = if doc.meshes().len() == 0 {
             " (the file has no meshes)".to_owned()
@@ -187,7 +195,7 @@ fn validate(path: &Path, root: &json::Root, warnings: &mut Vec<String>) -> Resul
 
 /// Resolves a non-data URI relative to the file's folder. Err for a URI
 /// that cannot be a local file.
-fn local_uri(path: &Path, uri: &str) -> Result<PathBuf, String> {
+pub(super) fn local_uri(path: &Path, uri: &str) -> Result<PathBuf, String> {
     let rest = if uri.starts_with("file://") {
         return Err(format!(
             "'{uri}' is an absolute file URI; external files are read only from the model's folder"
@@ -432,6 +440,14 @@ fn primitive_triangles(prim: &::gltf::Primitive) -> usize {
     }
 }
 
+/// A decoded triangle primitive: its mesh in its own space and, when the
+/// appearance is read, its material and per-vertex texture coordinates.
+struct Primitive {
+    mesh: TriMesh,
+    material: u32,
+    uvs: Vec<[f32; 2]>,
+}
+
 /// Decodes the triangle primitives of one mesh in its own space, checking
 /// indices against each primitive's vertex count. `first_face` numbers
 /// faces in errors.
@@ -441,8 +457,9 @@ fn decode_mesh(
     buffers: &[Vec<u8>],
     max_elements: usize,
     first_face: usize,
+    appearance: Option<&GltfAppearance>,
     warnings: &mut Vec<String>,
-) -> Result<Vec<TriMesh>, MeshError> {
+) -> Result<Vec<Primitive>, MeshError> {
     let mut out = Vec::new();
     for prim in mesh.primitives() {
         let name = match mesh.name() {
@@ -471,7 +488,8 @@ fn decode_mesh(
                 .map_err(|m| bad("index", a.index(), m))?,
             None => (0..positions.len() as u32).collect(),
         };
-        let faces = first_face + out.iter().map(TriMesh::num_triangles).sum::<usize>();
+        let faces =
+            first_face + out.iter().map(|p: &Primitive| p.mesh.num_triangles()).sum::<usize>();
         if let Some(k) = indices.iter().position(|&i| i as usize >= positions.len()) {
             let face = faces + k / if mode == Mode::Triangles { 3 } else { 1 };
             return Err(MeshError::IndexOutOfRange {
@@ -488,7 +506,17 @@ fn decode_mesh(
                 indices.len()
             ));
         }
-        out.push(TriMesh::new(positions, assemble(mode, &indices)));
+        let (material, uvs) = match appearance {
+            Some(a) => a
+                .primitive(&prim, buffers, positions.len(), max_elements)
+                .map_err(|m| malformed(path, FORMAT, format!("{name}: {m}")))?,
+            None => (0, Vec::new()),
+        };
+        out.push(Primitive {
+            mesh: TriMesh::new(positions, assemble(mode, &indices)),
+            material,
+            uvs,
+        });
     }
     Ok(out)
 }

@@ -1,4 +1,6 @@
-//! Material libraries of OBJ files, read only to warn about missing files.
+//! Material libraries of OBJ files: warnings about missing files, and,
+//! when the appearance is loaded, each material's diffuse colour (`Kd`)
+//! and texture (`map_Kd`).
 //!
 //! tobj's own MTL parser is not used: it reports a missing library only as
 //! an unnamed `OpenFileFailed` (and only when no other library loaded), and
@@ -143,6 +145,53 @@ fn texture_warnings(
             ));
         }
     }
+}
+
+/// A material of a library as the colour image uses it.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct MtlMaterial {
+    pub name: String,
+    /// `Kd`, when it has three numbers.
+    pub diffuse: Option<[f32; 3]>,
+    /// `map_Kd`'s file, resolved inside the library's folder.
+    pub texture: Option<PathBuf>,
+}
+
+/// The materials of the library `name` (an `mtllib` argument, resolved in
+/// the OBJ's folder); unreadable libraries give none (their warnings come
+/// from [`material_warnings`]).
+pub(super) fn read_materials(obj_path: &Path, name: &Path) -> Vec<MtlMaterial> {
+    let dir = obj_path.parent().unwrap_or(Path::new(""));
+    let Ok(lib) = resolve(dir, &name.to_string_lossy()) else {
+        return Vec::new();
+    };
+    let Ok(bytes) = crate::input_file::read_regular(&lib, MAX_MTL_BYTES) else {
+        return Vec::new();
+    };
+    let lib_dir = lib.parent().unwrap_or(Path::new(""));
+    let mut out: Vec<MtlMaterial> = Vec::new();
+    for line in String::from_utf8_lossy(&bytes).lines() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let Some((keyword, args)) = words.split_first() else {
+            continue;
+        };
+        match (keyword.to_ascii_lowercase().as_str(), out.last_mut()) {
+            ("newmtl", _) => {
+                out.push(MtlMaterial { name: args.join(" "), diffuse: None, texture: None })
+            }
+            ("kd", Some(m)) => {
+                let c: Vec<f32> = args.iter().filter_map(|a| a.parse().ok()).collect();
+                if c.len() >= 3 && c[..3].iter().all(|x| x.is_finite()) {
+                    m.diffuse = Some([c[0], c[1], c[2]]);
+                }
+            }
+            ("map_kd", Some(m)) => {
+                m.texture = texture_file(args).and_then(|f| resolve(lib_dir, &f).ok());
+            }
+            _ => {}
+        }
+    }
+    out
 }
 
 #[cfg(test)]

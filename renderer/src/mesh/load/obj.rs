@@ -1,10 +1,12 @@
 //! Wavefront OBJ files via tobj, guarded by [`super::obj_scan`].
 
 use super::{finish, malformed, mtl, obj_scan, LoadOptions, LoadedMesh};
-use crate::mesh::{MeshError, TriMesh};
+use crate::mesh::{MeshError, Surface, SurfaceMaterial, Texture, TriMesh};
 use std::borrow::Cow;
+use std::collections::HashMap;
 use std::io::Cursor;
 use std::path::Path;
+use std::sync::Arc;
 
 /// Loads OBJ text (`bytes` is the whole file) into one merged mesh.
 pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<LoadedMesh, MeshError> {
@@ -41,12 +43,19 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
         ignore_lines: true,
         single_index: false,
     };
-    // Materials are only checked for missing files (see `mtl`), so tobj gets
-    // an empty library for every `mtllib`.
-    let (models, _) = tobj::load_obj_buf(&mut Cursor::new(source.as_bytes()), &tobj_opts, |_| {
-        Ok((Vec::new(), Default::default()))
-    })
-    .map_err(|e| malformed(path, "OBJ", describe_tobj_error(e, &text)))?;
+    // tobj's own MTL parser is not used (see `mtl`): without the appearance
+    // every `mtllib` is an empty library, with it `mtl` reads the materials.
+    let (models, materials) =
+        tobj::load_obj_buf(&mut Cursor::new(source.as_bytes()), &tobj_opts, |lib| {
+            let found = if opts.appearance { mtl::read_materials(path, lib) } else { Vec::new() };
+            let names = found.iter().enumerate().map(|(i, m)| (m.name.clone(), i)).collect();
+            Ok((found.into_iter().map(tobj_material).collect(), names))
+        })
+        .map_err(|e| malformed(path, "OBJ", describe_tobj_error(e, &text)))?;
+    let mut appearance = opts.appearance.then(|| {
+        let materials = materials.unwrap_or_default();
+        ObjAppearance::new(path, &materials, &mut warnings)
+    });
 
     if scan.triangles == 0 {
         let detail = match (scan.vertices, scan.faces) {
@@ -69,14 +78,20 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
                 format!("object '{}' did not triangulate", model.name),
             ));
         }
-        let part = TriMesh::new(
-            m.positions.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
-            m.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
-        );
+        let part = match appearance.as_mut() {
+            Some(a) => a.part(m),
+            None => TriMesh::new(
+                m.positions.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
+                m.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+            ),
+        };
         if part.num_triangles() > 0 {
             parts += 1;
             mesh.append(&part);
         }
+    }
+    if let Some(a) = appearance {
+        mesh.surface = a.finish();
     }
     warnings.extend(mtl::material_warnings(path, &scan.mtllibs));
     finish(path, "OBJ", mesh, warnings, parts, scan.degenerate_faces, opts).map_err(|e| match e {
@@ -87,6 +102,93 @@ pub(super) fn load(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Load
         }
         e => e,
     })
+}
+
+/// A material as tobj carries it between `mtllib` and the models.
+fn tobj_material(m: mtl::MtlMaterial) -> tobj::Material {
+    tobj::Material {
+        name: m.name,
+        diffuse: m.diffuse,
+        diffuse_texture: m.texture.map(|t| t.to_string_lossy().into_owned()),
+        ..Default::default()
+    }
+}
+
+/// The surface of an OBJ being assembled: its materials, decoded textures
+/// (each file once), and per-vertex coordinates and materials of the parts
+/// so far.
+struct ObjAppearance {
+    surface: Surface,
+}
+
+impl ObjAppearance {
+    fn new(path: &Path, materials: &[tobj::Material], warnings: &mut Vec<String>) -> Self {
+        let mut surface = Surface::default();
+        let mut loaded: HashMap<String, usize> = HashMap::new();
+        for m in materials {
+            let texture = m.diffuse_texture.as_ref().and_then(|file| {
+                if let Some(&i) = loaded.get(file) {
+                    return Some(i);
+                }
+                // Missing files were already warned about by `mtl`.
+                if !Path::new(file).is_file() {
+                    return None;
+                }
+                match Texture::read(Path::new(file)) {
+                    Ok(t) => {
+                        surface.textures.push(Arc::new(t));
+                        loaded.insert(file.clone(), surface.textures.len() - 1);
+                        Some(surface.textures.len() - 1)
+                    }
+                    Err(e) => {
+                        warnings.push(format!("{}: texture not used: {e}", path.display()));
+                        None
+                    }
+                }
+            });
+            surface.materials.push(SurfaceMaterial { color: m.diffuse, texture });
+        }
+        // Faces without a material use the instance albedo.
+        surface.materials.push(SurfaceMaterial { color: None, texture: None });
+        ObjAppearance { surface }
+    }
+
+    /// One tobj model as a part whose vertices are the file's distinct
+    /// (position, texture coordinate) pairs, with the model's material.
+    fn part(&mut self, m: &tobj::Mesh) -> TriMesh {
+        let material = m.material_id.unwrap_or(self.surface.materials.len() - 1) as u32;
+        let material = material.min(self.surface.materials.len() as u32 - 1);
+        let has_uv = m.texcoord_indices.len() == m.indices.len() && !m.texcoords.is_empty();
+        let mut ids: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut positions = Vec::new();
+        let mut corners = Vec::with_capacity(m.indices.len());
+        for (k, &p) in m.indices.iter().enumerate() {
+            let t = if has_uv { m.texcoord_indices[k] } else { 0 };
+            let next = positions.len() as u32;
+            let id = *ids.entry((p, t)).or_insert_with(|| {
+                let i = p as usize * 3;
+                positions.push([m.positions[i], m.positions[i + 1], m.positions[i + 2]]);
+                let uv = if has_uv {
+                    let j = t as usize * 2;
+                    let (u, v) = (m.texcoords.get(j), m.texcoords.get(j + 1));
+                    // OBJ's v points up the image; the surface's down.
+                    [u.copied().unwrap_or(0.0), 1.0 - v.copied().unwrap_or(0.0)]
+                } else {
+                    [0.0; 2]
+                };
+                self.surface.uvs.push(uv);
+                self.surface.vertex_material.push(material);
+                next
+            });
+            corners.push(id);
+        }
+        TriMesh::new(positions, corners.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect())
+    }
+
+    /// The surface, or `None` when no material gives a colour or texture.
+    fn finish(self) -> Option<Surface> {
+        self.surface.is_visible().then_some(self.surface)
+    }
 }
 
 /// The text with the given 1-based lines blanked (borrowed when none).
