@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{procedural_build, run, run_ok, sarnet};
+use common::{procedural_build, run_ok, sarnet};
 use nalgebra::{Matrix3, Vector3};
 use sarnet_renderer::dataset::DatasetReader;
 use sarnet_renderer::image_io::read_png;
@@ -237,18 +237,19 @@ fn nocs_export_is_the_camera_layout_and_its_files_give_back_the_stored_poses() {
     };
     assert_eq!(tree(&root), tree(&sharded));
 
-    // A build without kept images is named.
-    let plain = build(t, "plain", "train", "2", "1", &[]);
-    let o = run(sarnet(t)
-        .args(["dataset", "export", "--quiet", "--format", "nocs", "--data"])
-        .arg(&plain)
-        .arg("--out")
-        .arg(t.join("R2")));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("build.json") && err.contains("--keep-images"),
-        "{err}"
-    );
+    // The same build without kept images: the export renders them again, to the bytes
+    // the kept build holds, and removes its render when done.
+    let plain = build(t, "plain", "train", "23", "5", &[]);
+    let again = t.join("R2");
+    let s = export(t, &plain, "nocs", &again, &[]);
+    assert_eq!(s["rendered"], true);
+    assert!(s["stage_seconds"]["render"].as_f64().is_some());
+    assert!(!again.join(".sarnet_render/train-shard-0-of-1").exists());
+    assert_eq!(tree(&root), tree(&again));
+    for dir in ["camera_full_depths/train", "obj_models/train"] {
+        let (a, b) = (common::tree(&root.join(dir)), common::tree(&again.join(dir)));
+        assert!(!a.is_empty() && a == b, "{dir} differs");
+    }
 }
 
 fn obj_points(path: &str) -> Vec<[f32; 3]> {

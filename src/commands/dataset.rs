@@ -43,9 +43,12 @@ pub enum DatasetCommand {
 
 #[derive(Args)]
 pub struct ExportArgs {
-    /// The finished dataset folder (with manifest.json). `nocs` needs a build made with
-    /// --keep-images: it copies the kept colour, mask and coord images and derives the
-    /// depth files from the kept depth (it does not render again).
+    /// The finished dataset folder (with manifest.json). `nocs` copies the colour, mask
+    /// and coord images a --keep-images build kept and derives the depth files from its
+    /// kept depth; for a build without kept images it first renders them again (the
+    /// same bytes the build would have kept) into ROOT/.sarnet_render/, removed when the
+    /// export completes (every --shard task renders all images: SPD's numbering needs
+    /// each image's mask). The printed JSON says which ("rendered").
     #[arg(long)]
     data: PathBuf,
     /// nocs: ROOT/CAMERA/{split}/{05d}/{04d}_{color,depth,mask,coord}.png and _meta.txt

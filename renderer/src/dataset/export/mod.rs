@@ -11,8 +11,9 @@
 //! lock the output per split and shard against a second writer. The
 //! scenes are recovered from the build's `build.json` ([`rebuild`]), so
 //! ground truth covers every object rendered, not only those that gave a
-//! training sample. A NOCS export needs the kept images of a build made
-//! with `--keep-images` (it does not render again).
+//! training sample. A NOCS export copies the kept images of a build made
+//! with `--keep-images`; for a build without them it first renders them
+//! again ([`rendered_images`]): the same bytes the build would have kept.
 
 mod export_index;
 pub mod kept_image;
@@ -86,10 +87,14 @@ pub struct ExportSummary {
     pub images_left_out: u64,
     pub seconds: f64,
     pub items_per_second: f64,
-    /// Wall time of each stage (NOCS: `check` reads every kept mask and depth, `setup`
+    /// Wall time of each stage (NOCS: `render` renders the images of a build without
+    /// kept ones, `check` reads every kept mask and depth, `setup`
     /// recovers the scenes and writes obj_models, `write` the images, `ground_truth` the
     /// val pickles).
     pub stage_seconds: BTreeMap<String, f64>,
+    /// Whether the images were rendered again (a build without `--keep-images`; stage
+    /// `render`) rather than copied from the build.
+    pub rendered: bool,
 }
 
 impl ExportSummary {
@@ -106,6 +111,7 @@ impl ExportSummary {
             seconds: 0.0,
             items_per_second: 0.0,
             stage_seconds: BTreeMap::new(),
+            rendered: false,
         }
     }
 }
@@ -148,12 +154,6 @@ fn export_nocs(
     split: &str,
 ) -> Result<ExportSummary, DatasetError> {
     let p = set.params().clone();
-    if !p.keep_images {
-        return Err(DatasetError::invalid(
-            &opts.data.join("build.json"),
-            "was built without --keep-images: a NOCS export copies the kept colour, mask, coord and depth images; build it again with --keep-images",
-        ));
-    }
     let (index, count) = opts.shard;
     let mut stages = BTreeMap::new();
     let mut clock = Instant::now();
@@ -161,12 +161,19 @@ fn export_nocs(
         stages.insert(name.to_string(), clock.elapsed().as_secs_f64());
         clock = Instant::now();
     };
+    let staging = (!p.keep_images)
+        .then(|| opts.out.join(RENDER_DIR).join(format!("{split}-shard-{index}-of-{count}")));
+    if let Some(dir) = &staging {
+        rendered_images(&set, dir, opts.progress)?;
+        lap("render", &mut stages);
+    }
+    let images = staging.clone().unwrap_or_else(|| set.dir.clone());
     // Pass 1: which images SPD keeps (all of them, so every share numbers them alike).
     let bar = progress_bar(opts.progress, p.images, "images checked");
     let checked: Vec<Option<Vec<kept_image::InstanceBox>>> = (0..p.images)
         .into_par_iter()
         .map(|g| {
-            let stem = kept_image_stem(&set.dir, p.images_per_file, g);
+            let stem = kept_image_stem(&images, p.images_per_file, g);
             let (mask, depth) = kept_image::read_mask_and_depth(&stem)?;
             let boxes = kept_image::instances(&mask, &depth);
             bar.inc(1);
@@ -195,7 +202,7 @@ fn export_nocs(
     let bar = progress_bar(opts.progress, mine.len() as u64, "images exported");
     let written = AtomicU64::new(0);
     mine.par_iter().try_for_each(|(e, _)| {
-        if nocs::write_image(&set, &opts.out, split, e)? {
+        if nocs::write_image(&set, &images, &opts.out, split, e)? {
             written.fetch_add(1, Ordering::Relaxed);
         }
         bar.inc(1);
@@ -222,7 +229,36 @@ fn export_nocs(
         p.images - exported.len() as u64,
     );
     summary.stage_seconds = stages;
+    summary.rendered = staging.is_some();
+    if let Some(dir) = staging {
+        // The share is complete: the rendered images are not needed again.
+        std::fs::remove_dir_all(&dir).map_err(|e| DatasetError::io(&dir, e))?;
+    }
     Ok(summary)
+}
+
+/// Where an export renders the images of a build made without `--keep-images`
+/// (below the export root; removed when the share is complete).
+pub const RENDER_DIR: &str = ".sarnet_render";
+
+/// Renders every image of `set` into `dir` in the kept-images layout, by building the
+/// same set again with `--keep-images` there: each image's depth, mask, NOCS map,
+/// colour and meta come from the streams of (seed, image) alone, so they are the bytes
+/// the build would have kept. Resumes like any build; every share renders all images,
+/// because SPD's numbering needs every image's mask and depth.
+fn rendered_images(
+    set: &RebuiltSet,
+    dir: &std::path::Path,
+    progress: bool,
+) -> Result<(), DatasetError> {
+    let mut o = set.build_options().clone();
+    o.out = dir.to_path_buf();
+    o.keep_images = true;
+    o.shard = (0, 1);
+    o.progress = progress;
+    o.abort_after_files = None;
+    crate::dataset::build::build(&o)?;
+    Ok(())
 }
 
 /// Handle visibility of every stored sample, by (image, instance id).

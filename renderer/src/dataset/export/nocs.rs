@@ -1,6 +1,8 @@
-//! `dataset export --format nocs`: a finished `--keep-images` build as the
-//! NOCS CAMERA release lays it out, so SPD's and DPDN's preprocessing and
-//! the loaders of the methods built on them read it unchanged.
+//! `dataset export --format nocs`: a finished build as the NOCS CAMERA
+//! release lays it out, so SPD's and DPDN's preprocessing and the loaders
+//! of the methods built on them read it unchanged. The images are the
+//! build's kept ones (`--keep-images`), or the export renders them first
+//! (`super::rendered_images`).
 //!
 //! - `CAMERA/{split}/{05d}/{04d}_{color,depth,mask,coord}.png`, `_meta.txt`:
 //!   exactly 10 consecutive images a folder, numbered from 0 without gaps
@@ -80,10 +82,12 @@ pub fn prepare_root(root: &Path, split: &str) -> Result<(), DatasetError> {
     Ok(())
 }
 
-/// Writes exported image `image.number` from the build's kept image `image.image_index`;
-/// false when a previous run finished it (its `_meta.txt` exists).
+/// Writes exported image `image.number` from kept image `image.image_index` of the
+/// build's image folders under `images` (the build's own, or the export's render of
+/// them); false when a previous run finished it (its `_meta.txt` exists).
 pub fn write_image(
     set: &RebuiltSet,
+    images: &Path,
     root: &Path,
     split: &str,
     image: &ExportedImage,
@@ -93,7 +97,7 @@ pub fn write_image(
         return Ok(false);
     }
     let p = set.params();
-    let src = kept_image(&set.dir, p.images_per_file, image.image_index);
+    let src = kept_image(images, p.images_per_file, image.image_index);
     let dir = dst.parent().expect("a stem has a folder");
     std::fs::create_dir_all(dir).map_err(|e| DatasetError::io(dir, e))?;
     let color = kept_file(&src, "_color.png");

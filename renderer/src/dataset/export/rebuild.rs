@@ -90,6 +90,11 @@ impl RebuiltSet {
         Ok(RebuiltSet { dir: dir.to_path_buf(), manifest, plan, opts, meshes: BTreeMap::new() })
     }
 
+    /// The options the build ran with, as recovered.
+    pub fn build_options(&self) -> &BuildOptions {
+        &self.opts
+    }
+
     /// Number of images of the build.
     pub fn images(&self) -> u64 {
         self.opts.images
