@@ -21,7 +21,8 @@ pub enum BenchCommand {
     Train(TrainBenchArgs),
     /// Inference pipeline per instance on a synthetic frame (a sphere on a table, a loose
     /// mask): milliseconds of backproject, segmenter, outlier_filter, sarnet, pose and total
-    /// (medians), at --points back-projected points.
+    /// (medians), at --points back-projected points; `--vs-torch` also times the two
+    /// networks in PyTorch on the same inputs and prints the ratios.
     Predict(PredictBenchArgs),
 }
 
@@ -36,11 +37,56 @@ pub struct PredictBenchArgs {
     /// Compute backend (cpu, or wgpu / cuda where built in).
     #[arg(long, default_value = "cpu")]
     backend: sarnet_trainer::model::Backend,
+    /// Then run the 3D-GCN and SAR-Net in PyTorch (scripts/bench_torch_predict.py, written
+    /// from the spec; its --check-fixture shows it computes the reference segmenter) on the
+    /// last run's inputs, as many runs, CPU only, and print {"sarnet", "torch", "ratio"}:
+    /// torch ms over ours per network, on equal arithmetic (`segmenter`, `sarnet`: the
+    /// heads' first layers split as sarnet computes them) and against the reference's own
+    /// formulation (`*_reference_formulation`); above 1 means sarnet is faster.
+    #[arg(long)]
+    vs_torch: bool,
+    /// Python with torch for --vs-torch [default: ~/.cache/sarnet-torch-venv/bin/python].
+    #[arg(long, requires = "vs_torch")]
+    torch_python: Option<PathBuf>,
 }
 
+/// The PyTorch script of `bench predict --vs-torch`, relative to the repository root.
+const TORCH_PREDICT_SCRIPT: &str = "scripts/bench_torch_predict.py";
+
 fn predict(a: PredictBenchArgs) -> anyhow::Result<()> {
+    if a.vs_torch && a.backend != sarnet_trainer::model::Backend::Cpu {
+        bail!("--vs-torch compares CPU timings; leave --backend at cpu");
+    }
+    let python = if a.vs_torch { Some(torch_python(a.torch_python)?) } else { None };
     let report = sarnet_trainer::eval::bench::bench_predict(a.points, a.runs, a.backend)?;
-    println!("{}", serde_json::to_string_pretty(&report)?);
+    let Some(python) = python else {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    };
+    let inputs = std::env::temp_dir()
+        .join(format!("sarnet-bench-predict-{}.safetensors", std::process::id()));
+    let bytes =
+        sarnet_trainer::model::storage::safetensors_bytes(&report.network_inputs, "{}", &inputs)?;
+    std::fs::write(&inputs, bytes).with_context(|| format!("writing {}", inputs.display()))?;
+    let args =
+        ["--inputs".into(), inputs.display().to_string(), "--runs".into(), a.runs.to_string()];
+    let torch = run_script(&python, TORCH_PREDICT_SCRIPT, &args);
+    let _ = std::fs::remove_file(&inputs);
+    let torch = torch?;
+    let ours = &report.ms_per_instance;
+    let ratio =
+        |key: &str, stage: &str| -> Option<f64> { Some(torch[key].as_f64()? / ours[stage]) };
+    let json = serde_json::json!({
+        "sarnet": report,
+        "torch": torch,
+        "ratio": {
+            "segmenter": ratio("segmenter_ms_split", "segmenter"),
+            "segmenter_reference_formulation": ratio("segmenter_ms", "segmenter"),
+            "sarnet": ratio("sarnet_ms_split", "sarnet"),
+            "sarnet_reference_formulation": ratio("sarnet_ms", "sarnet"),
+        },
+    });
+    println!("{}", serde_json::to_string_pretty(&json)?);
     Ok(())
 }
 
@@ -117,28 +163,39 @@ fn torch_python(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
     Ok(python)
 }
 
-/// Runs the PyTorch script and returns the JSON object it prints last.
+/// Runs the PyTorch training benchmark and returns the JSON object it prints last.
 fn run_torch(
     python: &Path,
     opts: &sarnet_trainer::train::BenchOptions,
     split_heads: bool,
 ) -> anyhow::Result<serde_json::Value> {
-    let script = repo_root().join(TORCH_SCRIPT);
+    let device = if opts.backend == sarnet_trainer::model::Backend::Cpu { "cpu" } else { "cuda" };
+    let mut args: Vec<String> = [
+        ("--device", device.to_string()),
+        ("--batch", opts.batch.to_string()),
+        ("--points", opts.points.to_string()),
+        ("--warmup", opts.warmup.to_string()),
+        ("--steps", opts.steps.to_string()),
+        ("--infer-runs", opts.infer_runs.to_string()),
+    ]
+    .into_iter()
+    .flat_map(|(k, v)| [k.to_string(), v])
+    .collect();
+    if split_heads {
+        args.push("--split-heads".into());
+    }
+    run_script(python, TORCH_SCRIPT, &args)
+}
+
+/// Runs a Python benchmark script of the repository with `args` and returns the JSON object
+/// it prints last.
+fn run_script(python: &Path, script: &str, args: &[String]) -> anyhow::Result<serde_json::Value> {
+    let script = repo_root().join(script);
     if !script.is_file() {
         bail!("{} not found", script.display());
     }
-    let device = if opts.backend == sarnet_trainer::model::Backend::Cpu { "cpu" } else { "cuda" };
     let mut cmd = Command::new(python);
-    cmd.arg(&script)
-        .args(["--device", device])
-        .args(["--batch", &opts.batch.to_string()])
-        .args(["--points", &opts.points.to_string()])
-        .args(["--warmup", &opts.warmup.to_string()])
-        .args(["--steps", &opts.steps.to_string()])
-        .args(["--infer-runs", &opts.infer_runs.to_string()])
-        .args(split_heads.then_some("--split-heads"))
-        .stdin(Stdio::null())
-        .stderr(Stdio::inherit());
+    cmd.arg(&script).args(args).stdin(Stdio::null()).stderr(Stdio::inherit());
     let out = cmd.output().with_context(|| format!("cannot run {}", python.display()))?;
     let stdout = String::from_utf8_lossy(&out.stdout);
     if !out.status.success() {

@@ -19,6 +19,7 @@ use super::observation::{back_project_instance, DepthAndMask};
 use super::outlier_filter::{statistical_inliers, OUTLIER_NEIGHBOURS, OUTLIER_STD_RATIO};
 use super::predict::estimate_one;
 use crate::model::error::{Error, Result};
+use crate::model::storage::NamedF32;
 use crate::model::{predict, Backend, HostInput, HostWeights};
 use crate::segmenter::{logits, object_mask, PoolDraws, SegWeights};
 
@@ -37,6 +38,11 @@ pub struct PredictBench {
     /// Median milliseconds of each stage, and of the whole pipeline (`total`).
     pub ms_per_instance: BTreeMap<String, f64>,
     pub backend: Backend,
+    /// The two networks' inputs of the last run, for `--vs-torch` (f32 tensors:
+    /// `seg_points` [1, N, 3], `category` [1], `pool_index_1` [N/4], `pool_index_2` [N/16],
+    /// `sarnet_points` [1, M, 3], `template` [36, 3]).
+    #[serde(skip)]
+    pub network_inputs: Vec<NamedF32>,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -90,6 +96,7 @@ pub fn bench_predict(points: usize, runs: usize, backend: Backend) -> Result<Pre
         .collect();
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); STAGES.len() + 1];
     let mut kept = [0usize; 2];
+    let mut network_inputs = Vec::new();
     for run in 0..=runs {
         let mut rng = ChaCha8Rng::seed_from_u64(run as u64);
         let mut t = Instant::now();
@@ -106,7 +113,8 @@ pub fn bench_predict(points: usize, runs: usize, backend: Backend) -> Result<Pre
         let cloud = seg.normalise_all(&bp.cloud_gl);
         let flat: Vec<f32> =
             cloud.iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
-        let l = logits(&segmenter, &flat, points, &[5], &PoolDraws::seeded(points, run as u64));
+        let draws = PoolDraws::seeded(points, run as u64);
+        let l = logits(&segmenter, &flat, points, &[5], &draws);
         let object = object_mask(&l, 5);
         // An untrained segmenter keeps an arbitrary share; keep at least the mask's half so
         // the later stages see a realistic count.
@@ -136,6 +144,18 @@ pub fn bench_predict(points: usize, runs: usize, backend: Backend) -> Result<Pre
         };
         let out = predict(&sarnet, &input);
         lap(3, &mut t);
+        if run == runs {
+            let rows = |r: &[usize]| r.iter().map(|&i| i as f32).collect::<Vec<_>>();
+            let m = input.points_per_sample;
+            network_inputs = vec![
+                ("seg_points".into(), vec![1, points, 3], flat.clone()),
+                ("category".into(), vec![1], vec![5.0]),
+                ("pool_index_1".into(), vec![draws.first.len()], rows(&draws.first)),
+                ("pool_index_2".into(), vec![draws.second.len()], rows(&draws.second)),
+                ("sarnet_points".into(), vec![1, m, 3], input.points.clone()),
+                ("template".into(), vec![36, 3], input.template.clone()),
+            ];
+        }
         let _ = estimate_one(&input, &out, &obs, &seg, &mut rng);
         lap(4, &mut t);
     }
@@ -147,5 +167,12 @@ pub fn bench_predict(points: usize, runs: usize, backend: Backend) -> Result<Pre
     for (k, name) in STAGES.iter().chain(&["total"]).enumerate() {
         ms.insert(name.to_string(), median(times[k].clone()));
     }
-    Ok(PredictBench { points, runs, points_kept: kept, ms_per_instance: ms, backend })
+    Ok(PredictBench {
+        points,
+        runs,
+        points_kept: kept,
+        ms_per_instance: ms,
+        backend,
+        network_inputs,
+    })
 }
