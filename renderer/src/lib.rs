@@ -39,6 +39,7 @@ pub mod input_file;
 pub mod mesh;
 pub mod normalisation;
 pub mod output_lock;
+pub mod point_filter;
 pub mod procedural;
 pub mod scene;
 pub mod sensor_images;

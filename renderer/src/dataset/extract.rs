@@ -9,6 +9,13 @@
 //!   instance)), all distinct. Fewer: all pixels in row-major order, then
 //!   repeated from the start ("wrap" padding); `num_valid` counts the
 //!   distinct points, which come first.
+//! - With a sensor model (noisy depth), the distinct points then pass the
+//!   statistical outlier filter that `predict` applies to real clouds
+//!   (`crate::point_filter`): mixed pixels at silhouettes land far behind
+//!   the object and would otherwise double the max radius of most noisy
+//!   clouds, so a model would learn sizes for clouds that prediction never
+//!   shows it. The inliers are wrap-padded back to `instance.points`; a
+//!   cloud that would keep fewer than `MIN_FILTERED_POINTS` stays unfiltered.
 //! - c and s are the centroid and max radius of the distinct points, so
 //!   the first `num_valid` stored points have mean 0 and max norm 1.
 //! - Mug handle visibility uses the clean depth (ground truth, not the
@@ -113,8 +120,9 @@ pub fn extract_frame(
                 true
             };
             let mut rng = Stream::new(seed, image, Purpose::Subsample, u64::from(spec.instance_id));
+            let filter = depth.has_sensor_model();
             let mut sample =
-                build_sample(frame.width, k, spec, &valid, handle, config, &mut rng, image);
+                build_sample(frame.width, k, spec, &valid, handle, config, &mut rng, image, filter);
             if segmentation {
                 sample.segmentation = Some(segmentation_sample(
                     frame,
@@ -195,6 +203,21 @@ pub fn back_project_chosen(
         .collect()
 }
 
+/// Fewest points the outlier filter may leave a training cloud.
+pub const MIN_FILTERED_POINTS: usize = 32;
+
+/// The inliers of the first `distinct` points of `q` under the outlier filter,
+/// wrap-padded to `q.len()`, and their count; `None` when fewer than
+/// [`MIN_FILTERED_POINTS`] would be left.
+fn filtered(q: &[Vector3<f64>], distinct: usize) -> Option<(Vec<Vector3<f64>>, usize)> {
+    use crate::point_filter::{statistical_inliers, OUTLIER_NEIGHBOURS, OUTLIER_STD_RATIO};
+    let keep = statistical_inliers(&q[..distinct], OUTLIER_NEIGHBOURS, OUTLIER_STD_RATIO);
+    let inliers: Vec<Vector3<f64>> =
+        q.iter().zip(&keep).filter_map(|(p, &k)| k.then_some(*p)).collect();
+    let m = inliers.len();
+    (m >= MIN_FILTERED_POINTS).then(|| ((0..q.len()).map(|i| inliers[i % m]).collect(), m))
+}
+
 #[allow(clippy::too_many_arguments)]
 fn build_sample(
     width: u32,
@@ -205,10 +228,15 @@ fn build_sample(
     config: &DatasetConfig,
     rng: &mut Stream,
     image: u64,
+    filter: bool,
 ) -> Sample {
     let n = config.instance.points;
     let (order, distinct) = choose_points(valid.len(), n, rng);
     let q = back_project_chosen(width, k, valid, &order);
+    let (q, distinct) = match filter.then(|| filtered(&q, distinct)).flatten() {
+        Some(kept) => kept,
+        None => (q, distinct),
+    };
     // Distinct pixels back-project to distinct points, so the frame exists;
     // the fallback only keeps a degenerate input from stopping a build.
     let norm =
@@ -344,6 +372,43 @@ mod tests {
         }
         assert_eq!(s.pose_cv[2][3], 1.05);
         assert_eq!(s.pose_cv[3], [0.0, 0.0, 0.0, 1.0]);
+    }
+
+    /// Mixed pixels far behind a patch: with a sensor model they are filtered out of the
+    /// stored cloud, so the normalisation radius is the patch's own.
+    #[test]
+    fn sensor_clouds_lose_far_mixed_pixels() {
+        let config = DatasetConfig::builtin();
+        let (k, _) = small_frame(0.0);
+        // A 24 x 20 patch at 1 m and, every 16th pixel of its top row, a pixel at 1.3 m.
+        let mut valid: Vec<(u32, f32)> =
+            (10..30).flat_map(|v| (20..44).map(move |u| (v * 64 + u, 1.0))).collect();
+        valid.extend((20..44).step_by(4).map(|u| (9 * 64 + u, 1.3)));
+        let spec = InstanceSpec {
+            instance_id: 1,
+            category: Category::Can,
+            nocs_scale: 0.1,
+            extents: [0.5, 0.7, 0.5],
+            rot_cv: Matrix3::identity(),
+            t_cv: Vector3::new(0.0, 0.0, 1.0),
+        };
+        let sample = |filter| {
+            let mut rng = Stream::new(0, 0, Purpose::Subsample, 1);
+            build_sample(64, &k, &spec, &valid, true, &config, &mut rng, 0, filter)
+        };
+        let (raw, clean) = (sample(false), sample(true));
+        assert_eq!(raw.num_valid, 486);
+        // The six far pixels go; the evenly spaced patch keeps all 480.
+        assert_eq!(clean.num_valid, 480);
+        // GL z is minus the depth: the far pixels sit near z = −1.3, the patch at −1.
+        let lowest_z = |s: &Sample| {
+            let (c, r) = (f64::from(s.centroid[2]), f64::from(s.radius));
+            let z = s.points[..s.num_valid as usize].iter().map(|p| c + r * f64::from(p[2]));
+            z.fold(f64::INFINITY, f64::min)
+        };
+        assert!(lowest_z(&raw) < -1.29, "{}", lowest_z(&raw));
+        assert!(lowest_z(&clean) > -1.001, "{}", lowest_z(&clean));
+        assert!(raw.radius > 0.25 && clean.radius < 0.26, "{} {}", raw.radius, clean.radius);
     }
 
     #[test]

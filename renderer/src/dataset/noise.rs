@@ -103,6 +103,11 @@ pub fn stereo_shadow(depth: &[f32], width: usize, fx_px: f64, baseline_m: f64) -
 }
 
 impl<'a> DepthSource<'a> {
+    /// Whether a sensor model is applied (the depth is not the clean render).
+    pub fn has_sensor_model(&self) -> bool {
+        self.noise.is_some()
+    }
+
     /// Depth of a `width`-pixel-wide image with focal length `fx_px` (pixels)
     /// seen through `model` (None: clean); the noise key comes from (seed,
     /// image).

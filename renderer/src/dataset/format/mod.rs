@@ -48,7 +48,10 @@ pub const FORMAT_VERSION: u32 = 1;
 /// realsense models add stereo shadows and mixed pixels at depth edges.
 /// Version 4: `--keep-images` also writes the colour render `_color.png`.
 /// Version 5: its shading is cheaper (fill light without highlight, gamma 2).
-pub const GENERATOR_VERSION: u32 = 5;
+/// Version 6: builds with a sensor model pass each training cloud through the
+/// outlier filter prediction applies (`dataset::extract`), and colour images of
+/// file meshes show their textures and material colours.
+pub const GENERATOR_VERSION: u32 = 6;
 /// Most samples one shard file holds.
 pub const MAX_SAMPLES_PER_SHARD: usize = 4096;
 /// Name of the build description file.
