@@ -16,18 +16,7 @@ pub(super) fn read_positions(
     buffers: &[Vec<u8>],
     max_elements: usize,
 ) -> Result<Vec<[f32; 3]>, String> {
-    if acc.dimensions() != Dimensions::Vec3 {
-        return Err(format!("has type {:?}, expected Vec3", acc.dimensions()));
-    }
-    let (ty, norm) = (acc.data_type(), acc.normalized());
-    let s = ty.size();
-    read(acc, buffers, max_elements, [0.0; 3], &|b| {
-        [
-            component(ty, norm, &b[..s]),
-            component(ty, norm, &b[s..2 * s]),
-            component(ty, norm, &b[2 * s..3 * s]),
-        ]
-    })
+    read_floats(acc, buffers, max_elements, Dimensions::Vec3)
 }
 
 /// Reads a VEC2 accessor as f32 texture coordinates (float, or normalized
@@ -37,13 +26,24 @@ pub(super) fn read_uvs(
     buffers: &[Vec<u8>],
     max_elements: usize,
 ) -> Result<Vec<[f32; 2]>, String> {
-    if acc.dimensions() != Dimensions::Vec2 {
-        return Err(format!("has type {:?}, expected Vec2", acc.dimensions()));
+    read_floats(acc, buffers, max_elements, Dimensions::Vec2)
+}
+
+/// Reads an accessor of `D` components (type `dims`) as f32 vectors, any component type
+/// converted by the glTF normalization rules.
+fn read_floats<const D: usize>(
+    acc: &Accessor,
+    buffers: &[Vec<u8>],
+    max_elements: usize,
+    dims: Dimensions,
+) -> Result<Vec<[f32; D]>, String> {
+    if acc.dimensions() != dims {
+        return Err(format!("has type {:?}, expected {dims:?}", acc.dimensions()));
     }
     let (ty, norm) = (acc.data_type(), acc.normalized());
     let s = ty.size();
-    read(acc, buffers, max_elements, [0.0; 2], &|b| {
-        [component(ty, norm, &b[..s]), component(ty, norm, &b[s..2 * s])]
+    read(acc, buffers, max_elements, [0.0; D], &|b| {
+        std::array::from_fn(|i| component(ty, norm, &b[i * s..(i + 1) * s]))
     })
 }
 
