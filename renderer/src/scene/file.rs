@@ -28,8 +28,10 @@ pub enum SceneError {
     Parse { path: PathBuf, message: String },
     #[error("{path}: {message}")]
     Invalid { path: PathBuf, message: String },
-    #[error("{path}: object {index}: {source}")]
-    Mesh { path: PathBuf, index: usize, source: crate::MeshError },
+    /// The mesh error is part of the message, not a `source`: error chains (`{:#}`)
+    /// would print it twice.
+    #[error("{path}: object {index}: {mesh}")]
+    Mesh { path: PathBuf, index: usize, mesh: crate::MeshError },
 }
 
 /// Camera of a scene: explicit intrinsics or a preset name.

@@ -73,10 +73,10 @@ impl LoadedScene {
             let (mesh_index, extents) = match cache.get(&key) {
                 Some(v) => *v,
                 None => {
-                    let err = |source: MeshError| SceneError::Mesh {
+                    let err = |mesh: MeshError| SceneError::Mesh {
                         path: scene_path.to_path_buf(),
                         index,
-                        source,
+                        mesh,
                     };
                     let (mesh, extents, is_closed) = match parse_procedural(&o.mesh) {
                         Some(Ok((category, seed))) => {

@@ -10,12 +10,12 @@ pub type Result<T> = std::result::Result<T, Error>;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
+        /// The cause (in the message, not a `source`: error chains would print it twice).
+        cause: std::io::Error,
     },
     /// A file was read but its content is wrong (missing tensor, bad shape, NaN, ...).
     #[error("{}: {message}", path.display())]
@@ -57,12 +57,12 @@ impl Error {
     /// already) into [`Error::Io`] for `path`.
     pub fn write(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> Self {
         let path = path.into();
-        move |e| Error::Io { source: sarnet_renderer::atomic_file::without_path(&path, e), path }
+        move |e| Error::Io { cause: sarnet_renderer::atomic_file::without_path(&path, e), path }
     }
 
     /// A closure turning an I/O error into [`Error::Io`] for `path`.
     pub fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> Self {
         let path = path.into();
-        move |source| Error::Io { path, source }
+        move |cause| Error::Io { path, cause }
     }
 }
