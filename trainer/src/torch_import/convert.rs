@@ -40,9 +40,16 @@ pub struct ImportReport {
     pub stripped_prefix: String,
 }
 
-/// The tensors of a reference checkpoint with the `net.` / `module.` prefixes stripped, and
-/// the prefix that was stripped.
-fn read_state_dict(path: &Path) -> Result<(HashMap<String, TorchTensor>, String)> {
+/// A reference checkpoint's state dict: its tensors with the `net.` / `module.` prefixes
+/// stripped, the prefix that was stripped, and the file it came from (named by every error).
+struct StateDict<'a> {
+    path: &'a Path,
+    tensors: HashMap<String, TorchTensor>,
+    stripped: String,
+}
+
+/// Reads the state dict of the checkpoint at `path`.
+fn read_state_dict(path: &Path) -> Result<StateDict<'_>> {
     // A training checkpoint keeps the weights under `net` (next to e.g. `epoch` or an
     // optimizer state, which are not read); otherwise the file is the state dict itself.
     let (reader, mut stripped) = match PytorchReader::with_top_level_key(path, "net") {
@@ -61,24 +68,23 @@ fn read_state_dict(path: &Path) -> Result<(HashMap<String, TorchTensor>, String)
         tensors = tensors.into_iter().map(|(k, v)| (k[prefix.len()..].to_string(), v)).collect();
         stripped.push_str(prefix);
     }
-    Ok((tensors, stripped))
+    Ok(StateDict { path, tensors, stripped })
 }
 
 /// Refuses tensors outside `expected`, naming them and the network they were checked against.
 fn refuse_unexpected(
-    tensors: &HashMap<String, TorchTensor>,
+    dict: &StateDict<'_>,
     expected: &BTreeSet<String>,
     network: &str,
-    path: &Path,
 ) -> Result<()> {
     let mut names: Vec<&str> =
-        tensors.keys().filter(|k| !expected.contains(*k)).map(String::as_str).collect();
+        dict.tensors.keys().filter(|k| !expected.contains(*k)).map(String::as_str).collect();
     if names.is_empty() {
         return Ok(());
     }
     names.sort_unstable();
     Err(Error::format(
-        path,
+        dict.path,
         format!("unexpected tensors (not a {network} state dict?): {}", names.join(", ")),
     ))
 }
@@ -94,35 +100,30 @@ pub fn is_segmenter_state_dict<V>(tensors: &HashMap<String, V>) -> bool {
 /// are finite. Float64, float16 and bfloat16 storages are converted to f32; other dtypes are
 /// refused by name.
 pub fn read_torch_checkpoint(path: &Path) -> Result<(HostWeights, ImportReport)> {
-    let (tensors, stripped) = read_state_dict(path)?;
-    if is_segmenter_state_dict(&tensors) {
+    let dict = read_state_dict(path)?;
+    if is_segmenter_state_dict(&dict.tensors) {
         return Err(Error::format(
             path,
             "this is a 3D-GCN segmenter checkpoint, not SAR-Net (`sarnet import-torch` converts \
              it to a segmenter file)",
         ));
     }
-    read_sarnet(&tensors, stripped, path)
+    read_sarnet(dict)
 }
 
-fn read_sarnet(
-    tensors: &HashMap<String, TorchTensor>,
-    stripped: String,
-    path: &Path,
-) -> Result<(HostWeights, ImportReport)> {
+fn read_sarnet(dict: StateDict<'_>) -> Result<(HostWeights, ImportReport)> {
     // Non-tensor entries (e.g. `epoch`) never appear as tensors; anything left that is not a
     // known key means a different network.
     let expected: BTreeSet<String> = LAYERS
         .iter()
         .flat_map(|s| [format!("{}.weight", s.key), format!("{}.bias", s.key)])
         .collect();
-    refuse_unexpected(tensors, &expected, "SAR-Net", path)?;
+    refuse_unexpected(&dict, &expected, "SAR-Net")?;
     let mut layers = Vec::with_capacity(LAYERS.len());
     let mut count = 0;
     for spec in &LAYERS {
-        let weight =
-            take(tensors, &format!("{}.weight", spec.key), &spec.torch_weight_shape(), path)?;
-        let bias = take(tensors, &format!("{}.bias", spec.key), &[spec.d_out], path)?;
+        let weight = take(&dict, &format!("{}.weight", spec.key), &spec.torch_weight_shape())?;
+        let bias = take(&dict, &format!("{}.bias", spec.key), &[spec.d_out])?;
         count += weight.len() + bias.len();
         layers.push(HostLayer { weight, bias });
     }
@@ -130,18 +131,14 @@ fn read_sarnet(
         network: Network::SarNet,
         tensors: 2 * LAYERS.len(),
         parameters: count,
-        stripped_prefix: stripped,
+        stripped_prefix: dict.stripped,
     };
     Ok((HostWeights { layers }, report))
 }
 
 /// Reads one tensor as f32, checking its presence, shape and values.
-fn take(
-    tensors: &HashMap<String, TorchTensor>,
-    name: &str,
-    shape: &[usize],
-    path: &Path,
-) -> Result<Vec<f32>> {
+fn take(dict: &StateDict<'_>, name: &str, shape: &[usize]) -> Result<Vec<f32>> {
+    let (tensors, path) = (&dict.tensors, dict.path);
     let tensor =
         tensors.get(name).ok_or_else(|| Error::format(path, format!("missing tensor `{name}`")))?;
     if tensor.shape() != shape {
@@ -200,28 +197,23 @@ fn take(
 /// Reads a reference 3D-GCN checkpoint (`GCN3D(12, 6, 1, 50)`) into segmenter weights,
 /// with the same checks as [`read_torch_checkpoint`].
 pub fn read_torch_segmenter(path: &Path) -> Result<(SegWeights, ImportReport)> {
-    let (tensors, stripped) = read_state_dict(path)?;
-    read_segmenter(&tensors, stripped, path)
+    read_segmenter(read_state_dict(path)?)
 }
 
-fn read_segmenter(
-    tensors: &HashMap<String, TorchTensor>,
-    stripped: String,
-    path: &Path,
-) -> Result<(SegWeights, ImportReport)> {
+fn read_segmenter(dict: StateDict<'_>) -> Result<(SegWeights, ImportReport)> {
     let specs = seg_params();
     let expected: BTreeSet<String> = specs.iter().map(|s| s.key.clone()).collect();
-    refuse_unexpected(tensors, &expected, "3D-GCN", path)?;
+    refuse_unexpected(&dict, &expected, "3D-GCN")?;
     let mut values = Vec::with_capacity(specs.len());
     for spec in &specs {
-        values.push(take(tensors, &spec.key, &spec.torch_shape, path)?);
+        values.push(take(&dict, &spec.key, &spec.torch_shape)?);
     }
     let weights = SegWeights { tensors: values };
     let report = ImportReport {
         network: Network::Segmenter,
         tensors: specs.len(),
         parameters: weights.num_params(),
-        stripped_prefix: stripped,
+        stripped_prefix: dict.stripped,
     };
     Ok((weights, report))
 }
@@ -230,13 +222,13 @@ fn read_segmenter(
 /// model file (SAR-Net) or a segmenter file (3D-GCN, trained on all six categories), telling
 /// the two apart by their keys; written atomically.
 pub fn import_torch(checkpoint: &Path, out: &Path) -> Result<ImportReport> {
-    let (tensors, stripped) = read_state_dict(checkpoint)?;
-    if is_segmenter_state_dict(&tensors) {
-        let (weights, report) = read_segmenter(&tensors, stripped, checkpoint)?;
+    let dict = read_state_dict(checkpoint)?;
+    if is_segmenter_state_dict(&dict.tensors) {
+        let (weights, report) = read_segmenter(dict)?;
         save_segmenter(out, &weights, &Category::ALL)?;
         Ok(report)
     } else {
-        let (weights, report) = read_sarnet(&tensors, stripped, checkpoint)?;
+        let (weights, report) = read_sarnet(dict)?;
         save_model(out, &weights)?;
         Ok(report)
     }
