@@ -170,12 +170,19 @@ fn predict_back_projects_the_cloud_the_dataset_stored() {
     let camera = set.intrinsics();
     assert_eq!(camera, sarnet_renderer::Intrinsics::preset("camera").unwrap());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
-    let cloud = sarnet_trainer::eval::observation::observe_instance(
+    // As `sarnet predict` without purification: back-projection, then both normalisations.
+    let back_projected = sarnet_trainer::eval::observation::back_project_instance(
         &image,
         truth.instance_id as u16,
         &camera,
         2048,
         &mut rng,
+    )
+    .unwrap();
+    let (cloud, _) = sarnet_trainer::eval::purify::purify(
+        back_projected,
+        usize::from(truth.category),
+        &sarnet_trainer::eval::Purifier::NONE,
     )
     .unwrap();
     let mut worst = 0.0f64;

@@ -1,10 +1,10 @@
 //! From a depth image and an instance mask to the network's input cloud (spec §4 steps 1–4
 //! and 7), for `sarnet predict`.
 //!
-//! [`observe_instance`] takes the mask as given: the second normalisation runs on the first
-//! one's output, as for rendered masks (`sarnet eval`). The purification between the two
-//! (3D-GCN and the outlier filter, spec §4 steps 5–6) is in [`super::purify`], on the
-//! [`BackProjected`] cloud. The reference shuffles the 2,048 points after the first
+//! [`back_project_instance`] gives the [`BackProjected`] cloud; the two normalisations and the
+//! purification between them (3D-GCN and the outlier filter, spec §4 steps 5–6) are in
+//! [`super::purify`] (with [`super::purify::Purifier::NONE`] the second normalisation runs on
+//! the first one's output, as for rendered masks in `sarnet eval`). The reference shuffles the 2,048 points after the first
 //! normalisation; here the subset is already in random order (a partial Fisher–Yates draw),
 //! and only a padded cloud keeps the raster order, which no later stage depends on.
 
@@ -151,24 +151,6 @@ pub fn back_project_instance<R: Rng + ?Sized>(
     Ok(BackProjected { cloud_gl, valid_pixels, bbox, window })
 }
 
-/// Spec §4 steps 1–4 and 7 for instance `id`: [`back_project_instance`], then the two
-/// normalisations, the second on the first one's output.
-pub fn observe_instance<R: Rng + ?Sized>(
-    image: &DepthAndMask<'_>,
-    id: u16,
-    camera: &Intrinsics,
-    points: usize,
-    rng: &mut R,
-) -> Result<ObservedCloud, ObservationError> {
-    let BackProjected { cloud_gl, valid_pixels, bbox, window } =
-        back_project_instance(image, id, camera, points, rng)?;
-    let seg =
-        Normalisation::fit(&cloud_gl).ok_or(ObservationError::TooFewPoints { id, found: 1 })?;
-    let first = seg.normalise_all(&cloud_gl);
-    let obs = Normalisation::fit(&first).ok_or(ObservationError::TooFewPoints { id, found: 1 })?;
-    Ok(ObservedCloud { points: obs.normalise_all(&first), seg, obs, valid_pixels, bbox, window })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -188,22 +170,21 @@ mod tests {
         let cam = Intrinsics { width: 64, height: 48, fx: 50.0, fy: 50.0, cx: 31.5, cy: 23.5 };
         let img = DepthAndMask { width: w, height: h, depth_m: &depth, mask: &mask };
         let mut rng = ChaCha8Rng::seed_from_u64(0);
-        let obs = observe_instance(&img, 3, &cam, 256, &mut rng).unwrap();
-        assert_eq!(obs.valid_pixels, 400);
-        assert_eq!(obs.points.len(), 256);
-        // All points lie at GL z = −0.8 after undoing both frames.
-        for p in &obs.points {
-            let q = obs.seg.denormalise(&obs.obs.denormalise(p));
+        let bp = back_project_instance(&img, 3, &cam, 256, &mut rng).unwrap();
+        assert_eq!(bp.valid_pixels, 400);
+        assert_eq!(bp.cloud_gl.len(), 256);
+        // All points lie at GL z = −0.8.
+        for q in &bp.cloud_gl {
             assert!((q.z + 0.8).abs() < 1e-6);
         }
-        let err = observe_instance(&img, 4, &cam, 256, &mut rng).unwrap_err();
+        let err = back_project_instance(&img, 4, &cam, 256, &mut rng).unwrap_err();
         assert_eq!(err, ObservationError::MaskIdAbsent { id: 4, present: vec![3, 255] });
         let mut tiny = mask.clone();
         tiny.iter_mut().for_each(|m| *m = 255);
         tiny[0] = 3;
         let img = DepthAndMask { mask: &tiny, ..img };
         assert_eq!(
-            observe_instance(&img, 3, &cam, 256, &mut rng).unwrap_err(),
+            back_project_instance(&img, 3, &cam, 256, &mut rng).unwrap_err(),
             ObservationError::TooFewPoints { id: 3, found: 1 }
         );
     }
