@@ -6,7 +6,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 
-use super::run::SegEpochRecord;
+use super::log::SegEpochRecord;
 use crate::metrics::plots::{draw_legend, legend_line, render, FONT};
 use crate::model::error::{Error, Result};
 use crate::model::storage::write_atomic;
