@@ -21,10 +21,11 @@
 use super::config::DatasetConfig;
 use super::format::sample::{Sample, SkipReason};
 use super::noise::DepthSource;
+use super::point_draw::{back_project_chosen, choose_points};
 use super::rng::{Purpose, Stream};
 use super::segmentation_points::segmentation_sample;
 use crate::frame::Frame;
-use crate::frames::{back_project_gl, cv_to_gl, rotation_cv_to_gl};
+use crate::frames::{cv_to_gl, rotation_cv_to_gl};
 use crate::normalisation::Normalisation;
 use crate::{Category, Intrinsics};
 use nalgebra::{Matrix3, Vector3};
@@ -161,40 +162,6 @@ pub fn handle_visible(
     })
 }
 
-/// The stored point order: a random subset of distinct pixels when there
-/// are more than `n`, else all of them wrap-padded to `n`. Returns indices
-/// into `count` pixels and the number of distinct ones.
-pub fn choose_points(count: usize, n: usize, rng: &mut Stream) -> (Vec<usize>, usize) {
-    if count > n {
-        // Partial Fisher–Yates: the first n of a random permutation.
-        let mut idx: Vec<usize> = (0..count).collect();
-        for i in 0..n {
-            let j = i + rng.below((count - i) as u64) as usize;
-            idx.swap(i, j);
-        }
-        idx.truncate(n);
-        (idx, n)
-    } else {
-        ((0..n).map(|i| i % count).collect(), count)
-    }
-}
-
-/// The GL points of pixels `valid[j]` (pixel index, depth) for each `j` of `order`.
-pub fn back_project_chosen(
-    width: u32,
-    k: &Intrinsics,
-    valid: &[(u32, f32)],
-    order: &[usize],
-) -> Vec<Vector3<f64>> {
-    order
-        .iter()
-        .map(|&j| {
-            let (i, z) = valid[j];
-            back_project_gl(k, f64::from(i % width), f64::from(i / width), f64::from(z))
-        })
-        .collect()
-}
-
 #[allow(clippy::too_many_arguments)]
 fn build_sample(
     width: u32,
@@ -270,21 +237,6 @@ mod tests {
             color: None,
         };
         (k, frame)
-    }
-
-    #[test]
-    fn subsets_are_distinct_and_padding_wraps() {
-        let mut rng = Stream::new(0, 0, Purpose::Subsample, 1);
-        let (idx, distinct) = choose_points(5000, 2048, &mut rng);
-        assert_eq!((idx.len(), distinct), (2048, 2048));
-        let set: std::collections::BTreeSet<usize> = idx.iter().copied().collect();
-        assert_eq!(set.len(), 2048);
-        assert!(idx.iter().all(|&i| i < 5000));
-        let (idx, distinct) = choose_points(700, 2048, &mut rng);
-        assert_eq!((idx.len(), distinct), (2048, 700));
-        assert_eq!(&idx[..3], &[0, 1, 2]);
-        assert_eq!(idx[700], 0);
-        assert_eq!(idx[2047], 2047 % 700);
     }
 
     /// A synthetic frame: a fronto-parallel square patch of an object at

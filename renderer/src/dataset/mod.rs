@@ -25,6 +25,7 @@ pub mod format;
 pub mod geometry;
 pub mod merge;
 pub mod noise;
+pub mod point_draw;
 pub mod preview;
 pub mod rng;
 pub mod scene_plan;

@@ -15,9 +15,9 @@
 
 use super::config::DatasetConfig;
 use super::detector_mask::simulate;
-use super::extract::{back_project_chosen, choose_points};
 use super::format::sample::SegmentationSample;
 use super::noise::DepthSource;
+use super::point_draw::{back_project_chosen, choose_points};
 use super::rng::{Purpose, Stream};
 use crate::crop_window::crop_window;
 use crate::frame::Frame;
