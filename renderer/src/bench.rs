@@ -63,7 +63,7 @@ pub fn peak_rss_mb() -> f64 {
 
 /// A random rotation (row-major): about a random axis by up to `max_angle`
 /// radians times the axis draw's length (the benchmarks' object poses).
-pub(crate) fn random_rotation(rng: &mut impl rand::Rng, max_angle: f64) -> [[f64; 3]; 3] {
+pub fn random_rotation(rng: &mut impl rand::Rng, max_angle: f64) -> [[f64; 3]; 3] {
     let axis = Vector3::new(
         rng.random_range(-1.0..1.0),
         rng.random_range(-1.0..1.0),

@@ -24,6 +24,7 @@ pub mod atomic_file;
 pub mod bbox;
 #[cfg(feature = "gpu")]
 pub mod bench;
+pub mod bench_meshes;
 pub mod camera;
 pub mod category;
 pub mod crop_window;

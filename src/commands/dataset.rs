@@ -145,6 +145,10 @@ pub struct BuildArgs {
     /// Draw no progress bars (they go to stderr, and only when it is a terminal).
     #[arg(long)]
     quiet: bool,
+    /// Override the config's `simplify` settings (recorded in the manifest's config
+    /// when they differ from the built-in ones).
+    #[command(flatten)]
+    simplify: super::SimplifyArgs,
 }
 
 #[derive(Args)]
@@ -270,10 +274,11 @@ pub fn run(c: DatasetCommand) -> anyhow::Result<()> {
 }
 
 fn build(a: BuildArgs) -> anyhow::Result<()> {
-    let config = match &a.config {
+    let mut config = match &a.config {
         Some(p) => DatasetConfig::read(p)?,
         None => DatasetConfig::builtin(),
     };
+    config.simplify = a.simplify.apply(config.simplify)?;
     let abort_after_files = match std::env::var(ABORT_HOOK) {
         Ok(v) => Some(
             v.parse::<usize>()

@@ -2,6 +2,7 @@
 
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
+use sarnet_renderer::dataset::config::DatasetConfig;
 use sarnet_renderer::mesh::layout::{self, Layout};
 use sarnet_renderer::mesh::lists;
 use sarnet_renderer::mesh::load::{load_normalized, LoadOptions};
@@ -16,8 +17,9 @@ pub enum MeshesCommand {
     /// parameters of each.
     Procedural(ProceduralArgs),
     /// Load a mesh file as the renderer would and print its facts as JSON
-    /// (triangles, extents before and after normalization, whether it is
-    /// closed and outward facing, so drawn with back faces culled, warnings).
+    /// (triangles in the file and drawn after simplification, extents before
+    /// and after normalization, whether the drawn mesh is closed and outward
+    /// facing, so drawn with back faces culled, warnings).
     Info(InfoArgs),
     /// Write model-id lists (shapenet_lists/<category>_<split>.txt) from a
     /// ShapeNet or NOCS root with a deterministic train/val split.
@@ -50,6 +52,13 @@ pub struct InfoArgs {
     /// Refuse meshes with more triangles than this.
     #[arg(long, default_value_t = sarnet_renderer::mesh::load::DEFAULT_MAX_TRIANGLES)]
     max_triangles: usize,
+    /// Metres across (bounding-box diagonal) the object is drawn at most; the
+    /// simplification bound holds at this scale. [default: the largest nocs_scale_m
+    /// of the built-in config, 0.6]
+    #[arg(long, value_name = "M")]
+    scale_m: Option<f64>,
+    #[command(flatten)]
+    simplify: super::SimplifyArgs,
 }
 
 #[derive(Args)]
@@ -106,12 +115,37 @@ fn procedural_meshes(a: ProceduralArgs) -> anyhow::Result<()> {
 }
 
 fn info(a: InfoArgs) -> anyhow::Result<()> {
-    let opts = LoadOptions { up_axis: a.up_axis, max_triangles: a.max_triangles };
+    let config = DatasetConfig::builtin();
+    let largest = config.categories.values().map(|c| c.nocs_scale_m[1]).fold(0.0, f64::max);
+    let scale = a.scale_m.unwrap_or(largest);
+    if !(scale.is_finite() && scale > 0.0) {
+        bail!("--scale-m must be a positive number of metres (got {scale})");
+    }
+    let simplify = a.simplify.apply(config.simplify)?;
+    let opts = LoadOptions {
+        up_axis: a.up_axis,
+        max_triangles: a.max_triangles,
+        simplify: simplify.for_scale(scale),
+    };
     let n = load_normalized(&a.file, &opts)?;
     let src = n.info.source_aabb;
+    let drawn = n.mesh.num_triangles();
+    // The bound in pixels at the nearest camera distance the built-in config allows.
+    let nearest = config.scene.distance_m[0];
+    let fx = config.camera.intrinsics().map_err(anyhow::Error::msg)?.fx;
     let out = serde_json::json!({
         "file": a.file,
-        "triangles": n.mesh.num_triangles(),
+        "triangles": n.simplified.map_or(drawn, |s| s.triangles_before),
+        "triangles_drawn": drawn,
+        "simplify": {
+            "applied": n.simplified.is_some(),
+            "above_triangles": simplify.above_triangles,
+            "bound_mm": simplify.error_mm,
+            "scale_m": scale,
+            "estimated_error_mm": n.simplified.map(|s| s.error_mm),
+            "bound_px_at_nearest": simplify.error_mm / 1000.0 * fx / nearest,
+            "nearest_distance_m": nearest,
+        },
         "vertices": n.mesh.positions.len(),
         "dropped_degenerate_faces": n.dropped_degenerate,
         "source_extents": src.extents(),

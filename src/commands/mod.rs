@@ -13,7 +13,8 @@ mod render;
 mod segment;
 mod train;
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
+use sarnet_renderer::mesh::simplify::SimplifyConfig;
 
 /// sarnet: train category-level 6D object pose and size estimators
 /// (SAR-Net) from synthetic depth.
@@ -88,5 +89,44 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::TrainSegmenter(a) => segment::train(a),
         Command::Crosscheck(a) => crosscheck::run_crosscheck(a),
         Command::CompareDepth(a) => crosscheck::run_compare_depth(a),
+    }
+}
+
+/// Error-bounded simplification of heavy file meshes at load, shared by the commands that
+/// load mesh files for rendering.
+#[derive(Args, Clone, Debug)]
+pub struct SimplifyArgs {
+    /// Simplify each file mesh with more triangles than --simplify-above as far as its
+    /// surface stays within this many millimetres of the original, on the object at its
+    /// largest NOCS scale (so a bound on the depth difference of every view; 0.05 mm at
+    /// 0.4 m is 0.07 px). The NOCS frame, extents and ground truth stay the original
+    /// mesh's. 0 turns it off. [default: the config's simplify.error_mm, else 0.05]
+    #[arg(long, value_name = "MM")]
+    simplify_error_mm: Option<f64>,
+    /// Triangle budget: only file meshes with more triangles than this are simplified
+    /// (procedural meshes never are). [default: the config's simplify.above_triangles,
+    /// else 60000, above every procedural and fixture mesh]
+    #[arg(long, value_name = "TRIANGLES")]
+    simplify_above: Option<usize>,
+    /// Draw every face of every mesh (the same as --simplify-error-mm 0).
+    #[arg(long, conflicts_with = "simplify_error_mm")]
+    no_simplify: bool,
+}
+
+impl SimplifyArgs {
+    /// `base` (a config's settings, or the defaults) with the options given applied.
+    pub fn apply(&self, base: SimplifyConfig) -> anyhow::Result<SimplifyConfig> {
+        let mut s = base;
+        if let Some(mm) = self.simplify_error_mm {
+            s.error_mm = mm;
+        }
+        if let Some(n) = self.simplify_above {
+            s.above_triangles = n;
+        }
+        if self.no_simplify {
+            s.error_mm = 0.0;
+        }
+        s.validate().map_err(|e| anyhow::anyhow!("--simplify-error-mm: {e}"))?;
+        Ok(s)
     }
 }

@@ -26,10 +26,13 @@ pub struct RenderArgs {
     /// Skip the colour image (color.png).
     #[arg(long)]
     no_color: bool,
+    #[command(flatten)]
+    simplify: super::SimplifyArgs,
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
-    let loaded = LoadedScene::read(&a.scene)?;
+    let simplify = a.simplify.apply(Default::default())?;
+    let loaded = LoadedScene::read_with(&a.scene, &simplify)?;
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }

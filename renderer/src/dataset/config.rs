@@ -5,6 +5,7 @@
 //! Keys starting with `_` are comments and are dropped before parsing;
 //! any other unknown key is an error, so a typo never goes unnoticed.
 
+use crate::mesh::simplify::{Simplify, SimplifyConfig};
 use crate::scene::CameraSpec;
 use crate::{Category, Intrinsics};
 use nalgebra::Matrix3;
@@ -37,6 +38,12 @@ pub struct DatasetConfig {
     /// configs (then the built-in ranges).
     #[serde(default)]
     pub detector_mask: DetectorMaskConfig,
+    /// Error-bounded simplification of file meshes over a triangle budget at load
+    /// (`mesh::simplify`); the bound holds at each category's largest `nocs_scale_m`.
+    /// Absent means the built-in settings, and then it is not written either, so the
+    /// configs of other builds are unchanged.
+    #[serde(default, skip_serializing_if = "SimplifyConfig::is_default")]
+    pub simplify: SimplifyConfig,
 }
 
 /// The simulated 2D-detector masks of `--segmentation` (see `dataset::detector_mask`):
@@ -342,7 +349,21 @@ impl DatasetConfig {
             m.validate().map_err(|e| format!("noise.{name}.{e}"))?;
         }
         self.detector_mask.validate().map_err(|e| format!("detector_mask.{e}"))?;
+        self.simplify.validate()?;
         Ok(())
+    }
+
+    /// How a normalized mesh of category `c` is simplified when loaded for rendering:
+    /// the bound at the largest NOCS scale the config gives `c` (of any category when
+    /// `c` has none). None when simplification is off.
+    pub fn simplify_for(&self, c: Category) -> Option<Simplify> {
+        let largest = |cc: &CategoryConfig| cc.nocs_scale_m[1];
+        let scale = self
+            .categories
+            .get(&c)
+            .map(largest)
+            .unwrap_or_else(|| self.categories.values().map(largest).fold(0.0, f64::max));
+        self.simplify.for_scale(scale)
     }
 }
 

@@ -20,6 +20,7 @@ use crate::mesh::layout::LayoutError;
 use crate::mesh::layout::{discover, Layout, ModelEntry};
 use crate::mesh::lists::{list_path, read_list, Split};
 use crate::mesh::load::{load_normalized, LoadOptions};
+use crate::mesh::simplify::Simplify;
 use crate::mesh::{TriMesh, UpAxis};
 use crate::{procedural, Category};
 use std::collections::BTreeMap;
@@ -100,12 +101,23 @@ impl ModelRef {
         matches!(self.locator, Locator::Procedural { .. })
     }
 
-    /// Loads the mesh, normalized into the NOCS canonical frame.
+    /// Loads the mesh, normalized into the NOCS canonical frame, every face kept.
     pub fn load(&self, up_axis: UpAxis) -> Result<TriMesh, DatasetError> {
+        self.load_simplified(up_axis, None)
+    }
+
+    /// Loads the mesh as [`ModelRef::load`] does, then simplifies a file mesh as
+    /// `simplify` says (procedural meshes are always kept whole); the normalization
+    /// is the original mesh's either way.
+    pub fn load_simplified(
+        &self,
+        up_axis: UpAxis,
+        simplify: Option<Simplify>,
+    ) -> Result<TriMesh, DatasetError> {
         match &self.locator {
             Locator::Procedural { seed } => Ok(procedural::generate(self.category, *seed).mesh),
             Locator::File(path) => {
-                let opts = LoadOptions { up_axis, ..Default::default() };
+                let opts = LoadOptions { up_axis, simplify, ..Default::default() };
                 Ok(load_normalized(path, &opts)?.mesh)
             }
         }

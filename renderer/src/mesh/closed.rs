@@ -12,14 +12,11 @@
 use super::TriMesh;
 use std::collections::HashMap;
 
-/// Whether `mesh` is closed, consistently wound and outward facing.
-pub fn is_closed_outward(mesh: &TriMesh) -> bool {
-    if mesh.indices.is_empty() {
-        return false;
-    }
-    let mut weld: HashMap<[u32; 3], u32> = HashMap::with_capacity(mesh.positions.len());
-    let ids: Vec<u32> = mesh
-        .positions
+/// Welds vertices by their exact position (−0 and +0 alike): per vertex the id of its
+/// position, ids numbered in order of first appearance, and the number of ids.
+pub fn weld(positions: &[[f32; 3]]) -> (Vec<u32>, usize) {
+    let mut weld: HashMap<[u32; 3], u32> = HashMap::with_capacity(positions.len());
+    let ids = positions
         .iter()
         .map(|p| {
             let key = p.map(|c| if c == 0.0 { 0 } else { c.to_bits() });
@@ -27,6 +24,15 @@ pub fn is_closed_outward(mesh: &TriMesh) -> bool {
             *weld.entry(key).or_insert(next)
         })
         .collect();
+    (ids, weld.len())
+}
+
+/// Whether `mesh` is closed, consistently wound and outward facing.
+pub fn is_closed_outward(mesh: &TriMesh) -> bool {
+    if mesh.indices.is_empty() {
+        return false;
+    }
+    let (ids, _) = weld(&mesh.positions);
     let mut edges: HashMap<(u32, u32), u32> = HashMap::with_capacity(mesh.indices.len() * 3);
     for t in &mesh.indices {
         let v = t.map(|i| ids[i as usize]);

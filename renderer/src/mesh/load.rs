@@ -13,6 +13,7 @@ mod mtl;
 mod obj;
 mod obj_scan;
 
+use super::simplify::{simplify, Simplify, SimplifyReport};
 use super::{normalize_nocs, MeshError, NormalizeInfo, TriMesh, UpAxis};
 use std::path::Path;
 
@@ -20,7 +21,7 @@ use std::path::Path;
 pub const DEFAULT_MAX_TRIANGLES: usize = 2_000_000;
 
 /// How to load a mesh file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoadOptions {
     /// Which axis of the file points up; used by [`load_normalized`] only
     /// ([`load_mesh`] keeps the file's axes).
@@ -28,11 +29,14 @@ pub struct LoadOptions {
     /// Files with more triangles than this fail with
     /// [`MeshError::TooManyTriangles`] (checked before the mesh is built).
     pub max_triangles: usize,
+    /// Error-bounded simplification after normalization ([`load_normalized`] only);
+    /// None keeps every face.
+    pub simplify: Option<Simplify>,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        LoadOptions { up_axis: UpAxis::Y, max_triangles: DEFAULT_MAX_TRIANGLES }
+        LoadOptions { up_axis: UpAxis::Y, max_triangles: DEFAULT_MAX_TRIANGLES, simplify: None }
     }
 }
 
@@ -64,6 +68,8 @@ pub struct NormalizedMesh {
     pub warnings: Vec<String>,
     /// As in [`LoadedMesh::dropped_degenerate`].
     pub dropped_degenerate: usize,
+    /// What simplification did (None: the mesh has every face of the file).
+    pub simplified: Option<SimplifyReport>,
 }
 
 /// Mesh file formats understood by [`load_mesh`].
@@ -106,14 +112,16 @@ pub fn load_mesh(path: &Path, opts: &LoadOptions) -> Result<LoadedMesh, MeshErro
 
 /// Loads a mesh like [`load_mesh`] and normalizes it into the NOCS canonical
 /// frame: `opts.up_axis` is turned into +Y, then the tight bounding box is
-/// centred and scaled to diagonal 1.
+/// centred and scaled to diagonal 1. Then, with `opts.simplify`, a mesh over its
+/// triangle budget is simplified within its bound; `info` is the original's.
 pub fn load_normalized(path: &Path, opts: &LoadOptions) -> Result<NormalizedMesh, MeshError> {
     let LoadedMesh { mut mesh, warnings, dropped_degenerate, .. } = load_mesh(path, opts)?;
     let info = normalize_nocs(&mut mesh, opts.up_axis).ok_or_else(|| MeshError::Degenerate {
         path: path.to_path_buf(),
         message: "its bounding box has zero or non-finite size, so it cannot be normalized".into(),
     })?;
-    Ok(NormalizedMesh { mesh, info, warnings, dropped_degenerate })
+    let simplified = opts.simplify.and_then(|s| simplify(&mut mesh, &s));
+    Ok(NormalizedMesh { mesh, info, warnings, dropped_degenerate, simplified })
 }
 
 /// Reads a whole file, mapping a missing file to [`MeshError::NotFound`].

@@ -10,6 +10,8 @@ pub mod closed;
 pub mod layout;
 pub mod lists;
 pub mod load;
+pub mod simplify;
+pub mod subdivide;
 pub mod write;
 
 pub use closed::is_closed_outward;

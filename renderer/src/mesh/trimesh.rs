@@ -126,10 +126,7 @@ impl TriMesh {
                 }
             }
         }
-        let before = self.indices.len();
-        let positions = &self.positions;
-        self.indices.retain(|t| triangle_area2(positions, t) > 0.0);
-        let dropped = before - self.indices.len();
+        let dropped = self.drop_degenerate();
         if self.indices.is_empty() {
             let detail = if dropped > 0 {
                 format!(" ({dropped} faces, all of zero area)")
@@ -139,6 +136,14 @@ impl TriMesh {
             return Err(MeshError::NoTriangles { path: path.to_path_buf(), detail });
         }
         Ok(dropped)
+    }
+
+    /// Drops the faces of zero area; returns how many.
+    pub fn drop_degenerate(&mut self) -> usize {
+        let before = self.indices.len();
+        let positions = &self.positions;
+        self.indices.retain(|t| triangle_area2(positions, t) > 0.0);
+        before - self.indices.len()
     }
 }
 

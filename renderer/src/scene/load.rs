@@ -3,6 +3,7 @@
 use super::{Scene, SceneError};
 use crate::camera::Intrinsics;
 use crate::mesh::load::{load_normalized, LoadOptions};
+use crate::mesh::simplify::{SimplifyConfig, SimplifyReport};
 use crate::mesh::{MeshError, TriMesh, UpAxis};
 use crate::{procedural, Category};
 use std::collections::HashMap;
@@ -27,6 +28,8 @@ pub struct LoadedScene {
     /// Per mesh: closed and outward-wound (procedural, or a file mesh found to be by
     /// [`crate::mesh::is_closed_outward`]), so back faces may be culled.
     pub closed: Vec<bool>,
+    /// Per mesh: what simplification did (None: every face of the file, or procedural).
+    pub simplified: Vec<Option<SimplifyReport>>,
     pub objects: Vec<LoadedObject>,
     /// Warnings from the loaders (missing materials, dropped faces).
     pub warnings: Vec<String>,
@@ -48,14 +51,31 @@ impl LoadedScene {
     /// Reads a scene file and loads its meshes. Relative mesh paths are
     /// relative to the scene file.
     pub fn read(path: &Path) -> Result<LoadedScene, SceneError> {
+        Self::read_with(path, &SimplifyConfig::default())
+    }
+
+    /// [`LoadedScene::read`] with the given simplification of heavy file meshes.
+    pub fn read_with(path: &Path, simplify: &SimplifyConfig) -> Result<LoadedScene, SceneError> {
         let scene = Scene::read(path)?;
         let base = path.parent().unwrap_or(Path::new("."));
-        Self::load(scene, base, path)
+        Self::load_with(scene, base, path, simplify)
     }
 
     /// Loads the meshes of an already parsed scene; `scene_path` names the
-    /// scene in errors.
+    /// scene in errors. File meshes over the default triangle budget are simplified
+    /// within the default bound ([`crate::mesh::simplify`]).
     pub fn load(scene: Scene, base: &Path, scene_path: &Path) -> Result<LoadedScene, SceneError> {
+        Self::load_with(scene, base, scene_path, &SimplifyConfig::default())
+    }
+
+    /// [`LoadedScene::load`] with the given simplification: the bound holds at the
+    /// largest `nocs_scale` a mesh is drawn at in the scene.
+    pub fn load_with(
+        scene: Scene,
+        base: &Path,
+        scene_path: &Path,
+        simplify: &SimplifyConfig,
+    ) -> Result<LoadedScene, SceneError> {
         scene
             .validate()
             .map_err(|message| SceneError::Invalid { path: scene_path.to_path_buf(), message })?;
@@ -63,9 +83,15 @@ impl LoadedScene {
             .camera
             .intrinsics()
             .map_err(|message| SceneError::Invalid { path: scene_path.to_path_buf(), message })?;
+        let mut largest: HashMap<(&str, UpAxis), f64> = HashMap::new();
+        for o in &scene.objects {
+            let s = largest.entry((o.mesh.as_str(), o.up_axis)).or_insert(0.0);
+            *s = s.max(o.nocs_scale);
+        }
         let mut cache: HashMap<(String, UpAxis), (usize, [f32; 3])> = HashMap::new();
         let mut meshes = Vec::new();
         let mut closed = Vec::new();
+        let mut simplified = Vec::new();
         let mut objects = Vec::new();
         let mut warnings = Vec::new();
         for (index, o) in scene.objects.iter().enumerate() {
@@ -78,11 +104,11 @@ impl LoadedScene {
                         index,
                         source,
                     };
-                    let (mesh, extents, is_closed) = match parse_procedural(&o.mesh) {
+                    let (mesh, extents, is_closed, report) = match parse_procedural(&o.mesh) {
                         Some(Ok((category, seed))) => {
                             let m = procedural::generate(category, seed).mesh;
                             let e = m.aabb().map(|b| b.extents()).unwrap_or_default();
-                            (m, e, true)
+                            (m, e, true, None)
                         }
                         Some(Err(message)) => {
                             return Err(SceneError::Invalid {
@@ -92,7 +118,12 @@ impl LoadedScene {
                         }
                         None => {
                             let p = resolve(base, &o.mesh);
-                            let opts = LoadOptions { up_axis: o.up_axis, ..Default::default() };
+                            let scale = largest[&(o.mesh.as_str(), o.up_axis)];
+                            let opts = LoadOptions {
+                                up_axis: o.up_axis,
+                                simplify: simplify.for_scale(scale),
+                                ..Default::default()
+                            };
                             let n = load_normalized(&p, &opts).map_err(err)?;
                             warnings.extend(n.warnings);
                             if n.dropped_degenerate > 0 {
@@ -104,11 +135,12 @@ impl LoadedScene {
                             }
                             // Culled only where that changes no pixel (detected).
                             let closed = crate::mesh::is_closed_outward(&n.mesh);
-                            (n.mesh, n.info.extents, closed)
+                            (n.mesh, n.info.extents, closed, n.simplified)
                         }
                     };
                     meshes.push(mesh);
                     closed.push(is_closed);
+                    simplified.push(report);
                     let v = (meshes.len() - 1, extents);
                     cache.insert(key, v);
                     v
@@ -116,7 +148,7 @@ impl LoadedScene {
             };
             objects.push(LoadedObject { mesh_index, extents });
         }
-        Ok(LoadedScene { scene, intrinsics, meshes, closed, objects, warnings })
+        Ok(LoadedScene { scene, intrinsics, meshes, closed, simplified, objects, warnings })
     }
 }
 

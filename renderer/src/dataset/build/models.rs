@@ -51,7 +51,10 @@ pub(super) fn load_models(
     for chunk in used.chunks(LOAD_CHUNK) {
         let meshes: Vec<TriMesh> = chunk
             .par_iter()
-            .map(|key| plan.model(key).load(opts.up_axis))
+            .map(|key| {
+                let model = plan.model(key);
+                model.load_simplified(opts.up_axis, opts.config.simplify_for(model.category))
+            })
             .collect::<Result<_, _>>()?;
         for (key, mesh) in chunk.iter().zip(meshes) {
             let e = mesh.aabb().map(|b| b.extents()).unwrap_or_default();
