@@ -43,6 +43,11 @@ pub struct RenderBench {
     /// Per file mesh found closed and outward facing: images per second culled over
     /// images per second two-sided, measured in this run.
     pub culling_speedup: BTreeMap<String, f64>,
+    /// Images per second per case group, the geometric mean over its cases: `procedural`
+    /// (mug_single, scene_4_objects), `file_meshes` (as each is drawn now),
+    /// `heavy_full` and `heavy_simplified` (the Loop-subdivided fixtures with every
+    /// face, and simplified at load as a build would).
+    pub groups: BTreeMap<String, f64>,
     /// `scene_4_objects_color` (depth, mask and the shaded colour image) over
     /// `scene_4_objects` (depth and mask), images per second, measured in this run.
     pub color_ratio: f64,
@@ -155,8 +160,17 @@ fn one_object_requests<'a>(
         .collect()
 }
 
-/// Runs the procedural cases and one or two per file of `mesh_files`, `frames` images each.
-pub fn bench_render(frames: usize, mesh_files: &[PathBuf]) -> Result<RenderBench, RenderError> {
+/// A heavy benchmark mesh: a fixture file, its category and up axis.
+pub type HeavySource = (PathBuf, Category, crate::mesh::UpAxis);
+
+/// Runs the procedural cases, one or two per file of `mesh_files` (`frames` images
+/// each) and two per heavy mesh made from `heavy` (full and simplified, `frames / 4`
+/// images each).
+pub fn bench_render(
+    frames: usize,
+    mesh_files: &[PathBuf],
+    heavy: &[HeavySource],
+) -> Result<RenderBench, RenderError> {
     let frames = frames.max(16);
     let mut renderer = DepthRenderer::new()?;
     let k = Intrinsics::preset("camera").expect("preset");
@@ -217,6 +231,15 @@ pub fn bench_render(frames: usize, mesh_files: &[PathBuf]) -> Result<RenderBench
     // File meshes, each drawn two-sided (as every file mesh was) and, where it is detected
     // closed and outward facing, culled (as it is drawn now): the same poses for both.
     let mut culling_speedup = BTreeMap::new();
+    let mut groups = BTreeMap::new();
+    let mut group = |name: &str, cases: &[BenchCase]| {
+        let logs: Vec<f64> = cases.iter().map(|c| c.images_per_second.ln()).collect();
+        if !logs.is_empty() {
+            groups.insert(name.to_string(), (logs.iter().sum::<f64>() / logs.len() as f64).exp());
+        }
+    };
+    group("procedural", &cases[..2]);
+    let mut drawn_now = Vec::new();
     for path in mesh_files {
         let name = case_name(path);
         let mesh = load_normalized(path, &LoadOptions::default())
@@ -233,11 +256,40 @@ pub fn bench_render(frames: usize, mesh_files: &[PathBuf]) -> Result<RenderBench
             let case = run_case(&mut renderer, &format!("file_{name}_culled"), &requests(&culled))?;
             culling_speedup.insert(name, case.images_per_second / base.images_per_second);
             cases.push(base);
+            drawn_now.push(case.clone());
             cases.push(case);
         } else {
+            drawn_now.push(base.clone());
             cases.push(base);
         }
     }
+    group("file_meshes", &drawn_now);
+
+    // Heavy meshes: every face, then simplified at load as a build does.
+    let config = crate::dataset::DatasetConfig::builtin();
+    let heavy_frames = (frames / 4).max(16);
+    let (mut full, mut simplified) = (Vec::new(), Vec::new());
+    for (path, category, up_axis) in heavy {
+        let name = case_name(path);
+        let mesh = crate::bench_meshes::heavy_mesh(path, *up_axis)
+            .map_err(|e| RenderError::Request(e.to_string()))?;
+        let mut light = mesh.clone();
+        if let Some(s) = config.simplify_for(*category) {
+            crate::mesh::simplify::simplify(&mut light, &s);
+        }
+        let models: Vec<[[f64; 4]; 4]> =
+            (0..heavy_frames).map(|_| random_model(&mut rng, 0.2, [0.0, 0.0])).collect();
+        for (m, label, out) in [(&mesh, "full", &mut full), (&light, "simplified", &mut simplified)]
+        {
+            let gpu = renderer.upload_with(m, is_closed_outward(m));
+            let requests = one_object_requests(&gpu, &models, k);
+            let case = run_case(&mut renderer, &format!("heavy_{name}_{label}"), &requests)?;
+            out.push(case.clone());
+            cases.push(case);
+        }
+    }
+    group("heavy_full", &full);
+    group("heavy_simplified", &simplified);
 
     let ctx = renderer.context();
     Ok(RenderBench {
@@ -245,6 +297,7 @@ pub fn bench_render(frames: usize, mesh_files: &[PathBuf]) -> Result<RenderBench
         software_adapter: ctx.is_software(),
         cases,
         culling_speedup,
+        groups,
         color_ratio,
         peak_rss_mb: peak_rss_mb(),
     })

@@ -165,7 +165,11 @@ pub struct RenderBenchArgs {
     /// Mesh files (OBJ, glTF, GLB) to add as cases, each drawn two-sided and, when it is
     /// closed and outward facing, with back faces culled (`culling_speedup` gives the
     /// ratio); repeatable. Default: the fixture meshes in ../shared/fixtures/meshes when
-    /// that folder exists.
+    /// that folder exists. From that folder also three heavy meshes (the YCB mug, water
+    /// bottle and ShapeNet bowl Loop-subdivided to 262k, 110k and 227k triangles), each
+    /// with every face (`heavy_*_full`) and simplified at load as a build does
+    /// (`heavy_*_simplified`), a quarter of --frames each; `groups` gives each group's
+    /// images per second (geometric mean).
     #[arg(long = "mesh")]
     meshes: Vec<std::path::PathBuf>,
 }
@@ -175,7 +179,8 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Render(a) if a.vs_blender => super::crosscheck::bench_vs_blender(),
         BenchCommand::Render(a) => {
             let meshes = if a.meshes.is_empty() { fixture_meshes() } else { a.meshes };
-            let result = sarnet_renderer::bench::bench_render(a.frames, &meshes)?;
+            let heavy = heavy_meshes();
+            let result = sarnet_renderer::bench::bench_render(a.frames, &meshes, &heavy)?;
             println!("{}", serde_json::to_string_pretty(&result)?);
             Ok(())
         }
@@ -227,7 +232,19 @@ fn fixture_meshes() -> Vec<std::path::PathBuf> {
         }
     }
     let mut out = Vec::new();
-    walk(std::path::Path::new("../shared/fixtures/meshes"), &mut out);
+    walk(std::path::Path::new(sarnet_renderer::bench_meshes::FIXTURE_DIR), &mut out);
     out.sort();
     out
+}
+
+/// The heavy benchmark meshes' sources (`bench_meshes::HEAVY_FIXTURES`), where the
+/// fixture folder exists.
+fn heavy_meshes() -> Vec<sarnet_renderer::bench::HeavySource> {
+    use sarnet_renderer::bench_meshes::{FIXTURE_DIR, FIXTURE_MESHES, HEAVY_FIXTURES};
+    HEAVY_FIXTURES
+        .iter()
+        .map(|&i| FIXTURE_MESHES[i])
+        .map(|(rel, c, up)| (std::path::Path::new(FIXTURE_DIR).join(rel), c, up))
+        .filter(|(p, _, _)| p.is_file())
+        .collect()
 }

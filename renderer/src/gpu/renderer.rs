@@ -215,6 +215,11 @@ impl DepthRenderer {
         GpuMesh::upload_with(&self.ctx, mesh, true)
     }
 
+    /// [`DepthRenderer::upload_closed`] when `closed`, else [`DepthRenderer::upload`].
+    pub fn upload_with(&self, mesh: &TriMesh, closed: bool) -> GpuMesh {
+        GpuMesh::upload_with(&self.ctx, mesh, closed)
+    }
+
     /// Renders one frame.
     pub fn render(
         &mut self,
