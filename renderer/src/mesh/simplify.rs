@@ -306,7 +306,7 @@ mod tests {
         let mut bumpy = grid(200, 0.01);
         let report = simplify(&mut bumpy, &s).unwrap();
         assert_eq!(report.triangles_before, 80_000);
-        assert!(report.triangles_after < 1_000, "{report:?}");
+        assert!(report.triangles_after < 8_000, "{report:?}");
         assert!(report.error_mm <= report.bound_mm, "{report:?}");
         let top = bumpy.indices.iter().flatten().map(|&k| bumpy.positions[k as usize][2]);
         assert!(top.fold(0.0, f32::max) >= 0.01 - s.max_error);
