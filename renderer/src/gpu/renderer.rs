@@ -207,12 +207,17 @@ impl DepthRenderer {
 
     /// Uploads a mesh for drawing, both faces drawn.
     pub fn upload(&self, mesh: &TriMesh) -> GpuMesh {
-        GpuMesh::upload_with(&self.ctx, &self.pipelines.surface, mesh, false)
+        self.upload_with(mesh, false)
     }
 
     /// Uploads a closed, outward-wound mesh (see `GpuMesh::upload_with`).
     pub fn upload_closed(&self, mesh: &TriMesh) -> GpuMesh {
-        GpuMesh::upload_with(&self.ctx, &self.pipelines.surface, mesh, true)
+        self.upload_with(mesh, true)
+    }
+
+    /// [`DepthRenderer::upload_closed`] when `closed`, else [`DepthRenderer::upload`].
+    pub fn upload_with(&self, mesh: &TriMesh, closed: bool) -> GpuMesh {
+        GpuMesh::upload_with(&self.ctx, &self.pipelines.surface, mesh, closed)
     }
 
     /// Renders one frame.

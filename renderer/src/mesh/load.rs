@@ -16,6 +16,7 @@ mod mtl;
 mod obj;
 mod obj_scan;
 
+use super::simplify::{simplify, Simplify, SimplifyReport};
 use super::{normalize_nocs, MeshError, NormalizeInfo, TriMesh, UpAxis};
 use std::path::Path;
 
@@ -23,7 +24,7 @@ use std::path::Path;
 pub const DEFAULT_MAX_TRIANGLES: usize = 2_000_000;
 
 /// How to load a mesh file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoadOptions {
     /// Which axis of the file points up; used by [`load_normalized`] only
     /// ([`load_mesh`] keeps the file's axes).
@@ -35,11 +36,19 @@ pub struct LoadOptions {
     /// materials and their base-colour textures ([`TriMesh::surface`]).
     /// Off, the files' materials are only checked for missing files.
     pub appearance: bool,
+    /// Error-bounded simplification after normalization ([`load_normalized`] only);
+    /// None keeps every face.
+    pub simplify: Option<Simplify>,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        LoadOptions { up_axis: UpAxis::Y, max_triangles: DEFAULT_MAX_TRIANGLES, appearance: false }
+        LoadOptions {
+            up_axis: UpAxis::Y,
+            max_triangles: DEFAULT_MAX_TRIANGLES,
+            appearance: false,
+            simplify: None,
+        }
     }
 }
 
@@ -71,6 +80,8 @@ pub struct NormalizedMesh {
     pub warnings: Vec<String>,
     /// As in [`LoadedMesh::dropped_degenerate`].
     pub dropped_degenerate: usize,
+    /// What simplification did (None: the mesh has every face of the file).
+    pub simplified: Option<SimplifyReport>,
 }
 
 /// Mesh file formats understood by [`load_mesh`].
@@ -113,14 +124,28 @@ pub fn load_mesh(path: &Path, opts: &LoadOptions) -> Result<LoadedMesh, MeshErro
 
 /// Loads a mesh like [`load_mesh`] and normalizes it into the NOCS canonical
 /// frame: `opts.up_axis` is turned into +Y, then the tight bounding box is
-/// centred and scaled to diagonal 1.
+/// centred and scaled to diagonal 1. Then, with `opts.simplify`, a mesh over its
+/// triangle budget is simplified within its bound; `info` is the original's.
 pub fn load_normalized(path: &Path, opts: &LoadOptions) -> Result<NormalizedMesh, MeshError> {
     let LoadedMesh { mut mesh, warnings, dropped_degenerate, .. } = load_mesh(path, opts)?;
+    // The appearance splits vertices at texture seams, which the simplifier keeps as
+    // borders: a mesh it will simplify is loaded again without its appearance, so its
+    // faces, and every depth and mask byte, are the same with colour images on or off.
+    let simplified_later = opts.simplify.is_some_and(|s| mesh.num_triangles() > s.above_triangles);
+    if mesh.surface.is_some() && simplified_later {
+        let mut n = load_normalized(path, &LoadOptions { appearance: false, ..*opts })?;
+        n.warnings.push(format!(
+            "{}: simplified at load, so its colour image uses no textures or material colours",
+            path.display()
+        ));
+        return Ok(n);
+    }
     let info = normalize_nocs(&mut mesh, opts.up_axis).ok_or_else(|| MeshError::Degenerate {
         path: path.to_path_buf(),
         message: "its bounding box has zero or non-finite size, so it cannot be normalized".into(),
     })?;
-    Ok(NormalizedMesh { mesh, info, warnings, dropped_degenerate })
+    let simplified = opts.simplify.and_then(|s| simplify(&mut mesh, &s));
+    Ok(NormalizedMesh { mesh, info, warnings, dropped_degenerate, simplified })
 }
 
 /// Reads a whole file, mapping a missing file to [`MeshError::NotFound`].

@@ -51,7 +51,11 @@ pub(super) fn load_models(
     for chunk in used.chunks(LOAD_CHUNK) {
         let meshes: Vec<TriMesh> = chunk
             .par_iter()
-            .map(|key| plan.model(key).load(opts.up_axis, opts.keep_images))
+            .map(|key| {
+                let model = plan.model(key);
+                let simplify = opts.config.simplify_for(model.category);
+                model.load_simplified(opts.up_axis, opts.keep_images, simplify)
+            })
             .collect::<Result<_, _>>()?;
         for (key, mesh) in chunk.iter().zip(meshes) {
             let e = mesh.aabb().map(|b| b.extents()).unwrap_or_default();

@@ -113,7 +113,11 @@ impl RebuiltSet {
         let up = self.opts.up_axis;
         let loaded: Vec<TriMesh> = todo
             .par_iter()
-            .map(|k| self.plan.model(k).load(up, false))
+            .map(|k| {
+                // As the build drew it: simplified where the build's config simplified it.
+                let simplify = self.opts.config.simplify_for(k.category);
+                self.plan.model(k).load_simplified(up, false, simplify)
+            })
             .collect::<Result<_, _>>()?;
         self.meshes.extend(todo.into_iter().zip(loaded));
         Ok(())
