@@ -72,12 +72,7 @@ mod tests {
     use super::*;
     use crate::{procedural, Category};
 
-    fn tetrahedron() -> TriMesh {
-        TriMesh::new(
-            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-            vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
-        )
-    }
+    use crate::mesh::test_meshes::tetrahedron;
 
     #[test]
     fn closed_outward_meshes_are_told_from_the_rest() {

@@ -166,45 +166,10 @@ fn dot(a: P, b: P) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// Distance from `p` to the triangle (a, b, c): the closest point by the region of
-/// the triangle's plane `p` projects into (vertex, edge or face).
+/// Distance from `p` to the triangle (a, b, c).
 fn point_triangle_distance(p: P, a: P, b: P, c: P) -> f64 {
-    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
-    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
-    let closest = |q: P| dot(sub(p, q), sub(p, q)).sqrt();
-    let along = |o: P, d: P, t: f64| [o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]];
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return closest(a);
-    }
-    let bp = sub(p, b);
-    let (d3, d4) = (dot(ab, bp), dot(ac, bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return closest(b);
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return closest(along(a, ab, d1 / (d1 - d3)));
-    }
-    let cp = sub(p, c);
-    let (d5, d6) = (dot(ab, cp), dot(ac, cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return closest(c);
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return closest(along(a, ac, d2 / (d2 - d6)));
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        return closest(along(b, sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))));
-    }
-    let denom = 1.0 / (va + vb + vc);
-    let (v, w) = (vb * denom, vc * denom);
-    closest([
-        a[0] + ab[0] * v + ac[0] * w,
-        a[1] + ab[1] * v + ac[1] * w,
-        a[2] + ab[2] * v + ac[2] * w,
-    ])
+    let v = nalgebra::Vector3::from;
+    (super::closest_on_triangle(v(p), v(a), v(b), v(c)) - v(p)).norm()
 }
 
 /// The largest distance, up to `limit`, from a vertex of the `original` faces to the

@@ -138,12 +138,7 @@ mod tests {
     use crate::mesh::is_closed_outward;
     use crate::{procedural, Category};
 
-    fn tetrahedron() -> TriMesh {
-        TriMesh::new(
-            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-            vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
-        )
-    }
+    use crate::mesh::test_meshes::tetrahedron;
 
     fn close(a: [f32; 3], b: [f64; 3]) -> bool {
         (0..3).all(|i| (f64::from(a[i]) - b[i]).abs() < 1e-6)
