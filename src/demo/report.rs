@@ -167,12 +167,18 @@ pub(super) fn report_md(
          table and neighbours, see the dataset config's `detector_mask`). Its last validation \
          point accuracy is {} and object IoU {}. The trained SAR-Net is scored on the true \
          masks, on the detector masks as they are, and on the detector masks after the \
-         segmenter (SAR-Net then gets every point that is left, as in the reference):\n",
+         segmenter (SAR-Net then gets every point that is left, as in the reference){}:\n",
         a.segmenter_epochs,
         a.segmenter_samples,
         a.segmenter_points,
         fmt(last.and_then(|r| r.val_accuracy).map(|v| v * 100.0)) + " %",
-        fmt(last.and_then(|r| r.val_object_iou).map(|v| v * 100.0)) + " %"
+        fmt(last.and_then(|r| r.val_object_iou).map(|v| v * 100.0)) + " %",
+        if a.noise == sarnet_renderer::dataset::NoiseKind::None {
+            ""
+        } else {
+            "; with the sensor model, both detector-mask columns also pass the statistical \
+             outlier filter that the training clouds passed and `predict` applies"
+        }
     );
     s.push_str(&mask_table(masks));
     s.push_str("\n## Trained model, per class\n\nNOCS metrics (`eval-trained/metrics.json`, also `metrics.json`):\n\n```\n");
