@@ -9,29 +9,10 @@
 use ::gltf::accessor::{sparse::IndexType, DataType, Dimensions};
 use ::gltf::Accessor;
 
-/// Reads a VEC3 accessor as f32 positions (integer types converted,
-/// normalized ones mapped to [0, 1] or [-1, 1]).
-pub(super) fn read_positions(
-    acc: &Accessor,
-    buffers: &[Vec<u8>],
-    max_elements: usize,
-) -> Result<Vec<[f32; 3]>, String> {
-    read_floats(acc, buffers, max_elements, Dimensions::Vec3)
-}
-
-/// Reads a VEC2 accessor as f32 texture coordinates (float, or normalized
-/// unsigned bytes and shorts, as glTF allows for TEXCOORD_n).
-pub(super) fn read_uvs(
-    acc: &Accessor,
-    buffers: &[Vec<u8>],
-    max_elements: usize,
-) -> Result<Vec<[f32; 2]>, String> {
-    read_floats(acc, buffers, max_elements, Dimensions::Vec2)
-}
-
-/// Reads an accessor of `D` components (type `dims`) as f32 vectors, any component type
-/// converted by the glTF normalization rules.
-fn read_floats<const D: usize>(
+/// Reads an accessor of `D` components (type `dims`: Vec3 for POSITION, Vec2 for
+/// TEXCOORD_n) as f32 vectors, any component type converted by the glTF normalization
+/// rules (integers as they are, normalized ones mapped to [0, 1] or [-1, 1]).
+pub(super) fn read_floats<const D: usize>(
     acc: &Accessor,
     buffers: &[Vec<u8>],
     max_elements: usize,

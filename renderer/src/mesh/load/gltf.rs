@@ -9,6 +9,7 @@
 use super::gltf_surface::GltfAppearance;
 use super::{accessor, finish, malformed, LoadOptions, LoadedMesh};
 use crate::mesh::{MeshError, TriMesh};
+use ::gltf::accessor::Dimensions;
 use ::gltf::json;
 use ::gltf::mesh::Mode;
 use ::gltf::{Document, Semantic};
@@ -481,7 +482,7 @@ fn decode_mesh(
         let bad = |what: &str, i: usize, m: String| {
             malformed(path, FORMAT, format!("{name}: {what} accessor {i} {m}"))
         };
-        let positions = accessor::read_positions(&pos, buffers, max_elements)
+        let positions = accessor::read_floats(&pos, buffers, max_elements, Dimensions::Vec3)
             .map_err(|m| bad("POSITION", pos.index(), m))?;
         let indices = match prim.indices() {
             Some(a) => accessor::read_indices(&a, buffers, max_elements)

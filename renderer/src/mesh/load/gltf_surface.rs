@@ -6,6 +6,7 @@
 
 use super::{accessor, gltf::local_uri};
 use crate::mesh::{Surface, SurfaceMaterial, Texture};
+use ::gltf::accessor::Dimensions;
 use ::gltf::{Document, Semantic};
 use std::collections::HashMap;
 use std::path::Path;
@@ -78,7 +79,7 @@ impl GltfAppearance {
         let set = self.tex_coord[material];
         let uvs = match prim.get(&Semantic::TexCoords(set)) {
             Some(acc) => {
-                let uvs = accessor::read_uvs(&acc, buffers, max_elements)
+                let uvs = accessor::read_floats(&acc, buffers, max_elements, Dimensions::Vec2)
                     .map_err(|m| format!("TEXCOORD_{set} accessor {} {m}", acc.index()))?;
                 if uvs.len() != vertices {
                     return Err(format!(
