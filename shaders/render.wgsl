@@ -15,7 +15,8 @@
 //
 // Colour (fs_*_color): a lit, shaded RGB image of the same geometry.
 // Lambertian diffuse from two directional lights (a key and a fill) plus
-// an ambient term, and a Blinn-Phong highlight of the key light; the
+// an ambient term, and a Blinn-Phong highlight of the key light (Schlick's
+// rational form of the power, cheaper than pow on software rasterizers); the
 // normal is the triangle's own (from the screen-space derivatives of the
 // camera-space position), turned towards the camera because meshes from
 // the wild are drawn two-sided. The result is gamma-encoded with exponent
@@ -95,7 +96,10 @@ fn shade(cam: vec3<f32>, albedo: vec3<f32>) -> vec4<f32> {
     let key = draw.light0;
     let nl = dot(n, key.xyz);
     let h = normalize(key.xyz + v);
-    let specular = select(0.0, pow(max(dot(n, h), 0.0), draw.shading.y) * key.w, nl > 0.0);
+    // Schlick's rational stand-in for pow(t, m): t / (m − m·t + t), no exp or log.
+    let t = max(dot(n, h), 0.0);
+    let m = draw.shading.y;
+    let specular = select(0.0, t / (m - m * t + t) * key.w, nl > 0.0);
     let diffuse = max(nl, 0.0) * key.w + max(dot(n, draw.light1.xyz), 0.0) * draw.light1.w;
     let linear = albedo * (draw.shading.x + diffuse) + vec3<f32>(draw.albedo.w * specular);
     // Display gamma 2: a square root, far cheaper than pow on software rasterizers.

@@ -50,8 +50,9 @@ pub const FORMAT_VERSION: u32 = 1;
 /// Version 5: its shading is cheaper (fill light without highlight, gamma 2).
 /// Version 6: builds with a sensor model pass each training cloud through the
 /// outlier filter prediction applies (`dataset::extract`), and colour images of
-/// file meshes show their textures and material colours.
-pub const GENERATOR_VERSION: u32 = 6;
+/// file meshes show their textures and material colours. Version 7: the
+/// colour image's highlight uses Schlick's rational form instead of pow.
+pub const GENERATOR_VERSION: u32 = 7;
 /// Most samples one shard file holds.
 pub const MAX_SAMPLES_PER_SHARD: usize = 4096;
 /// Name of the build description file.
