@@ -592,19 +592,27 @@ impl DepthRenderer {
                     }
                     mask[y * w..(y + 1) * w]
                         .copy_from_slice(&mview[(oy + y) * mrow + ox..(oy + y) * mrow + ox + w]);
-                    for (k, out) in [(2, nocs.as_mut()), (3, color.as_mut())] {
-                        let (Some(out), Some(view)) = (out, views[k].as_ref()) else { continue };
-                        let src = &view[(oy + y) * drow + ox * 4..(oy + y) * drow + (ox + w) * 4];
-                        for (x, px) in src.chunks_exact(4).enumerate() {
-                            out[(y * w + x) * 3..(y * w + x) * 3 + 3].copy_from_slice(&px[..3]);
+                    // RGBA8 rows to RGB8, row by row; the colour image takes the frame's
+                    // background where nothing was drawn (depth 0), in the same pass.
+                    let rgba = |k: usize| {
+                        views[k]
+                            .as_ref()
+                            .map(|v| &v[(oy + y) * drow + ox * 4..(oy + y) * drow + (ox + w) * 4])
+                    };
+                    if let (Some(out), Some(src)) = (nocs.as_mut(), rgba(2)) {
+                        let dst = &mut out[y * w * 3..(y + 1) * w * 3];
+                        for (d, s) in dst.chunks_exact_mut(3).zip(src.chunks_exact(4)) {
+                            d.copy_from_slice(&s[..3]);
                         }
                     }
-                }
-                if let Some(color) = color.as_mut() {
-                    let background = &f.backgrounds[i as usize];
-                    for (px, &z) in color.chunks_exact_mut(3).zip(&depth) {
-                        if z == 0.0 {
-                            px.copy_from_slice(background);
+                    if let (Some(out), Some(src)) = (color.as_mut(), rgba(3)) {
+                        let background = &f.backgrounds[i as usize];
+                        let dst = &mut out[y * w * 3..(y + 1) * w * 3];
+                        let zrow = &depth[y * w..(y + 1) * w];
+                        for ((d, s), &z) in
+                            dst.chunks_exact_mut(3).zip(src.chunks_exact(4)).zip(zrow)
+                        {
+                            d.copy_from_slice(if z == 0.0 { background } else { &s[..3] });
                         }
                     }
                 }
