@@ -13,6 +13,7 @@
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::Vector3;
+use rayon::prelude::*;
 use std::num::NonZero;
 
 /// Neighbours of open3d's call in the reference (`nb_neighbors`).
@@ -29,7 +30,7 @@ pub fn statistical_inliers(points: &[Vector3<f64>], neighbours: usize, ratio: f6
     let coords: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
     let tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&coords);
     let means: Vec<f64> = coords
-        .iter()
+        .par_iter()
         .map(|p| {
             let found = tree.nearest_n::<SquaredEuclidean>(p, k_nz);
             found.iter().map(|n| n.distance.sqrt()).sum::<f64>() / k as f64
