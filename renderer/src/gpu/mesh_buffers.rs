@@ -36,22 +36,18 @@ impl GpuMesh {
             contents: bytemuck::cast_slice(&mesh.indices),
             usage: wgpu::BufferUsages::INDEX,
         });
-        let surface = mesh
-            .surface
-            .as_ref()
-            .filter(|s| s.is_visible() && s.uvs.len() == mesh.positions.len())
-            .map(|s| GpuSurface::upload(ctx, binding, s));
+        // Loaders and TriMesh::append keep one entry per vertex; a merged surface whose
+        // materials give nothing is drawn as an untextured mesh.
+        let surface = mesh.surface.as_ref().filter(|s| s.is_visible()).map(|s| {
+            debug_assert_eq!(s.uvs.len(), mesh.positions.len(), "one surface entry a vertex");
+            GpuSurface::upload(ctx, binding, s)
+        });
         GpuMesh { vertices, indices, index_count: (mesh.indices.len() * 3) as u32, closed, surface }
     }
 
     /// Whether back faces are culled.
     pub fn closed(&self) -> bool {
         self.closed
-    }
-
-    /// Whether the colour image uses the mesh's own textures and colours.
-    pub fn textured(&self) -> bool {
-        self.surface.is_some()
     }
 
     /// Number of triangles.

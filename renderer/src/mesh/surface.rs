@@ -68,16 +68,14 @@ pub struct Surface {
     pub textures: Vec<Arc<Texture>>,
 }
 
-/// The material of vertices a file gives none: the instance albedo, untextured.
-const PLAIN: SurfaceMaterial = SurfaceMaterial { color: None, texture: None };
-
 impl Surface {
-    /// A surface for `vertices` vertices of one material.
-    pub fn uniform(vertices: usize, material: SurfaceMaterial) -> Surface {
+    /// A surface for `vertices` vertices of one material that gives nothing (the
+    /// instance albedo, untextured), for the parts of a merged mesh without one.
+    pub(super) fn plain(vertices: usize) -> Surface {
         Surface {
             uvs: vec![[0.0; 2]; vertices],
             vertex_material: vec![0; vertices],
-            materials: vec![material],
+            materials: vec![SurfaceMaterial { color: None, texture: None }],
             textures: Vec::new(),
         }
     }
@@ -94,7 +92,7 @@ impl Surface {
         let other = match other {
             Some(s) => s,
             None => {
-                plain = Surface::uniform(other_vertices, PLAIN);
+                plain = Surface::plain(other_vertices);
                 &plain
             }
         };
@@ -107,10 +105,5 @@ impl Surface {
             texture: m.texture.map(|t| t + texture_base),
         }));
         self.textures.extend(other.textures.iter().cloned());
-    }
-
-    /// A plain surface for a mesh that has `vertices` vertices.
-    pub(super) fn plain(vertices: usize) -> Surface {
-        Surface::uniform(vertices, PLAIN)
     }
 }
