@@ -36,19 +36,23 @@ fn imported_reference_segmenter_matches_pytorch_logits() {
     assert_eq!(load_segmenter(&model).unwrap().categories.len(), 6);
 
     let device = Device::flex();
-    for n in [2048, 816] {
-        let out = tmp.path().join(format!("logits_{n}.safetensors"));
-        let input = fixture(&format!("inputs_{n}.safetensors"));
-        let s = segment_forward_file(&model, &input, &out, &device, 0).unwrap();
-        assert!(s.given_pool_indices);
-        let (shape, ours) = logits(&out);
-        let (ref_shape, theirs) = logits(&fixture(&format!("outputs_{n}.safetensors")));
-        assert_eq!(shape, vec![3, n, 12]);
-        assert_eq!(shape, ref_shape);
-        let diff = max_abs_diff(&ours, &theirs);
-        let scale = theirs.iter().fold(0f32, |m, v| m.max(v.abs()));
-        println!("N = {n}: max |Δlogit| = {diff:.2e} (max |logit| {scale:.3})");
-        assert!(diff <= 1e-4, "N = {n}: max |Δlogit| {diff}");
+    // Plain burn-flex runs the fused host kernels of inference; with autodiff, as in
+    // training, the network runs on burn's tensor operations: both must match.
+    for (path, device) in [("fused", device.clone()), ("burn ops", device.clone().autodiff())] {
+        for n in [2048, 816] {
+            let out = tmp.path().join(format!("logits_{n}.safetensors"));
+            let input = fixture(&format!("inputs_{n}.safetensors"));
+            let s = segment_forward_file(&model, &input, &out, &device, 0).unwrap();
+            assert!(s.given_pool_indices);
+            let (shape, ours) = logits(&out);
+            let (ref_shape, theirs) = logits(&fixture(&format!("outputs_{n}.safetensors")));
+            assert_eq!(shape, vec![3, n, 12]);
+            assert_eq!(shape, ref_shape);
+            let diff = max_abs_diff(&ours, &theirs);
+            let scale = theirs.iter().fold(0f32, |m, v| m.max(v.abs()));
+            println!("{path}, N = {n}: max |Δlogit| = {diff:.2e} (max |logit| {scale:.3})");
+            assert!(diff <= 1e-4, "{path}, N = {n}: max |Δlogit| {diff}");
+        }
     }
 
     // The pooling rows matter: without the reference's rows (a seeded draw instead) the

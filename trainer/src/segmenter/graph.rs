@@ -103,11 +103,23 @@ impl SampleGraph {
         let l0 = points.to_vec();
         let l1: Vec<[f32; 3]> = draws.first.iter().map(|&r| l0[r]).collect();
         let l2: Vec<[f32; 3]> = draws.second.iter().map(|&r| l1[r]).collect();
-        let pool_neighbours = [neighbours(&l0, POOL_NEIGHBOURS), neighbours(&l1, POOL_NEIGHBOURS)];
         let nearest = [nearest(&l0, &l1), nearest(&l0, &l2)];
-        SampleGraph { levels: [level(l0), level(l1), level(l2)], pool_neighbours, nearest }
+        let levels = [level(l0), level(l1), level(l2)];
+        // The pooling's neighbours are the first of the convolution's: both are a prefix of
+        // one order by (distance, row), so one search serves both.
+        let prefix = |l: &Level| -> Vec<u32> {
+            l.neighbours
+                .chunks_exact(NEIGHBOURS)
+                .flat_map(|r| &r[..POOL_NEIGHBOURS])
+                .copied()
+                .collect()
+        };
+        let pool_neighbours = [prefix(&levels[0]), prefix(&levels[1])];
+        SampleGraph { levels, pool_neighbours, nearest }
     }
 }
+
+const _: () = assert!(POOL_NEIGHBOURS <= NEIGHBOURS, "pool neighbours are a prefix");
 
 fn level(points: Vec<[f32; 3]>) -> Level {
     let neighbours = neighbours(&points, NEIGHBOURS);
@@ -135,25 +147,52 @@ fn by_distance_then_row(a: &(f32, u32), b: &(f32, u32)) -> std::cmp::Ordering {
     key(a.0).partial_cmp(&key(b.0)).unwrap_or(std::cmp::Ordering::Equal).then(a.1.cmp(&b.1))
 }
 
+/// A distance as a key whose total order (`f32::total_cmp`) is [`by_distance_then_row`]'s
+/// order of distances: NaN last, and −0 made +0 (the two compare equal there).
+fn order_key(d: f32) -> f32 {
+    if d.is_nan() {
+        f32::INFINITY
+    } else {
+        d + 0.0
+    }
+}
+
 /// The `k` nearest rows of every point, itself excluded as the reference excludes it: the
-/// `k + 1` smallest of `−2·⟨a, b⟩ + ‖b‖² + ‖a‖²`, the first dropped. `points.len() × k` rows.
+/// `k + 1` smallest of `−2·⟨a, b⟩ + ‖b‖² + ‖a‖²` by (distance, row), the first dropped.
+/// `points.len() × k` rows.
+///
+/// Per point, the (k + 1)-th smallest distance `t` is selected among the bare distances; the
+/// k + 1 smallest pairs are then every row below `t` and the lowest rows at `t`, and only
+/// those are sorted.
 pub fn neighbours(points: &[[f32; 3]], k: usize) -> Vec<u32> {
     assert!(points.len() > k, "{} points for {k} neighbours", points.len());
     let sq: Vec<f32> = points.iter().map(|p| dot(p, p)).collect();
+    let scratch = || (Vec::with_capacity(points.len()), Vec::with_capacity(points.len()));
     let rows: Vec<Vec<u32>> = points
         .par_iter()
         .enumerate()
-        .map(|(i, a)| {
-            let mut d: Vec<(f32, u32)> = points
-                .iter()
-                .zip(&sq)
-                .enumerate()
-                .map(|(j, (b, &qj))| (dot(a, b) * -2.0 + qj + sq[i], j as u32))
-                .collect();
-            d.select_nth_unstable_by(k, by_distance_then_row);
-            d.truncate(k + 1);
-            d.sort_unstable_by(by_distance_then_row);
-            d[1..].iter().map(|&(_, j)| j).collect()
+        .map_init(scratch, |(dist, sorted): &mut (Vec<f32>, Vec<f32>), (i, a)| {
+            dist.clear();
+            dist.extend(
+                points.iter().zip(&sq).map(|(b, &qj)| order_key(dot(a, b) * -2.0 + qj + sq[i])),
+            );
+            sorted.clear();
+            sorted.extend_from_slice(dist);
+            let (below, &mut t, _) = sorted.select_nth_unstable_by(k, f32::total_cmp);
+            let mut ties = k + 1 - below.iter().filter(|d| d.total_cmp(&t).is_lt()).count();
+            let mut nearest: Vec<(f32, u32)> = Vec::with_capacity(k + 1);
+            for (j, &d) in dist.iter().enumerate() {
+                match d.total_cmp(&t) {
+                    std::cmp::Ordering::Less => nearest.push((d, j as u32)),
+                    std::cmp::Ordering::Equal if ties > 0 => {
+                        ties -= 1;
+                        nearest.push((d, j as u32));
+                    }
+                    _ => {}
+                }
+            }
+            nearest.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            nearest[1..].iter().map(|&(_, j)| j).collect()
         })
         .collect();
     rows.concat()
@@ -198,6 +237,35 @@ mod tests {
         // itself and row 0 gets its twin, as the reference's sort by (distance, row) does.
         let dup = vec![[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
         assert_eq!(neighbours(&dup, 1), vec![1, 1, 0]);
+    }
+
+    #[test]
+    fn neighbours_match_a_full_sort_by_distance_then_row() {
+        use rand::Rng;
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        // Random points snapped to a coarse grid, so that many distances tie exactly.
+        let mut p: Vec<[f32; 3]> = (0..300)
+            .map(|_| std::array::from_fn(|_| rng.random_range(-4i32..5) as f32 / 4.0))
+            .collect();
+        p.extend_from_within(..20);
+        let sq: Vec<f32> = p.iter().map(|q| dot(q, q)).collect();
+        for k in [4, 50] {
+            let want: Vec<u32> = p
+                .iter()
+                .enumerate()
+                .flat_map(|(i, a)| {
+                    let mut d: Vec<(f32, u32)> = p
+                        .iter()
+                        .zip(&sq)
+                        .enumerate()
+                        .map(|(j, (b, &qj))| (dot(a, b) * -2.0 + qj + sq[i], j as u32))
+                        .collect();
+                    d.sort_by(by_distance_then_row);
+                    d[1..=k].iter().map(|&(_, j)| j).collect::<Vec<_>>()
+                })
+                .collect();
+            assert_eq!(neighbours(&p, k), want, "k = {k}");
+        }
     }
 
     #[test]

@@ -6,6 +6,7 @@
 pub mod architecture;
 pub mod file;
 pub mod graph;
+pub mod host_conv;
 pub mod inference;
 pub mod network;
 pub mod train;

@@ -12,9 +12,13 @@ use burn::tensor::activation::relu;
 use burn::tensor::module::linear;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
+use std::sync::Arc;
+
 use super::architecture::{NEIGHBOURS, POOL_NEIGHBOURS};
 use super::graph::SampleGraph;
+use super::host_conv;
 use crate::model::layers::{split_first_layer, CATEGORIES};
+use crate::model::weights::tensor_values;
 
 /// A graph convolution with `support_num` = 1.
 #[derive(Module, Debug)]
@@ -47,6 +51,10 @@ struct LevelTensors {
     directions: Tensor<4>,
     /// `B·V·K` rows of the flattened `[B·V, C]` activation.
     neighbours: Tensor<1, Int>,
+    /// The same directions and rows on the host, for the fused CPU inference step
+    /// ([`super::host_conv`]).
+    host_directions: Arc<[f32]>,
+    host_neighbours: Arc<[u32]>,
 }
 
 /// A batch's graph and categories on the device.
@@ -93,8 +101,11 @@ impl SegInput {
                 graphs.iter().flat_map(|g| g.levels[l].directions.iter().copied()).collect();
             let neighbours =
                 batch_rows(graphs.iter().map(|g| g.levels[l].neighbours.as_slice()), vertices);
+            let host_neighbours = neighbours.iter().map(|&r| r as u32).collect();
             LevelTensors {
                 vertices,
+                host_directions: directions.as_slice().into(),
+                host_neighbours,
                 directions: Tensor::from_data(
                     TensorData::new(directions, [batch, vertices, NEIGHBOURS, 3]),
                     device,
@@ -140,6 +151,42 @@ fn unit_columns(d: Tensor<2>) -> Tensor<2> {
     d / norm
 }
 
+/// Whether the neighbourhood steps run fused on the host: on burn-flex without autodiff
+/// (inference and validation), where tensors are host memory already and no gradient is
+/// needed.
+fn fused_on_host(device: &Device) -> bool {
+    !device.is_autodiff() && *device == Device::flex()
+}
+
+/// [`host_conv::neighbourhood_max`] of a level: `relu(directions · unit kernels)`, times the
+/// neighbours' features of `support` (`[B, V, C]`, columns `offset..offset + out`) when given,
+/// maximised over the neighbours; `[B, V, out]`.
+fn host_neighbourhood_max(
+    level: &LevelTensors,
+    batch: usize,
+    directions: Tensor<2>,
+    support: Option<(Tensor<3>, usize)>,
+) -> Tensor<3> {
+    let device = directions.device();
+    let out = directions.dims()[1];
+    let unit = tensor_values(unit_columns(directions));
+    let values = support.map(|(x, offset)| (x.dims()[2], offset, tensor_values(x)));
+    let support = values.as_ref().map(|(stride, offset, values)| host_conv::Support {
+        values,
+        stride: *stride,
+        offset: *offset,
+    });
+    let max = host_conv::neighbourhood_max(
+        &level.host_directions,
+        &unit,
+        &level.host_neighbours,
+        support.as_ref(),
+        NEIGHBOURS,
+        out,
+    );
+    Tensor::from_data(TensorData::new(max, [batch, level.vertices, out]), &device)
+}
+
 /// `relu(directions · unit support directions)`, `[B, V, K, out]`.
 fn theta(level: &LevelTensors, batch: usize, directions: Tensor<2>) -> Tensor<4> {
     let out = directions.dims()[1];
@@ -159,10 +206,14 @@ impl GraphConv {
         let directions = self.directions.val();
         let out = directions.dims()[1];
         let v = level.vertices;
-        let theta = theta(level, batch, directions);
+        let host = fused_on_host(&x.device());
         let fused = linear(x, self.weights.val(), Some(self.bias.val()));
         let centre = fused.clone().slice([0..batch, 0..v, 0..out]);
+        if host {
+            return centre + host_neighbourhood_max(level, batch, directions, Some((fused, out)));
+        }
         let support = fused.slice([0..batch, 0..v, out..2 * out]);
+        let theta = theta(level, batch, directions);
         let support = gather(support, level.neighbours.clone(), v, NEIGHBOURS);
         centre + (theta * support).max_dim(2).reshape([batch, v, out])
     }
@@ -179,9 +230,13 @@ impl Gcn3d {
         let b = input.batch;
         let [l0, l1, l2] = &input.levels;
         let (n, v1, v2) = (l0.vertices, l1.vertices, l2.vertices);
-        let surface = theta(l0, b, self.surface.val());
-        let kernels = surface.dims()[3];
-        let fm0 = relu(surface.max_dim(2).reshape([b, n, kernels]));
+        let fm0 = if fused_on_host(&self.device()) {
+            host_neighbourhood_max(l0, b, self.surface.val(), None)
+        } else {
+            let surface = theta(l0, b, self.surface.val());
+            let kernels = surface.dims()[3];
+            relu(surface.max_dim(2).reshape([b, n, kernels]))
+        };
         let fm1 = relu(self.convs[0].forward(l0, b, fm0.clone()));
         let pool1 = pool(fm1.clone(), input.pool_rows[0].clone(), v1);
         let fm2 = relu(self.convs[1].forward(l1, b, pool1));
