@@ -12,7 +12,8 @@ SAR-Net is scripts/bench_torch_reference.py's network.
 
 Each network runs twice: as the reference computes it (the per-sample features copied to
 every point before the head's first layer) and with that layer split as sarnet computes it
-(`split`: same outputs, less arithmetic), so the ratios compare the frameworks on the
+(`split`: same outputs, less arithmetic; for the segmenter also the upsampled levels
+multiplied before their upsampling), so the ratios compare the frameworks on the
 reference's arithmetic and on equal arithmetic.
 
     ~/.cache/sarnet-torch-venv/bin/python scripts/bench_torch_predict.py --inputs IN.safetensors
@@ -129,14 +130,21 @@ class Gcn3d(nn.Module):
         fm4 = self.conv_4(neighbours(v2, NEIGHBOURS), v2, p2)
         glob = fm4.max(1)[0]
         up1, up2 = nearest(v, v1), nearest(v, v2)
-        point = torch.cat([fm0, fm1, gather(fm2, up1), gather(fm3, up1), gather(fm4, up2)], 2)
         sample = torch.cat([glob, F.one_hot(category, CATEGORIES).float()], 1)
         if self.split:
+            # As sarnet computes the head's first layer: in blocks of its weight columns, the
+            # coarse levels multiplied before they are upsampled, the per-sample part once.
             first = self.conv1d_block[0]
             w = first.weight[:, :, 0]
-            k = point.shape[2]
-            x = F.relu(point @ w[:, :k].T + F.linear(sample, w[:, k:], first.bias).unsqueeze(1))
+            r1 = fm0.shape[2] + fm1.shape[2]
+            r3 = r1 + fm2.shape[2] + fm3.shape[2]
+            r4 = r3 + fm4.shape[2]
+            fine = torch.cat([fm0, fm1], 2) @ w[:, :r1].T
+            middle = gather(torch.cat([fm2, fm3], 2) @ w[:, r1:r3].T, up1)
+            coarse = gather(fm4 @ w[:, r3:r4].T, up2)
+            x = F.relu(fine + middle + coarse + F.linear(sample, w[:, r4:], first.bias).unsqueeze(1))
             return self.conv1d_block[2:](x.transpose(1, 2)).transpose(1, 2)
+        point = torch.cat([fm0, fm1, gather(fm2, up1), gather(fm3, up1), gather(fm4, up2)], 2)
         feat = torch.cat([point, sample.unsqueeze(1).expand(-1, n, -1)], 2)
         return self.conv1d_block(feat.transpose(1, 2)).transpose(1, 2)
 

@@ -48,9 +48,11 @@ pub fn neighbourhood_max(
             let v = task * VERTICES_PER_TASK + i;
             acc.fill(f32::NEG_INFINITY);
             for j in v * k..(v + 1) * k {
-                let d = &directions[3 * j..3 * j + 3];
-                for o in 0..out {
-                    theta[o] = (d[0] * u0[o] + d[1] * u1[o] + d[2] * u2[o]).max(0.0);
+                let [d0, d1, d2] =
+                    [directions[3 * j], directions[3 * j + 1], directions[3 * j + 2]];
+                // Iterators rather than indices, so that the loops compile to vector code.
+                for (((t, a), b), c) in theta.iter_mut().zip(u0).zip(u1).zip(u2) {
+                    *t = (d0 * a + d1 * b + d2 * c).max(0.0);
                 }
                 match support {
                     Some(s) => {

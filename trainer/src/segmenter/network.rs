@@ -14,10 +14,10 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use std::sync::Arc;
 
-use super::architecture::{NEIGHBOURS, POOL_NEIGHBOURS};
+use super::architecture::{FUSED_POINT_CHANNELS, NEIGHBOURS, POOL_NEIGHBOURS};
 use super::graph::SampleGraph;
 use super::host_conv;
-use crate::model::layers::{split_first_layer, CATEGORIES};
+use crate::model::layers::CATEGORIES;
 use crate::model::weights::tensor_values;
 
 /// A graph convolution with `support_num` = 1.
@@ -244,13 +244,31 @@ impl Gcn3d {
         let pool2 = pool(fm3.clone(), input.pool_rows[1].clone(), v2);
         let fm4 = self.convs[3].forward(l2, b, pool2);
         let global = fm4.clone().max_dim(1).reshape([b, fm4.dims()[2]]);
+        let per_sample = Tensor::cat(vec![global, input.one_hot.clone()], 1);
         let up = |x: Tensor<3>, p: usize| -> Tensor<3> {
             let c = x.dims()[2];
             gather(x, input.nearest[p].clone(), n, 1).reshape([b, n, c])
         };
-        let per_point = Tensor::cat(vec![fm0, fm1, up(fm2, 0), up(fm3, 0), up(fm4, 1)], 2);
-        let per_sample = Tensor::cat(vec![global, input.one_hot.clone()], 1);
-        let x = split_first_layer(&self.head[0], per_point, per_sample);
+        // The head's first layer over [fm0, fm1, up(fm2), up(fm3), up(fm4) ; per-sample], in
+        // blocks of its weight rows: upsampling copies rows, so it commutes with a per-row
+        // product, and fm2, fm3 (N/4 vertices) and fm4 (N/16) are multiplied before they are
+        // upsampled, the per-sample part once per sample (as `split_first_layer`). The same
+        // sum as the reference's concatenation, in about a third of the arithmetic.
+        let first = &self.head[0];
+        let weight = first.weight.val();
+        let d_out = weight.dims()[1];
+        let block = |x: Tensor<3>, rows: std::ops::Range<usize>| {
+            linear(x, weight.clone().slice([rows, 0..d_out]), None)
+        };
+        let [c0, c1, c2, c3] = [fm0.dims()[2], fm1.dims()[2], fm2.dims()[2], fm3.dims()[2]];
+        let (r1, r3, r4) = (c0 + c1, c0 + c1 + c2 + c3, FUSED_POINT_CHANNELS);
+        let fine = block(Tensor::cat(vec![fm0, fm1], 2), 0..r1);
+        let middle = up(block(Tensor::cat(vec![fm2, fm3], 2), r1..r3), 0);
+        let coarse = up(block(fm4, r3..r4), 1);
+        let bias = first.bias.as_ref().map(|b| b.val());
+        let sample =
+            linear(per_sample, weight.clone().slice([r4..weight.dims()[0], 0..d_out]), bias);
+        let x = relu(fine + middle + coarse + sample.unsqueeze_dim::<3>(1));
         let x = relu(self.head[1].forward(x));
         self.head[2].forward(x)
     }
