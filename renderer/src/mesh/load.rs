@@ -11,6 +11,8 @@
 
 mod accessor;
 mod gltf;
+mod gltf_container;
+mod gltf_nodes;
 mod gltf_surface;
 mod mtl;
 mod obj;

@@ -4,7 +4,7 @@
 //! primitive's texture coordinates. Problems are warnings: the geometry
 //! loads whatever the textures hold.
 
-use super::{accessor, gltf::local_uri};
+use super::{accessor, gltf_container::local_uri};
 use crate::mesh::{Surface, SurfaceMaterial, Texture};
 use ::gltf::accessor::Dimensions;
 use ::gltf::{Document, Semantic};
