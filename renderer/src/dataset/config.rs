@@ -5,7 +5,7 @@
 //! Keys starting with `_` are comments and are dropped before parsing;
 //! any other unknown key is an error, so a typo never goes unnoticed.
 //! This file is the schema and its reading; the checks of the values are
-//! in [`validate`].
+//! in `config/validate.rs`.
 
 use crate::mesh::simplify::{Simplify, SimplifyConfig};
 use crate::scene::CameraSpec;
