@@ -5,7 +5,9 @@
 //! (The files they are kept in are `format::template`.)
 
 use super::rng::{Purpose, Stream};
+use crate::normalisation::Normalisation;
 use crate::{Category, TriMesh};
+use nalgebra::Vector3;
 
 /// `n` points on the surface of `mesh`, area-weighted, from a fixed
 /// stream of `seed` (the same mesh and seed always give the same points).
@@ -67,16 +69,16 @@ pub fn farthest_point_sampling(points: &[[f64; 3]], k: usize) -> Vec<usize> {
     chosen
 }
 
-/// Moves the centroid to 0 and scales the largest radius to 1.
+/// Moves the centroid to 0 and scales the largest radius to 1: the one
+/// [`Normalisation`] of training samples and predictions. A cloud with no
+/// such frame (empty, or one point repeated) is only moved to its first point.
 pub fn normalize_cloud(points: &[[f64; 3]]) -> Vec<[f64; 3]> {
-    let n = points.len().max(1) as f64;
-    let c: [f64; 3] = std::array::from_fn(|a| points.iter().map(|p| p[a]).sum::<f64>() / n);
-    let r = points
-        .iter()
-        .map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt())
-        .fold(0.0, f64::max);
-    let r = if r > 0.0 { r } else { 1.0 };
-    points.iter().map(|p| std::array::from_fn(|a| (p[a] - c[a]) / r)).collect()
+    let cloud: Vec<Vector3<f64>> = points.iter().map(|&p| Vector3::from(p)).collect();
+    let norm = Normalisation::fit(&cloud).unwrap_or(Normalisation {
+        centre: cloud.first().copied().unwrap_or_default(),
+        scale: 1.0,
+    });
+    cloud.iter().map(|q| norm.normalise(q).into()).collect()
 }
 
 /// The template of a mesh: `samples` surface points, FPS to `n`, normalized.

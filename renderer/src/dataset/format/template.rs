@@ -5,7 +5,9 @@
 //! (`dataset::template_sampling` makes them from meshes.)
 
 use crate::dataset::DatasetError;
+use crate::normalisation::Normalisation;
 use crate::Category;
+use nalgebra::Vector3;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -44,12 +46,10 @@ pub fn read_template(path: &Path, n: usize) -> Result<Vec<[f32; 3]>, DatasetErro
     if points.len() != n {
         return Err(DatasetError::invalid(path, format!("{} points, expected {n}", points.len())));
     }
-    let c: [f64; 3] =
-        std::array::from_fn(|a| points.iter().map(|p| f64::from(p[a])).sum::<f64>() / n as f64);
-    let r = points
-        .iter()
-        .map(|p| (0..3).map(|a| (f64::from(p[a]) - c[a]).powi(2)).sum::<f64>().sqrt())
-        .fold(0.0, f64::max);
+    let cloud: Vec<Vector3<f64>> = points.iter().map(|p| Vector3::from(p.map(f64::from))).collect();
+    // A cloud with no frame (its points coincide) has max radius 0.
+    let (c, r): ([f64; 3], f64) =
+        Normalisation::fit(&cloud).map_or(([0.0; 3], 0.0), |f| (f.centre.into(), f.scale));
     if c.iter().any(|v| v.abs() > 1e-3) || (r - 1.0).abs() > 1e-3 {
         return Err(DatasetError::invalid(
             path,
