@@ -17,6 +17,7 @@
 //! lazily), then the placement (it needs the meshes' extents).
 
 use super::config::{DatasetConfig, SceneConfig};
+use super::extract::InstanceSpec;
 use super::geometry::{rot_y, rot_z};
 use super::rng::{Purpose, Stream};
 use crate::Category;
@@ -91,6 +92,30 @@ pub struct ImagePlan {
     pub objects: Vec<PlacedObject>,
     /// Slots left out for lack of room.
     pub unplaced: usize,
+}
+
+impl ImagePlan {
+    /// The placed objects as ground truth, for extraction and for exports alike: object k
+    /// has mask id k + 1 and the category of its chosen model; `extents(slot)` as for
+    /// [`place`].
+    pub fn instances(
+        &self,
+        chosen: &[ModelKey],
+        extents: impl Fn(usize) -> [f64; 3],
+    ) -> Vec<InstanceSpec> {
+        self.objects
+            .iter()
+            .enumerate()
+            .map(|(n, o)| InstanceSpec {
+                instance_id: (n + 1) as u8,
+                category: chosen[o.slot].category,
+                nocs_scale: o.nocs_scale,
+                extents: extents(o.slot),
+                rot_cv: o.rot_cv,
+                t_cv: o.t_cv,
+            })
+            .collect()
+    }
 }
 
 /// Places the chosen models; `extents(slot)` gives the normalized mesh's

@@ -13,7 +13,7 @@ use super::models::Models;
 use super::options::BuildOptions;
 use super::plan::Plan;
 use crate::dataset::appearance::image_shading;
-use crate::dataset::extract::{extract_frame, InstanceSpec};
+use crate::dataset::extract::extract_frame;
 use crate::dataset::format::nocs_files::{write_image_files, MetaLine};
 use crate::dataset::format::sample::SkipReason;
 use crate::dataset::format::shard::{write_shard_files, ShardInfo};
@@ -204,22 +204,7 @@ fn process_frame(
     let FileScene { opts, models, .. } = *scene;
     let config = &opts.config;
     let image = first + j as u64;
-    let instances: Vec<InstanceSpec> = plan
-        .objects
-        .iter()
-        .enumerate()
-        .map(|(n, o)| {
-            let key = chosen[o.slot];
-            InstanceSpec {
-                instance_id: (n + 1) as u8,
-                category: key.category,
-                nocs_scale: o.nocs_scale,
-                extents: models.extents[models.get(&key)],
-                rot_cv: o.rot_cv,
-                t_cv: o.t_cv,
-            }
-        })
-        .collect();
+    let instances = plan.instances(chosen, |slot| models.extents[models.get(&chosen[slot])]);
     let noise = opts.noise.model(&config.noise);
     let intrinsics = config.intrinsics();
     let depth = DepthSource::new(&frame.depth, frame.width, intrinsics.fx, noise, opts.seed, image);

@@ -6,31 +6,16 @@
 
 use crate::dataset::build::plan::Plan;
 use crate::dataset::build::BuildOptions;
+use crate::dataset::extract::InstanceSpec;
 use crate::dataset::format::manifest::{read_manifest, BuildParams, Manifest};
 use crate::dataset::format::TEMPLATE_DIR;
 use crate::dataset::scene_plan::{place, ImagePlan, ModelKey};
 use crate::dataset::source::{ModelRef, SourceSpec};
 use crate::dataset::DatasetError;
 use crate::mesh::TriMesh;
-use crate::Category;
-use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-
-/// One object of an image as it was rendered.
-#[derive(Debug, Clone)]
-pub struct PlacedInstance {
-    /// Mask id: object k of the image has k + 1.
-    pub instance_id: u8,
-    pub category: Category,
-    pub model: ModelKey,
-    pub nocs_scale: f64,
-    /// Object (NOCS frame) to OpenCV camera, unit scale.
-    pub rot_cv: Matrix3<f64>,
-    /// The NOCS origin in the camera, metres.
-    pub t_cv: Vector3<f64>,
-}
 
 /// A finished build, its plan recovered and its meshes loaded.
 pub struct RebuiltSet {
@@ -139,7 +124,7 @@ impl RebuiltSet {
 
     /// The objects of image `image` as they were placed and rendered (their meshes must be
     /// loaded).
-    pub fn instances(&self, image: u64) -> Result<Vec<PlacedInstance>, DatasetError> {
+    pub fn instances(&self, image: u64) -> Result<Vec<InstanceSpec>, DatasetError> {
         let chosen = self.plan.choose(&self.opts, image);
         let mut extents = Vec::with_capacity(chosen.len());
         for key in &chosen {
@@ -150,18 +135,6 @@ impl RebuiltSet {
         }
         let placed: ImagePlan =
             place(self.opts.seed, image, &chosen, |slot| extents[slot], &self.opts.config);
-        Ok(placed
-            .objects
-            .iter()
-            .enumerate()
-            .map(|(n, o)| PlacedInstance {
-                instance_id: (n + 1) as u8,
-                category: chosen[o.slot].category,
-                model: chosen[o.slot],
-                nocs_scale: o.nocs_scale,
-                rot_cv: o.rot_cv,
-                t_cv: o.t_cv,
-            })
-            .collect())
+        Ok(placed.instances(&chosen, |slot| extents[slot]))
     }
 }
