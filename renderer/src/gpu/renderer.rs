@@ -579,19 +579,17 @@ impl DepthRenderer {
             for i in 0..f.count {
                 let (ox, oy) = layout.origin(f.tile0 + i);
                 let (ox, oy) = (ox as usize, oy as usize);
-                let mut depth = vec![0f32; w * h];
-                let mut mask = vec![0u8; w * h];
+                // Filled row by row below: no zeroing pass over memory about to be written.
+                let mut depth: Vec<f32> = Vec::with_capacity(w * h);
+                let mut mask: Vec<u8> = Vec::with_capacity(w * h);
                 let mut nocs = f.outputs.nocs.then(|| vec![0u8; w * h * 3]);
                 let mut color = f.outputs.color.then(|| vec![0u8; w * h * 3]);
                 let drow = padded_row(aw, 4) as usize;
                 let mrow = padded_row(aw, 1) as usize;
                 for y in 0..h {
                     let row = (oy + y) * drow / 4 + ox;
-                    for (z, &d) in depth[y * w..(y + 1) * w].iter_mut().zip(&zbuf[row..row + w]) {
-                        *z = depth_from_zbuf(d);
-                    }
-                    mask[y * w..(y + 1) * w]
-                        .copy_from_slice(&mview[(oy + y) * mrow + ox..(oy + y) * mrow + ox + w]);
+                    depth.extend(zbuf[row..row + w].iter().map(|&d| depth_from_zbuf(d)));
+                    mask.extend_from_slice(&mview[(oy + y) * mrow + ox..(oy + y) * mrow + ox + w]);
                     // RGBA8 rows to RGB8, row by row; the colour image takes the frame's
                     // background where nothing was drawn (depth 0), in the same pass.
                     let rgba = |k: usize| {
