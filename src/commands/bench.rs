@@ -213,12 +213,23 @@ pub struct RenderBenchArgs {
     /// over the depth-only case's, same run), and the mesh files.
     #[arg(long, default_value_t = 512)]
     frames: usize,
-    /// Instead: render the same 20 scenes with sarnet and with Blender
-    /// Cycles (one sample, the cross-check's settings) and print images per
-    /// second of each and the ratio. Needs the Blender Python (see `sarnet
-    /// crosscheck --help`; $SARNET_BLENDER_PYTHON or .venv/bin/python).
+    /// Instead: render the same scenes with sarnet and with Blender Cycles (one sample, the
+    /// cross-check's settings) and print, per case group, images per second of each and
+    /// the ratio, with the smallest mask IoU of the two renders (the check that both drew
+    /// the same scene). Groups: `procedural` (20 scenes of procedural objects, the
+    /// original figure, also printed at the top level), `file_meshes` (12 scenes of the
+    /// fixture meshes as a build loads them) and `heavy` (8 scenes of the fixtures
+    /// Loop-subdivided to 110k-262k triangles and written as OBJ: sarnet loads them
+    /// simplified within the default bound, as a user gets them; Blender gets every
+    /// face). Scenes have one to three objects on a support plane, seeded. Needs the
+    /// Blender Python (see `sarnet crosscheck --help`; $SARNET_BLENDER_PYTHON or
+    /// .venv/bin/python) and, for the mesh groups, ../shared/fixtures/meshes.
     #[arg(long)]
     vs_blender: bool,
+    /// With --vs-blender: the groups to run, comma-separated or repeated (procedural,
+    /// file_meshes, heavy) [default: all; only procedural without the fixture folder].
+    #[arg(long, value_delimiter = ',', requires = "vs_blender")]
+    groups: Vec<sarnet_renderer::crosscheck::bench::Group>,
     /// Mesh files (OBJ, glTF, GLB) to add as cases, each drawn two-sided and, when it is
     /// closed and outward facing, with back faces culled (`culling_speedup` gives the
     /// ratio); repeatable. Default: the fixture meshes in ../shared/fixtures/meshes when
@@ -233,7 +244,7 @@ pub struct RenderBenchArgs {
 
 pub fn run(c: BenchCommand) -> anyhow::Result<()> {
     match c {
-        BenchCommand::Render(a) if a.vs_blender => super::crosscheck::bench_vs_blender(),
+        BenchCommand::Render(a) if a.vs_blender => super::crosscheck::bench_vs_blender(&a.groups),
         BenchCommand::Render(a) => {
             let meshes = if a.meshes.is_empty() { fixture_meshes() } else { a.meshes };
             let heavy = heavy_meshes();

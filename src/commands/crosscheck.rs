@@ -149,13 +149,33 @@ pub fn run_compare_depth(a: CompareDepthArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `sarnet bench render --vs-blender`: 20 scenes with both renderers, in a
-/// temporary directory that is removed afterwards (kept on failure).
-pub fn bench_vs_blender() -> anyhow::Result<()> {
+/// `sarnet bench render --vs-blender`: the scenes of `groups` with both renderers, in a
+/// temporary directory that is removed afterwards (kept on failure). Groups that need the
+/// fixture meshes are left out (and named on stderr) when `groups` was not given and the
+/// fixture folder is missing.
+pub fn bench_vs_blender(groups: &[crosscheck::bench::Group]) -> anyhow::Result<()> {
+    use crosscheck::bench::Group;
+    use sarnet_renderer::bench_meshes::FIXTURE_DIR;
     let blender = Blender::locate(None)?;
+    let fixtures = Path::new(FIXTURE_DIR);
+    let groups: Vec<Group> = if groups.is_empty() {
+        let have = fixtures.is_dir();
+        if !have {
+            eprintln!(
+                "{FIXTURE_DIR} not found: only the procedural group is run (file_meshes and heavy \
+                 need the fixture meshes)"
+            );
+        }
+        Group::ALL.into_iter().filter(|g| have || !g.needs_fixtures()).collect()
+    } else {
+        if let Some(g) = groups.iter().find(|g| g.needs_fixtures() && !fixtures.is_dir()) {
+            bail!("group {g} needs the fixture meshes in {FIXTURE_DIR} (run from the checkout)");
+        }
+        groups.to_vec()
+    };
     let work = std::env::temp_dir().join(format!("sarnet-bench-vs-blender-{}", std::process::id()));
     std::fs::create_dir_all(&work).with_context(|| format!("creating {}", work.display()))?;
-    let result = crosscheck::bench::bench_vs_blender(20, 10, &blender, &work)
+    let result = crosscheck::bench::bench_vs_blender(&groups, 10, &blender, fixtures, &work)
         .with_context(|| format!("benchmark files kept in {}", work.display()))?;
     println!("{}", serde_json::to_string_pretty(&result)?);
     std::fs::remove_dir_all(&work).with_context(|| format!("removing {}", work.display()))?;

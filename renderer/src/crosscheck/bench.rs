@@ -1,44 +1,117 @@
 //! `sarnet bench render --vs-blender`: the same scenes rendered by sarnet's
 //! wgpu renderer and by Blender Cycles in one run; images per second of
-//! each and their ratio.
+//! each and their ratio, per case group.
 //!
-//! The scenes: 640x480 ("real" intrinsics), one to three procedural objects
-//! of all six categories (about 20k triangles each) on a support plane,
-//! seeded poses. Ours: after a warm-up, every scene rendered as one batch
-//! (depth + mask, read back), `repeats` times. Blender: Cycles at one sample
-//! per pixel with the cross-check's settings; its rate counts the
-//! `render` step of each scene (Cycles plus its EXR write), without Python
-//! start-up, mesh import or file conversion, which the wall-clock figure
-//! includes.
+//! Every scene is 640x480 ("real" intrinsics), one to three objects on a
+//! support plane, seeded poses. The groups ([`Group`]):
+//!
+//! * `procedural`: 20 scenes of procedural objects of all six categories
+//!   (about 20k triangles each), unchanged from the first version of this
+//!   benchmark so its figure stays comparable;
+//! * `file_meshes`: 12 scenes of the fixture meshes ([`FIXTURE_MESHES`]),
+//!   loaded as a build or `sarnet render` loads them (under the triangle
+//!   budget, so every face; back faces culled where detected closed);
+//! * `heavy`: 8 scenes of the heavy meshes (the fixtures of
+//!   [`HEAVY_FIXTURES`] Loop-subdivided to 110k-262k triangles), written as
+//!   OBJ files. sarnet loads those files as its loader does, simplified
+//!   within the default bound (0.05 mm at the drawn scale): that is what a
+//!   user gets. Blender imports the same files with every face (it has no
+//!   simplification). Fewer scenes than the others keep the run short on
+//!   two cores.
+//!
+//! Ours: every distinct mesh uploaded once, after a warm-up every scene of
+//! the group rendered as one batch (depth + mask, read back), `repeats`
+//! times. Blender: one process per group, Cycles at one sample per pixel
+//! with the cross-check's settings; its rate counts the `render` step of
+//! each scene (Cycles plus its EXR write), without Python start-up, mesh
+//! import or file conversion, which the wall-clock figure includes. The
+//! mask IoU of the two renders of each scene checks that both drew the same
+//! scene (simplified meshes: expect at least 0.99).
 
-use super::blender::Blender;
+use super::blender::{Blender, BlenderJob};
 use super::compare::{compare, DepthMap, Thresholds};
 use super::prepare::MeshWriter;
 use super::run::CrosscheckError;
 use crate::bench::{peak_rss_mb, random_rotation};
-use crate::camera::Intrinsics;
-use crate::gpu::{DepthRenderer, FrameRequest, Outputs, RenderError};
-use crate::scene::{plane_mesh, CameraSpec, LoadedScene, Plane, Scene, SceneObject};
+use crate::bench_meshes::{heavy_mesh, FIXTURE_MESHES, HEAVY_FIXTURES};
+use crate::frame::{Frame, MASK_BACKGROUND};
+use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs, RenderError};
+use crate::mesh::load::{load_normalized, LoadOptions};
+use crate::mesh::simplify::SimplifyConfig;
+use crate::mesh::UpAxis;
+use crate::scene::{model_matrix, plane_mesh, CameraSpec, LoadedScene, Plane, Scene, SceneObject};
 use crate::Category;
 
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
-use std::path::Path;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Figures printed by the benchmark.
+/// A case group of the benchmark.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Group {
+    Procedural,
+    FileMeshes,
+    Heavy,
+}
+
+impl Group {
+    pub const ALL: [Group; 3] = [Group::Procedural, Group::FileMeshes, Group::Heavy];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Group::Procedural => "procedural",
+            Group::FileMeshes => "file_meshes",
+            Group::Heavy => "heavy",
+        }
+    }
+
+    /// Scenes rendered by both renderers.
+    pub fn scenes(self) -> usize {
+        match self {
+            Group::Procedural => 20,
+            Group::FileMeshes => 12,
+            Group::Heavy => 8,
+        }
+    }
+
+    /// Whether the group needs the fixture meshes.
+    pub fn needs_fixtures(self) -> bool {
+        self != Group::Procedural
+    }
+}
+
+impl std::str::FromStr for Group {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Group, String> {
+        Group::ALL
+            .into_iter()
+            .find(|g| g.name() == s)
+            .ok_or_else(|| format!("unknown group '{s}' (procedural, file_meshes, heavy)"))
+    }
+}
+
+impl std::fmt::Display for Group {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Figures of one case group.
 #[derive(Debug, Clone, Serialize)]
-pub struct VsBlender {
+pub struct GroupFigures {
+    pub group: String,
     pub scenes: usize,
-    pub width: u32,
-    pub height: u32,
+    /// Triangles drawn by sarnet per image (objects and plane), mean over the scenes.
     pub triangles_per_image_mean: f64,
-    pub adapter: String,
+    /// Triangles of the meshes as loaded before simplification (what Blender draws).
+    pub triangles_per_image_original_mean: f64,
     pub sarnet_images_per_second: f64,
     pub sarnet_frames_timed: usize,
     pub blender_images_per_second: f64,
-    /// Blender including Python and bpy start-up, scene building and file
-    /// conversion: scenes / process wall time.
+    /// Blender including Python and bpy start-up, scene building, mesh import
+    /// and file conversion: scenes / process wall time.
     pub blender_images_per_second_wall: f64,
     pub blender_startup_s: f64,
     /// sarnet_images_per_second / blender_images_per_second.
@@ -46,25 +119,51 @@ pub struct VsBlender {
     /// The smallest mask IoU between the two renders of a scene (a check
     /// that both rendered the same scenes).
     pub min_mask_iou: f64,
+    pub mean_mask_iou: f64,
+    /// Meshes sarnet simplified at load: the largest measured deviation from the
+    /// original surface and the bound, mm at the drawn scale (None: none simplified).
+    pub simplify_max_error_mm: Option<f64>,
+    pub simplify_bound_mm: Option<f64>,
+}
+
+/// Figures printed by the benchmark. The top-level group fields are the
+/// `procedural` group's (as the benchmark printed before it had groups), absent when
+/// that group is not run.
+#[derive(Debug, Clone, Serialize)]
+pub struct VsBlender {
+    #[serde(flatten)]
+    pub procedural: Option<GroupFigures>,
+    pub groups: Vec<GroupFigures>,
+    pub width: u32,
+    pub height: u32,
+    pub adapter: String,
     pub blender: String,
     pub cpu_threads: usize,
     pub peak_rss_mb: f64,
 }
 
-/// `n` seeded benchmark scenes.
-pub fn bench_scenes(n: usize, seed: u64) -> Vec<Scene> {
+/// The support plane and object offsets shared by every group's scenes.
+const PLANE: Plane = Plane { point: [0.0, 0.15, 0.8], normal: [0.0, -1.0, -0.2], size: 20.0 };
+const OFFSETS: [[f64; 2]; 3] = [[-0.11, -0.02], [0.11, -0.02], [0.0, 0.05]];
+
+/// `n` seeded scenes of one to three objects; object j of scene i is `mesh(i, j)`
+/// (mesh name, category, up axis).
+fn scenes_of(
+    n: usize,
+    seed: u64,
+    mesh: impl Fn(usize, usize) -> (String, Category, UpAxis),
+) -> Vec<Scene> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let offsets = [[-0.11, -0.02], [0.11, -0.02], [0.0, 0.05]];
     (0..n)
         .map(|i| {
             let count = 1 + i % 3;
             let objects = (0..count)
                 .map(|j| {
-                    let category = Category::ALL[(i + j) % 6];
+                    let (mesh, category, up_axis) = mesh(i, j);
                     let rotation = random_rotation(&mut rng, 2.0);
-                    let off = if count == 1 { [0.0, 0.0] } else { offsets[j] };
+                    let off = if count == 1 { [0.0, 0.0] } else { OFFSETS[j] };
                     SceneObject {
-                        mesh: format!("procedural:{}:{}", category.name(), (i / 6) as u64),
+                        mesh,
                         category,
                         nocs_scale: 0.2,
                         rotation,
@@ -73,70 +172,201 @@ pub fn bench_scenes(n: usize, seed: u64) -> Vec<Scene> {
                             off[1] + rng.random_range(-0.02..0.02),
                             rng.random_range(0.65..0.8),
                         ],
-                        up_axis: Default::default(),
+                        up_axis,
                     }
                 })
                 .collect();
             Scene {
                 camera: CameraSpec::Preset { preset: "real".into() },
                 objects,
-                plane: Some(Plane {
-                    point: [0.0, 0.15, 0.8],
-                    normal: [0.0, -1.0, -0.2],
-                    size: 20.0,
-                }),
+                plane: Some(PLANE),
             }
         })
         .collect()
 }
 
-/// Renders `n` scenes with both renderers (work files under `work`) and
-/// returns the figures; ours is timed over `repeats` batches.
-pub fn bench_vs_blender(
-    n: usize,
+/// `n` seeded scenes of procedural objects (the `procedural` group).
+pub fn bench_scenes(n: usize, seed: u64) -> Vec<Scene> {
+    scenes_of(n, seed, |i, j| {
+        let category = Category::ALL[(i + j) % 6];
+        (format!("procedural:{}:{}", category.name(), (i / 6) as u64), category, UpAxis::Y)
+    })
+}
+
+/// `n` seeded scenes of the given mesh files (name, category, up axis), each used in turn.
+pub fn mesh_scenes(n: usize, seed: u64, meshes: &[(PathBuf, Category, UpAxis)]) -> Vec<Scene> {
+    scenes_of(n, seed, |i, j| {
+        let (p, c, up) = &meshes[(i + j) % meshes.len()];
+        (p.display().to_string(), *c, *up)
+    })
+}
+
+/// The fixture meshes under `fixtures` as absolute paths with category and up axis.
+fn fixture_list(fixtures: &Path) -> Vec<(PathBuf, Category, UpAxis)> {
+    FIXTURE_MESHES
+        .iter()
+        .map(|(rel, c, up)| (super::prepare::absolute(&fixtures.join(rel)), *c, *up))
+        .collect()
+}
+
+/// The heavy meshes made from the fixtures, written as OBJ under `dir` (their
+/// NOCS frame: up axis y).
+fn write_heavy(
+    fixtures: &Path,
+    dir: &Path,
+) -> Result<Vec<(PathBuf, Category, UpAxis)>, CrosscheckError> {
+    std::fs::create_dir_all(dir)?;
+    let mut out = Vec::new();
+    for &i in &HEAVY_FIXTURES {
+        let (rel, category, up) = FIXTURE_MESHES[i];
+        let source = fixtures.join(rel);
+        let mesh = heavy_mesh(&source, up).map_err(|e| CrosscheckError::Invalid {
+            path: source.clone(),
+            message: e.to_string(),
+        })?;
+        let path = super::prepare::absolute(&dir.join(format!("heavy_{}.obj", category.name())));
+        crate::mesh::write::write_obj(
+            &path,
+            &mesh,
+            &format!("{}, Loop-subdivided by sarnet bench render --vs-blender", source.display()),
+        )?;
+        out.push((path, category, UpAxis::Y));
+    }
+    Ok(out)
+}
+
+/// Each distinct mesh of a group by (name, up axis), and what simplification did.
+type LoadedMeshes = (HashMap<(String, UpAxis), Loaded>, Vec<crate::mesh::simplify::SimplifyReport>);
+
+/// One distinct mesh of a group as sarnet loaded it.
+struct Loaded {
+    gpu: GpuMesh,
+    triangles_before: u64,
+}
+
+/// Loads each distinct mesh of `scenes` once, as [`LoadedScene::load`] loads a file
+/// mesh (appearance, default simplification at the largest scale drawn, culled
+/// when closed and outward facing); procedural meshes as generated, culled.
+fn load_meshes(
+    renderer: &DepthRenderer,
+    scenes: &[Scene],
+) -> Result<LoadedMeshes, CrosscheckError> {
+    let mut largest: HashMap<(String, UpAxis), f64> = HashMap::new();
+    for o in scenes.iter().flat_map(|s| &s.objects) {
+        let s = largest.entry((o.mesh.clone(), o.up_axis)).or_insert(0.0);
+        *s = s.max(o.nocs_scale);
+    }
+    let mut keys: Vec<_> = largest.into_iter().collect();
+    keys.sort_by(|a, b| a.0 .0.cmp(&b.0 .0));
+    let mut out = HashMap::new();
+    let mut reports = Vec::new();
+    for ((name, up_axis), scale) in keys {
+        let (mesh, closed, report) = match crate::scene::parse_procedural(&name) {
+            Some(Ok((category, seed))) => {
+                (crate::procedural::generate(category, seed).mesh, true, None)
+            }
+            Some(Err(message)) => {
+                return Err(CrosscheckError::Invalid { path: PathBuf::from(&name), message })
+            }
+            None => {
+                let opts = LoadOptions {
+                    up_axis,
+                    appearance: true,
+                    simplify: SimplifyConfig::default().for_scale(scale),
+                    ..Default::default()
+                };
+                let n = load_normalized(Path::new(&name), &opts).map_err(|e| {
+                    CrosscheckError::Invalid { path: PathBuf::from(&name), message: e.to_string() }
+                })?;
+                let closed = crate::mesh::is_closed_outward(&n.mesh);
+                (n.mesh, closed, n.simplified)
+            }
+        };
+        let triangles_before = report.map_or(mesh.indices.len(), |r| r.triangles_before) as u64;
+        reports.extend(report);
+        let gpu = renderer.upload_with(&mesh, closed);
+        out.insert((name, up_axis), Loaded { gpu, triangles_before });
+    }
+    Ok((out, reports))
+}
+
+/// Renders one group's scenes with both renderers (work files under `work`).
+fn run_group(
+    group: Group,
+    scenes: &[Scene],
     repeats: usize,
+    renderer: &mut DepthRenderer,
     blender: &Blender,
     work: &Path,
-) -> Result<VsBlender, CrosscheckError> {
-    let scenes = bench_scenes(n.max(1), 11);
-    let mut renderer = DepthRenderer::new()?;
-    let loaded: Vec<LoadedScene> = scenes
-        .iter()
-        .map(|s| LoadedScene::load(s.clone(), work, &work.join("bench_scene.json")))
-        .collect::<Result<_, _>>()?;
-    let k: Intrinsics = loaded[0].intrinsics;
-
-    // Our side: every scene's meshes on the GPU once, then timed batches.
-    let gpu: Vec<Vec<_>> = loaded
-        .iter()
-        .map(|l| {
-            l.meshes
-                .iter()
-                .zip(&l.closed)
-                .map(
-                    |(m, &closed)| {
-                        if closed {
-                            renderer.upload_closed(m)
-                        } else {
-                            renderer.upload(m)
-                        }
-                    },
-                )
-                .collect()
-        })
-        .collect();
-    let planes: Vec<_> = scenes
-        .iter()
-        .map(|s| s.plane.as_ref().map(|p| renderer.upload(&plane_mesh(p.point, p.normal, p.size))))
-        .collect();
-    let requests: Vec<FrameRequest> = loaded
-        .iter()
-        .enumerate()
-        .map(|(i, l)| l.frame_request(&gpu[i], planes[i].as_ref(), false))
-        .collect();
+) -> Result<(GroupFigures, String), CrosscheckError> {
+    let work = work.join(group.name());
+    std::fs::create_dir_all(&work)?;
+    let mut planes = Vec::new();
+    let mut requests: Vec<FrameRequest> = Vec::new();
+    let mut triangles_before = 0u64;
+    let loaded: Vec<LoadedScene>;
+    let gpu: Vec<Vec<GpuMesh>>;
+    let cache;
+    let mut reports = Vec::new();
+    for s in scenes {
+        planes.push(renderer.upload(&plane_mesh(PLANE.point, PLANE.normal, PLANE.size)));
+        debug_assert_eq!(s.plane, Some(PLANE));
+    }
+    if group == Group::Procedural {
+        // As this benchmark always did: each scene loaded and uploaded on its own.
+        loaded = scenes
+            .iter()
+            .map(|s| LoadedScene::load(s.clone(), &work, &work.join("bench_scene.json")))
+            .collect::<Result<_, _>>()?;
+        gpu = loaded
+            .iter()
+            .map(|l| {
+                l.meshes.iter().zip(&l.closed).map(|(m, &c)| renderer.upload_with(m, c)).collect()
+            })
+            .collect();
+        for (i, l) in loaded.iter().enumerate() {
+            requests.push(l.frame_request(&gpu[i], Some(&planes[i]), false));
+            triangles_before +=
+                requests[i].items.iter().map(|d| u64::from(d.mesh.triangles())).sum::<u64>();
+        }
+    } else {
+        // As a build does: each distinct mesh loaded and uploaded once.
+        let (c, r) = load_meshes(renderer, scenes)?;
+        cache = c;
+        reports = r;
+        for (i, s) in scenes.iter().enumerate() {
+            let mut items: Vec<DrawItem> = Vec::new();
+            for (k, o) in s.objects.iter().enumerate() {
+                let l = &cache[&(o.mesh.clone(), o.up_axis)];
+                triangles_before += l.triangles_before;
+                items.push(DrawItem {
+                    mesh: &l.gpu,
+                    model: model_matrix(&o.rotation, o.nocs_scale, &o.translation),
+                    mask_id: (k + 1) as u8,
+                    nocs: false,
+                });
+            }
+            triangles_before += u64::from(planes[i].triangles());
+            items.push(DrawItem {
+                mesh: &planes[i],
+                model: model_matrix(
+                    &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                    1.0,
+                    &[0.0; 3],
+                ),
+                mask_id: MASK_BACKGROUND,
+                nocs: false,
+            });
+            let k = s
+                .camera
+                .intrinsics()
+                .map_err(|message| CrosscheckError::Invalid { path: work.clone(), message })?;
+            requests.push(FrameRequest { intrinsics: k, items, shading: None });
+        }
+    }
     let triangles: u64 =
         requests.iter().flat_map(|r| r.items.iter().map(|i| u64::from(i.mesh.triangles()))).sum();
-    let mut ours = Vec::with_capacity(requests.len());
+    let mut ours: Vec<Frame> = Vec::with_capacity(requests.len());
     renderer.render_batch(&requests, Outputs::default(), |_, f| {
         ours.push(f);
         Ok::<(), RenderError>(())
@@ -148,25 +378,23 @@ pub fn bench_vs_blender(
     }
     let sarnet_s = start.elapsed().as_secs_f64();
 
-    // Blender's side: the same scenes, procedural meshes as OBJ files.
+    // Blender's side: the same scenes, procedural meshes as OBJ files, every
+    // other mesh path as given (absolute).
     let mut writer = MeshWriter::new(&work.join("meshes"));
     let mut jobs = Vec::new();
     for (i, s) in scenes.iter().enumerate() {
         let rewritten = writer
-            .rewrite(s, work)
+            .rewrite(s, &work)
             .map_err(|message| CrosscheckError::Invalid { path: work.to_path_buf(), message })?;
         let path = work.join(format!("scene_{i:02}.json"));
         let json = serde_json::to_string_pretty(&rewritten).map_err(std::io::Error::other)?;
         crate::atomic_file::write_bytes_atomic(&path, json.as_bytes())?;
-        jobs.push(super::blender::BlenderJob {
-            scene: path,
-            out: work.join(format!("blender_{i:02}")),
-        });
+        jobs.push(BlenderJob { scene: path, out: work.join(format!("blender_{i:02}")) });
     }
-    let summary = blender.render(&jobs, work, 0)?;
+    let summary = blender.render(&jobs, &work, 0)?;
     let blender_render_s: f64 = summary.jobs.iter().map(|j| j.seconds.render).sum();
 
-    let mut min_iou = 1.0f64;
+    let (mut min_iou, mut sum_iou) = (1.0f64, 0.0f64);
     for (f, job) in ours.iter().zip(&jobs) {
         let a = DepthMap {
             width: f.width,
@@ -178,23 +406,67 @@ pub fn bench_vs_blender(
         let c = compare(&a, &b, Thresholds::default())
             .map_err(|message| CrosscheckError::Invalid { path: job.out.clone(), message })?;
         min_iou = min_iou.min(c.report.mask_iou);
+        sum_iou += c.report.mask_iou;
     }
-    let sarnet_ips = (requests.len() * repeats) as f64 / sarnet_s;
+    let n = requests.len();
+    let sarnet_ips = (n * repeats) as f64 / sarnet_s;
     let blender_ips = jobs.len() as f64 / blender_render_s;
-    Ok(VsBlender {
-        scenes: requests.len(),
-        width: k.width,
-        height: k.height,
-        triangles_per_image_mean: triangles as f64 / requests.len() as f64,
-        adapter: renderer.context().describe(),
+    let max_of = |f: fn(&crate::mesh::simplify::SimplifyReport) -> f64| {
+        reports.iter().map(f).reduce(f64::max)
+    };
+    let figures = GroupFigures {
+        group: group.name().into(),
+        scenes: n,
+        triangles_per_image_mean: triangles as f64 / n as f64,
+        triangles_per_image_original_mean: triangles_before as f64 / n as f64,
         sarnet_images_per_second: sarnet_ips,
-        sarnet_frames_timed: requests.len() * repeats,
+        sarnet_frames_timed: n * repeats,
         blender_images_per_second: blender_ips,
         blender_images_per_second_wall: jobs.len() as f64 / summary.process_s,
         blender_startup_s: summary.startup_s,
         ratio: sarnet_ips / blender_ips,
         min_mask_iou: min_iou,
-        blender: summary.blender,
+        mean_mask_iou: sum_iou / n as f64,
+        simplify_max_error_mm: max_of(|r| r.error_mm),
+        simplify_bound_mm: max_of(|r| r.bound_mm),
+    };
+    Ok((figures, summary.blender))
+}
+
+/// Renders the scenes of `groups` with both renderers (work files under `work`;
+/// the fixture meshes under `fixtures`) and returns the figures; ours is timed
+/// over `repeats` batches of each group's scenes.
+pub fn bench_vs_blender(
+    groups: &[Group],
+    repeats: usize,
+    blender: &Blender,
+    fixtures: &Path,
+    work: &Path,
+) -> Result<VsBlender, CrosscheckError> {
+    let mut renderer = DepthRenderer::new()?;
+    let mut figures = Vec::new();
+    let mut version = String::new();
+    for &group in groups {
+        let scenes = match group {
+            Group::Procedural => bench_scenes(group.scenes(), 11),
+            Group::FileMeshes => mesh_scenes(group.scenes(), 12, &fixture_list(fixtures)),
+            Group::Heavy => {
+                let heavy = write_heavy(fixtures, &work.join("heavy_meshes"))?;
+                mesh_scenes(group.scenes(), 13, &heavy)
+            }
+        };
+        let (f, v) = run_group(group, &scenes, repeats, &mut renderer, blender, work)?;
+        figures.push(f);
+        version = v;
+    }
+    let k = crate::camera::Intrinsics::preset("real").expect("preset");
+    Ok(VsBlender {
+        procedural: figures.iter().find(|f| f.group == Group::Procedural.name()).cloned(),
+        groups: figures,
+        width: k.width,
+        height: k.height,
+        adapter: renderer.context().describe(),
+        blender: version,
         cpu_threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
         peak_rss_mb: peak_rss_mb(),
     })
@@ -215,5 +487,30 @@ mod tests {
         }
         assert_eq!(seen.len(), 6);
         assert_eq!(bench_scenes(3, 11), bench_scenes(3, 11));
+    }
+
+    #[test]
+    fn mesh_scenes_use_every_mesh_with_its_up_axis() {
+        let list = fixture_list(Path::new("/fixtures"));
+        let scenes = mesh_scenes(12, 12, &list);
+        let mut seen = std::collections::HashSet::new();
+        for s in &scenes {
+            s.validate().unwrap();
+            assert!((1..=3).contains(&s.objects.len()));
+            for o in &s.objects {
+                let (_, c, up) = list.iter().find(|m| m.0.display().to_string() == o.mesh).unwrap();
+                assert_eq!((o.category, o.up_axis), (*c, *up));
+                seen.insert(o.mesh.clone());
+            }
+        }
+        assert_eq!(seen.len(), list.len());
+    }
+
+    #[test]
+    fn groups_parse_by_name() {
+        for g in Group::ALL {
+            assert_eq!(g.name().parse::<Group>().unwrap(), g);
+        }
+        assert!("heavy_full".parse::<Group>().unwrap_err().contains("file_meshes"));
     }
 }
