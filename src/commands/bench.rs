@@ -9,7 +9,8 @@ use std::process::{Command, Stdio};
 pub enum BenchCommand {
     /// Renderer throughput: 640x480 depth+mask of a procedural mug (~20k
     /// triangles) and of a 4-object scene on a support plane; images per
-    /// second, ms per image split into draw and read-back, peak memory.
+    /// second, ms per image split into draw and read-back, peak memory; also the fixture
+    /// meshes and heavy meshes. `--vs-blender`: against Blender Cycles per case group.
     Render(RenderBenchArgs),
     /// Dataset build throughput end to end (procedural meshes, rendering,
     /// extraction, writing): instances per second and peak memory.

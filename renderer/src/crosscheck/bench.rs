@@ -19,9 +19,10 @@
 //!   simplification). Fewer scenes than the others keep the run short on
 //!   two cores.
 //!
-//! Ours: every distinct mesh uploaded once, after a warm-up every scene of
-//! the group rendered as one batch (depth + mask, read back), `repeats`
-//! times. Blender: one process per group, Cycles at one sample per pixel
+//! Ours: the meshes uploaded (per scene for `procedural`, as this benchmark
+//! always did; each distinct mesh once for the mesh groups, as a build does),
+//! then after a warm-up every scene of the group rendered as one batch
+//! (depth + mask, read back), `repeats` times. Blender: one process per group, Cycles at one sample per pixel
 //! with the cross-check's settings; its rate counts the `render` step of
 //! each scene (Cycles plus its EXR write), without Python start-up, mesh
 //! import or file conversion, which the wall-clock figure includes. The
