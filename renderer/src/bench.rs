@@ -209,16 +209,7 @@ pub fn bench_render(
                     nocs: true,
                 })
                 .collect();
-            items.push(DrawItem {
-                mesh: &plane,
-                model: model_matrix(
-                    &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-                    1.0,
-                    &[0.0; 3],
-                ),
-                mask_id: MASK_BACKGROUND,
-                nocs: false,
-            });
+            items.push(DrawItem::scenery(&plane));
             FrameRequest { intrinsics: k, items, shading: None }
         })
         .collect();

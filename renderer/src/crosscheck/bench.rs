@@ -35,7 +35,7 @@ use super::prepare::MeshWriter;
 use super::run::CrosscheckError;
 use crate::bench::{peak_rss_mb, random_rotation};
 use crate::bench_meshes::{heavy_mesh, FIXTURE_MESHES, HEAVY_FIXTURES};
-use crate::frame::{Frame, MASK_BACKGROUND};
+use crate::frame::Frame;
 use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs, RenderError};
 use crate::mesh::load::{load_normalized, LoadOptions};
 use crate::mesh::simplify::SimplifyConfig;
@@ -348,16 +348,7 @@ fn run_group(
                 });
             }
             triangles_before += u64::from(planes[i].triangles());
-            items.push(DrawItem {
-                mesh: &planes[i],
-                model: model_matrix(
-                    &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-                    1.0,
-                    &[0.0; 3],
-                ),
-                mask_id: MASK_BACKGROUND,
-                nocs: false,
-            });
+            items.push(DrawItem::scenery(&planes[i]));
             let k = s
                 .camera
                 .intrinsics()

@@ -17,6 +17,18 @@ pub struct DrawItem<'a> {
     pub nocs: bool,
 }
 
+impl<'a> DrawItem<'a> {
+    /// Scenery whose vertices are camera coordinates already (a support plane): the identity
+    /// model, the background's mask value, not in the NOCS map.
+    pub fn scenery(mesh: &'a GpuMesh) -> Self {
+        let mut model = [[0.0; 4]; 4];
+        for (i, row) in model.iter_mut().enumerate() {
+            row[i] = 1.0;
+        }
+        DrawItem { mesh, model, mask_id: crate::frame::MASK_BACKGROUND, nocs: false }
+    }
+}
+
 /// One image to render.
 #[derive(Clone)]
 pub struct FrameRequest<'a> {

@@ -78,12 +78,7 @@ impl LoadedScene {
             })
             .collect();
         if let Some(p) = plane {
-            items.push(DrawItem {
-                mesh: p,
-                model: model_matrix(&IDENTITY, 1.0, &[0.0; 3]),
-                mask_id: MASK_BACKGROUND,
-                nocs: false,
-            });
+            items.push(DrawItem::scenery(p));
         }
         let mut shading = Shading::neutral();
         shading.materials = self
@@ -151,8 +146,6 @@ fn category_albedo(c: Category) -> [f32; 3] {
         Category::Mug => [0.1, 0.2, 0.6],
     }
 }
-
-const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// Errors of `render_scene_to_dir`.
 #[derive(Debug, thiserror::Error)]
