@@ -105,7 +105,16 @@ fn nearest_mean(
                 })
                 .sum();
             if gap2 <= r2 {
-                found.extend(block.iter().map(|p| squared_distance(p, q)).filter(|&d2| d2 <= r2));
+                // Branch-free: every distance is written, and the end moves past those within
+                // the radius (about half of a block near the radius is not).
+                let mut end = found.len();
+                found.resize(end + block.len(), 0.0);
+                for p in block {
+                    let d2 = squared_distance(p, q);
+                    found[end] = d2;
+                    end += usize::from(d2 <= r2);
+                }
+                found.truncate(end);
             }
         }
     }
