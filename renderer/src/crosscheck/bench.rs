@@ -36,14 +36,10 @@ use super::run::CrosscheckError;
 use crate::bench::peak_rss_mb;
 use crate::frame::Frame;
 use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs, RenderError};
-use crate::mesh::load::{load_normalized, LoadOptions};
-use crate::mesh::simplify::SimplifyConfig;
-use crate::mesh::UpAxis;
 use crate::scene::{model_matrix, plane_mesh, LoadedScene, Scene};
 
 use serde::Serialize;
-use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 mod scenes;
@@ -144,61 +140,6 @@ pub struct VsBlender {
     pub peak_rss_mb: f64,
 }
 
-/// Each distinct mesh of a group by (name, up axis), and what simplification did.
-type LoadedMeshes = (HashMap<(String, UpAxis), Loaded>, Vec<crate::mesh::simplify::SimplifyReport>);
-
-/// One distinct mesh of a group as sarnet loaded it.
-struct Loaded {
-    gpu: GpuMesh,
-    triangles_before: u64,
-}
-
-/// Loads each distinct mesh of `scenes` once, as [`LoadedScene::load`] loads a file
-/// mesh (appearance, default simplification at the largest scale drawn, culled
-/// when closed and outward facing); procedural meshes as generated, culled.
-fn load_meshes(
-    renderer: &DepthRenderer,
-    scenes: &[Scene],
-) -> Result<LoadedMeshes, CrosscheckError> {
-    let mut largest: HashMap<(String, UpAxis), f64> = HashMap::new();
-    for o in scenes.iter().flat_map(|s| &s.objects) {
-        let s = largest.entry((o.mesh.clone(), o.up_axis)).or_insert(0.0);
-        *s = s.max(o.nocs_scale);
-    }
-    let mut keys: Vec<_> = largest.into_iter().collect();
-    keys.sort_by(|a, b| a.0 .0.cmp(&b.0 .0));
-    let mut out = HashMap::new();
-    let mut reports = Vec::new();
-    for ((name, up_axis), scale) in keys {
-        let (mesh, closed, report) = match crate::scene::parse_procedural(&name) {
-            Some(Ok((category, seed))) => {
-                (crate::procedural::generate(category, seed).mesh, true, None)
-            }
-            Some(Err(message)) => {
-                return Err(CrosscheckError::Invalid { path: PathBuf::from(&name), message })
-            }
-            None => {
-                let opts = LoadOptions {
-                    up_axis,
-                    appearance: true,
-                    simplify: SimplifyConfig::default().for_scale(scale),
-                    ..Default::default()
-                };
-                let n = load_normalized(Path::new(&name), &opts).map_err(|e| {
-                    CrosscheckError::Invalid { path: PathBuf::from(&name), message: e.to_string() }
-                })?;
-                let closed = crate::mesh::is_closed_outward(&n.mesh);
-                (n.mesh, closed, n.simplified)
-            }
-        };
-        let triangles_before = report.map_or(mesh.indices.len(), |r| r.triangles_before) as u64;
-        reports.extend(report);
-        let gpu = renderer.upload_with(&mesh, closed);
-        out.insert((name, up_axis), Loaded { gpu, triangles_before });
-    }
-    Ok((out, reports))
-}
-
 /// Renders one group's scenes with both renderers (work files under `work`).
 fn run_group(
     group: Group,
@@ -210,53 +151,56 @@ fn run_group(
 ) -> Result<(GroupFigures, String), CrosscheckError> {
     let work = work.join(group.name());
     std::fs::create_dir_all(&work)?;
-    let mut planes = Vec::new();
+    // The plane is the same in every scene: one upload.
+    assert!(scenes.iter().all(|s| s.plane == Some(PLANE)), "benchmark scenes share PLANE");
+    let plane = renderer.upload(&plane_mesh(PLANE.point, PLANE.normal, PLANE.size));
     let mut requests: Vec<FrameRequest> = Vec::new();
     let mut triangles_before = 0u64;
     let loaded: Vec<LoadedScene>;
     let gpu: Vec<Vec<GpuMesh>>;
-    let cache;
     let mut reports = Vec::new();
-    for s in scenes {
-        planes.push(renderer.upload(&plane_mesh(PLANE.point, PLANE.normal, PLANE.size)));
-        debug_assert_eq!(s.plane, Some(PLANE));
-    }
+    let load = |s: Scene| LoadedScene::load(s, &work, &work.join("bench_scene.json"));
+    let upload = |renderer: &mut DepthRenderer, l: &LoadedScene| -> Vec<GpuMesh> {
+        l.meshes.iter().zip(&l.closed).map(|(m, &c)| renderer.upload_with(m, c)).collect()
+    };
     if group == Group::Procedural {
         // As this benchmark always did: each scene loaded and uploaded on its own.
-        loaded = scenes
-            .iter()
-            .map(|s| LoadedScene::load(s.clone(), &work, &work.join("bench_scene.json")))
-            .collect::<Result<_, _>>()?;
-        gpu = loaded
-            .iter()
-            .map(|l| {
-                l.meshes.iter().zip(&l.closed).map(|(m, &c)| renderer.upload_with(m, c)).collect()
-            })
-            .collect();
+        loaded = scenes.iter().map(|s| load(s.clone())).collect::<Result<_, _>>()?;
+        gpu = loaded.iter().map(|l| upload(renderer, l)).collect();
         for (i, l) in loaded.iter().enumerate() {
-            requests.push(l.frame_request(&gpu[i], Some(&planes[i]), false));
+            requests.push(l.frame_request(&gpu[i], Some(&plane), false));
             triangles_before +=
                 requests[i].items.iter().map(|d| u64::from(d.mesh.triangles())).sum::<u64>();
         }
     } else {
-        // As a build does: each distinct mesh loaded and uploaded once.
-        let (c, r) = load_meshes(renderer, scenes)?;
-        cache = c;
-        reports = r;
-        for (i, s) in scenes.iter().enumerate() {
+        // As a build does: each distinct mesh loaded and uploaded once, so the group's
+        // objects are loaded as one scene (the loader keeps one copy of each mesh, simplified
+        // for the largest scale it is drawn at) and drawn scene by scene.
+        let all = Scene {
+            objects: scenes.iter().flat_map(|s| s.objects.iter().cloned()).collect(),
+            ..scenes[0].clone()
+        };
+        loaded = vec![load(all)?];
+        gpu = vec![upload(renderer, &loaded[0])];
+        let (group_meshes, meshes) = (&loaded[0], &gpu[0]);
+        reports.extend(group_meshes.simplified.iter().flatten().copied());
+        let mut objects = group_meshes.objects.iter();
+        for s in scenes {
             let mut items: Vec<DrawItem> = Vec::new();
             for (k, o) in s.objects.iter().enumerate() {
-                let l = &cache[&(o.mesh.clone(), o.up_axis)];
-                triangles_before += l.triangles_before;
+                let index = objects.next().expect("one loaded object per scene object").mesh_index;
+                triangles_before += group_meshes.simplified[index]
+                    .map_or(group_meshes.meshes[index].indices.len(), |r| r.triangles_before)
+                    as u64;
                 items.push(DrawItem {
-                    mesh: &l.gpu,
+                    mesh: &meshes[index],
                     model: model_matrix(&o.rotation, o.nocs_scale, &o.translation),
                     mask_id: (k + 1) as u8,
                     nocs: false,
                 });
             }
-            triangles_before += u64::from(planes[i].triangles());
-            items.push(DrawItem::scenery(&planes[i]));
+            triangles_before += u64::from(plane.triangles());
+            items.push(DrawItem::scenery(&plane));
             let k = s
                 .camera
                 .intrinsics()
