@@ -73,58 +73,70 @@ fn reference_checkpoint_imports_with_all_parameters() {
 #[test]
 fn imported_network_matches_reference_outputs_and_losses() {
     let (_tmp, model_path) = imported_model("reference.safetensors");
-    let device = Device::flex();
-    let net = load_model(&model_path).unwrap().to_model(&device);
     let fx = fixture();
     let (b, n) = (fx.input.batch, fx.input.points_per_sample);
     assert_eq!((b, n), (3, 1024));
-
-    // Test mode: predicted symmetric cloud feeds the coarse shape.
-    let pred = sarnet_trainer::model::predict(&net, &fx.input);
     let out_st = SafeTensors::deserialize(&fx.outputs).unwrap();
-    let mut report = Vec::new();
-    for (name, ours, m) in [
-        ("pred_sa", &pred.sa, 36),
-        ("pred_sc", &pred.sc, n),
-        ("pred_oc", &pred.oc, 2 * n),
-        ("pred_os", &pred.os, 1),
-    ] {
-        let (shape, theirs) = f32_tensor(&out_st, name);
-        assert_eq!(shape.iter().product::<usize>(), b * m * 3, "{name} shape {shape:?}");
-        // The fixture's header says [B, M, 3], but its per-point outputs hold the reference
-        // network's channels-first [B, 3, M] buffer (reshaped, not transposed). Accept the
-        // documented layout or that one, and say which matched.
-        let points_major = max_abs_diff(ours, &theirs);
-        let channels_first = max_abs_diff(ours, &channels_first_to_points_major(&theirs, b, m));
-        let (diff, layout) = if points_major <= channels_first {
-            (points_major, "[B, M, 3]")
-        } else {
-            (channels_first, "[B, 3, M] buffer")
-        };
-        report.push(format!("{name}: max |diff| = {diff:.3e} (fixture layout {layout})"));
-        assert!(diff <= 1e-4, "{name}: max |diff| {diff} > 1e-4");
-    }
-    eprintln!("{}", report.join("\n"));
+    // Plain burn-flex runs the host epilogues of inference; with autodiff, as in training,
+    // the network runs on burn's tensor operations: both must match the reference.
+    let flex = Device::flex();
+    for (path, device) in [("host epilogues", flex.clone()), ("burn ops", flex.autodiff())] {
+        let net = load_model(&model_path).unwrap().to_model(&device);
 
-    // Training mode: teacher forcing with the GT symmetric cloud, losses against the targets.
-    let batch = fx.input.to_device(0, b, &device);
-    let gt_sc = Tensor::from_data(TensorData::new(fx.sym_points.clone(), [b, n, 3]), &device);
-    let out = net.forward(&batch, CoarseShape::GroundTruth(gt_sc));
-    let targets = Targets::from_host(
-        b,
-        n,
-        fx.sa_targets.clone(),
-        fx.sym_points.clone(),
-        fx.center.clone(),
-        fx.size.clone(),
-        &device,
-    );
-    let ours = losses(&out, &targets).values();
-    let (_, theirs) = f32_tensor(&out_st, "loss");
-    for (i, name) in ["total", "sa", "sc", "oc", "os"].iter().enumerate() {
-        let rel = ((ours[i] - theirs[i]) / theirs[i]).abs();
-        eprintln!("loss {name}: ours {} reference {} rel {rel:.3e}", ours[i], theirs[i]);
-        assert!(rel <= 1e-5, "loss {name}: ours {} vs {} (rel {rel})", ours[i], theirs[i]);
+        // Test mode: predicted symmetric cloud feeds the coarse shape.
+        let pred = sarnet_trainer::model::predict(&net, &fx.input);
+        let mut report = Vec::new();
+        for (name, ours, m) in [
+            ("pred_sa", &pred.sa, 36),
+            ("pred_sc", &pred.sc, n),
+            ("pred_oc", &pred.oc, 2 * n),
+            ("pred_os", &pred.os, 1),
+        ] {
+            let (shape, theirs) = f32_tensor(&out_st, name);
+            assert_eq!(shape.iter().product::<usize>(), b * m * 3, "{name} shape {shape:?}");
+            // The fixture's header says [B, M, 3], but its per-point outputs hold the
+            // reference network's channels-first [B, 3, M] buffer (reshaped, not transposed).
+            // Accept the documented layout or that one, and say which matched.
+            let points_major = max_abs_diff(ours, &theirs);
+            let channels_first = max_abs_diff(ours, &channels_first_to_points_major(&theirs, b, m));
+            let (diff, layout) = if points_major <= channels_first {
+                (points_major, "[B, M, 3]")
+            } else {
+                (channels_first, "[B, 3, M] buffer")
+            };
+            report.push(format!("{path}: {name}: max |diff| = {diff:.3e} (layout {layout})"));
+            assert!(diff <= 1e-4, "{path}: {name}: max |diff| {diff} > 1e-4");
+        }
+        eprintln!("{}", report.join("\n"));
+
+        // Training mode: teacher forcing with the GT symmetric cloud, losses against targets.
+        let batch = fx.input.to_device(0, b, &device);
+        let gt_sc = Tensor::from_data(TensorData::new(fx.sym_points.clone(), [b, n, 3]), &device);
+        let out = net.forward(&batch, CoarseShape::GroundTruth(gt_sc));
+        let targets = Targets::from_host(
+            b,
+            n,
+            fx.sa_targets.clone(),
+            fx.sym_points.clone(),
+            fx.center.clone(),
+            fx.size.clone(),
+            &device,
+        );
+        let ours = losses(&out, &targets).values();
+        let (_, theirs) = f32_tensor(&out_st, "loss");
+        for (i, name) in ["total", "sa", "sc", "oc", "os"].iter().enumerate() {
+            let rel = ((ours[i] - theirs[i]) / theirs[i]).abs();
+            eprintln!(
+                "{path}: loss {name}: ours {} reference {} rel {rel:.3e}",
+                ours[i], theirs[i]
+            );
+            assert!(
+                rel <= 1e-5,
+                "{path}: loss {name}: ours {} vs {} (rel {rel})",
+                ours[i],
+                theirs[i]
+            );
+        }
     }
 }
 

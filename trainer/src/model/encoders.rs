@@ -3,9 +3,12 @@
 use burn::module::Module;
 use burn::nn::Linear;
 use burn::tensor::activation::relu;
-use burn::tensor::Tensor;
+use burn::tensor::module::linear;
+use burn::tensor::{Tensor, TensorData};
 
+use super::host_epilogue::{in_place, instance_norm_relu, runs_on_host, small_product};
 use super::layers::{instance_norm, max_over_points, mlp};
+use super::weights::tensor_values;
 
 /// Point encoder (`posefeat` on P, `transfeat` on G): five per-point layers
 /// 3→64→64→128→256→512, each Linear → InstanceNorm (no affine) → ReLU. The global feature is
@@ -19,6 +22,9 @@ pub struct PointEncoder {
 impl PointEncoder {
     /// `points` `[B, N, 3]` → global feature `[B, 896]`.
     pub fn forward(&self, points: Tensor<3>) -> Tensor<2> {
+        if runs_on_host(&points.device()) {
+            return self.forward_on_host(points);
+        }
         let mut x = points;
         let mut pooled = Vec::with_capacity(3);
         for (i, layer) in self.layers.iter().enumerate() {
@@ -34,6 +40,42 @@ impl PointEncoder {
             }
         }
         Tensor::cat(pooled, 2).squeeze_dim(1)
+    }
+
+    /// [`PointEncoder::forward`] with each layer's instance norm, ReLU and pooling fused on
+    /// the host ([`super::host_epilogue`]). The bias is left out: the centring removes it.
+    fn forward_on_host(&self, points: Tensor<3>) -> Tensor<2> {
+        let device = points.device();
+        let b = points.dims()[0];
+        let mut x = points;
+        let mut pooled = Vec::with_capacity(3);
+        for (i, layer) in self.layers.iter().enumerate() {
+            let [k, c] = layer.weight.dims();
+            let mut max = vec![0f32; if i >= 2 { b * c } else { 0 }];
+            let product = if i == 0 {
+                // xyz in: a host product, not a gemm with an inner dimension of 3.
+                let n = x.dims()[1];
+                let w = tensor_values(layer.weight.val());
+                let values = small_product(&tensor_values(x), &w, k, c);
+                Tensor::from_data(TensorData::new(values, [b, n, c]), &device)
+            } else {
+                linear(x, layer.weight.val(), None)
+            };
+            x = in_place(product, |values| {
+                instance_norm_relu(values, b, c, (i >= 2).then_some(max.as_mut_slice()))
+            });
+            if i >= 2 {
+                pooled.push((c, max));
+            }
+        }
+        let width: usize = pooled.iter().map(|(c, _)| c).sum();
+        let mut global = Vec::with_capacity(b * width);
+        for s in 0..b {
+            for (c, max) in &pooled {
+                global.extend_from_slice(&max[s * c..(s + 1) * c]);
+            }
+        }
+        Tensor::from_data(TensorData::new(global, [b, width]), &device)
     }
 }
 

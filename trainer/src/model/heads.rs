@@ -2,9 +2,12 @@
 
 use burn::module::Module;
 use burn::nn::Linear;
-use burn::tensor::Tensor;
+use burn::tensor::module::linear;
+use burn::tensor::{Tensor, TensorData};
 
+use super::host_epilogue::{add_rows, in_place, runs_on_host, small_product};
 use super::layers::{mlp, select_category, split_first_layer};
+use super::weights::tensor_values;
 
 /// A per-point head (deformation, sym, vote): 5 per-point layers ending in 18 linear outputs.
 /// Its input is a per-point part followed by a per-sample global part (see
@@ -19,9 +22,45 @@ impl PointHead {
     /// `point` `[B, M, k]` and `global` `[B, d_in - k]` → the category's 3 outputs per point,
     /// `[B, M, 3]`. `one_hot` is the `[B, 1, 6, 1]` category mask.
     pub fn forward(&self, point: Tensor<3>, global: Tensor<2>, one_hot: Tensor<4>) -> Tensor<3> {
-        let hidden = split_first_layer(&self.layers[0], point, global);
-        let out = mlp(&self.layers[1..], hidden, true);
+        let out = if runs_on_host(&point.device()) {
+            self.forward_on_host(point, global)
+        } else {
+            let hidden = split_first_layer(&self.layers[0], point, global);
+            mlp(&self.layers[1..], hidden, true)
+        };
         select_category(out, one_hot)
+    }
+
+    /// The five layers with each bias (and the first layer's per-sample part) and ReLU added
+    /// to the matrix product's buffer in one host pass ([`super::host_epilogue`]);
+    /// `[B, M, 18]`.
+    fn forward_on_host(&self, point: Tensor<3>, global: Tensor<2>) -> Tensor<3> {
+        let device = point.device();
+        let [b, m, k] = point.dims();
+        let first = &self.layers[0];
+        let [d_in, d_out] = first.weight.dims();
+        let weight = first.weight.val();
+        let w_point = tensor_values(weight.clone().slice([0..k, 0..d_out]));
+        let w_global = weight.slice([k..d_in, 0..d_out]);
+        let bias = first.bias.as_ref().map(|b| b.val());
+        let mut add = tensor_values(linear(global, w_global, bias));
+        // The per-point part has a few inputs (xyz, or xyz and 64 template features at 36
+        // points): a host product, not a gemm.
+        let product = small_product(&tensor_values(point), &w_point, k, d_out);
+        let mut x = Tensor::from_data(TensorData::new(product, [b, m, d_out]), &device);
+        let count = self.layers.len();
+        for i in 0..count {
+            let c = x.dims()[2];
+            x = in_place(x, |values| add_rows(values, &add, c, i + 1 < count));
+            if let Some(next) = self.layers.get(i + 1) {
+                add = next.bias.as_ref().map_or_else(
+                    || vec![0.0; next.weight.dims()[1]],
+                    |bias| tensor_values(bias.val()),
+                );
+                x = linear(x, next.weight.val(), None);
+            }
+        }
+        x
     }
 }
 

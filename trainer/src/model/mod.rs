@@ -1,6 +1,7 @@
 //! The SAR-Net network in burn (spec §3): architecture table, layers, encoders, heads, the
 //! forward pass with teacher forcing, losses, host weights with the reference initialisation,
-//! model files, backends and file-to-file inference.
+//! model files, backends and file-to-file inference; on the CPU without autodiff, each
+//! layer's element-wise work runs fused on the host (`host_epilogue`).
 //!
 //! Activations are points-major `[B, N, C]` (the reference works channels-first `[B, C, N]`),
 //! so every per-point `Conv1d(a, b, 1)` is a batched matrix product with a `[a, b]` weight.
@@ -11,6 +12,7 @@ pub mod encoders;
 pub mod error;
 pub mod file;
 pub mod heads;
+pub mod host_epilogue;
 pub mod inference;
 pub mod layers;
 pub mod loss;

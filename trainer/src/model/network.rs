@@ -8,6 +8,7 @@ use burn::tensor::{Device, Tensor};
 use super::architecture::{Part, LAYERS};
 use super::encoders::{PointEncoder, TemplateBranch};
 use super::heads::{PointHead, SizeHead};
+use super::host_epilogue::runs_on_host;
 use super::layers::category_one_hot;
 
 /// The SAR-Net network (4,620,872 parameters).
@@ -133,6 +134,15 @@ impl SarNet {
     /// Categories must be `< 6`; shapes must agree (`template` has 36 points; `GroundTruth`
     /// has the shape of `points`). Validate untrusted input before calling.
     pub fn forward(&self, input: &SarNetInput, coarse: CoarseShape) -> SarNetOutput {
+        if runs_on_host(&input.points.device()) {
+            // On one of rayon's workers, the matrix products and host epilogues split their
+            // work with the calling thread instead of waking the pool and sleeping on it.
+            return rayon::scope(|_| self.forward_here(input, coarse));
+        }
+        self.forward_here(input, coarse)
+    }
+
+    fn forward_here(&self, input: &SarNetInput, coarse: CoarseShape) -> SarNetOutput {
         let device = input.points.device();
         let one_hot = category_one_hot(&input.categories, &device);
 

@@ -17,6 +17,7 @@ use std::sync::Arc;
 use super::architecture::{FUSED_POINT_CHANNELS, NEIGHBOURS, POOL_NEIGHBOURS};
 use super::graph::SampleGraph;
 use super::host_conv;
+use crate::model::host_epilogue::runs_on_host;
 use crate::model::layers::CATEGORIES;
 use crate::model::weights::tensor_values;
 
@@ -151,13 +152,6 @@ fn unit_columns(d: Tensor<2>) -> Tensor<2> {
     d / norm
 }
 
-/// Whether the neighbourhood steps run fused on the host: on burn-flex without autodiff
-/// (inference and validation), where tensors are host memory already and no gradient is
-/// needed.
-fn fused_on_host(device: &Device) -> bool {
-    !device.is_autodiff() && *device == Device::flex()
-}
-
 /// [`host_conv::neighbourhood_max`] of a level: `relu(directions · unit kernels)`, times the
 /// neighbours' features of `support` (`[B, V, C]`, columns `offset..offset + out`) when given,
 /// maximised over the neighbours; `[B, V, out]`.
@@ -206,7 +200,7 @@ impl GraphConv {
         let directions = self.directions.val();
         let out = directions.dims()[1];
         let v = level.vertices;
-        let host = fused_on_host(&x.device());
+        let host = runs_on_host(&x.device());
         let fused = linear(x, self.weights.val(), Some(self.bias.val()));
         let centre = fused.clone().slice([0..batch, 0..v, 0..out]);
         if host {
@@ -230,7 +224,7 @@ impl Gcn3d {
         let b = input.batch;
         let [l0, l1, l2] = &input.levels;
         let (n, v1, v2) = (l0.vertices, l1.vertices, l2.vertices);
-        let fm0 = if fused_on_host(&self.device()) {
+        let fm0 = if runs_on_host(&self.device()) {
             host_neighbourhood_max(l0, b, self.surface.val(), None)
         } else {
             let surface = theta(l0, b, self.surface.val());
