@@ -6,9 +6,9 @@ mod commands;
 use clap::Parser;
 
 fn main() {
-    quiet_wayland_probe();
-    sarnet_trainer::train::keep_freed_memory();
     let cli = commands::Cli::parse();
+    quiet_wayland_probe();
+    sarnet_trainer::train::keep_freed_memory(cli.trains());
     if let Err(e) = commands::run(cli) {
         eprintln!("error: {e:#}");
         std::process::exit(1);

@@ -72,6 +72,19 @@ enum Command {
 }
 
 /// Runs a parsed command line.
+impl Cli {
+    /// Whether the command trains a network (malloc is tuned for it: `train/memory.rs`).
+    pub fn trains(&self) -> bool {
+        matches!(
+            self.command,
+            Command::Train(_)
+                | Command::TrainSegmenter(_)
+                | Command::Demo(_)
+                | Command::Bench(bench::BenchCommand::Train(_))
+        )
+    }
+}
+
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Render(a) => render::run(a),

@@ -7,28 +7,39 @@
 //! the kernel that way. Serving every block from the heap and never trimming it makes freed
 //! memory reusable at once: measured with `sarnet bench train` (batch 32, N 1024, 2 cores),
 //! 6.1 → 8.7 samples/s. The process keeps its peak heap until it exits.
+//!
+//! Training also runs its micro-batches on one thread per core (`step.rs`), and glibc gives
+//! each thread its own arena, made of heaps of at most 64 MiB: a step's activations of tens
+//! of megabytes keep asking such arenas for fresh heaps, with page faults and, between the
+//! threads, TLB shootdowns (`perf`: about 10 % of a step in the kernel). Commands that train
+//! keep every thread on the main arena, which grows as one heap: `sarnet bench train`
+//! (batch 32, N 1024, 2 cores) 11.3 → 14.6 samples/s. Other commands keep the per-thread
+//! arenas, which a dataset build's many small allocations prefer (about 3 %).
 
-/// Raises glibc's mmap and trim thresholds (1 GiB and `i32::MAX`) unless the environment
-/// already sets malloc tunables (`GLIBC_TUNABLES`, `MALLOC_MMAP_THRESHOLD_`,
-/// `MALLOC_TRIM_THRESHOLD_`). Returns whether it changed them; does nothing on other C
-/// libraries. Call it early, before the work starts.
-pub fn keep_freed_memory() -> bool {
-    let user_set = ["GLIBC_TUNABLES", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_"]
-        .iter()
-        .any(|name| std::env::var_os(name).is_some());
-    !user_set && raise_thresholds()
+/// Raises glibc's mmap and trim thresholds (1 GiB and `i32::MAX`) and, with `one_arena`
+/// (commands that train), limits malloc to its main arena, unless the environment already
+/// sets malloc tunables (`GLIBC_TUNABLES`, `MALLOC_MMAP_THRESHOLD_`, `MALLOC_TRIM_THRESHOLD_`,
+/// `MALLOC_ARENA_MAX`). Returns whether it changed them; does nothing on other C libraries.
+/// Call it first, before any thread starts.
+pub fn keep_freed_memory(one_arena: bool) -> bool {
+    let user_set =
+        ["GLIBC_TUNABLES", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_ARENA_MAX"]
+            .iter()
+            .any(|name| std::env::var_os(name).is_some());
+    !user_set && tune_malloc(one_arena)
 }
 
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
-fn raise_thresholds() -> bool {
+fn tune_malloc(one_arena: bool) -> bool {
     // SAFETY: mallopt only changes malloc's tuning parameters; it is safe to call at any time.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 30) == 1
             && libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX) == 1
+            && (!one_arena || libc::mallopt(libc::M_ARENA_MAX, 1) == 1)
     }
 }
 
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
-fn raise_thresholds() -> bool {
+fn tune_malloc(_one_arena: bool) -> bool {
     false
 }

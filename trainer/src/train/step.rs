@@ -13,7 +13,9 @@
 //! step does). Each device's gradients are moved to the first (main) device, summed there in
 //! micro-batch order, and Adam updates the weights on the main device. The sum's order does
 //! not depend on the number of devices, so devices that compute alike give the one-device
-//! step bit for bit.
+//! step bit for bit. The CPU backend uses the same path with its one device listed once per
+//! core, so that the element-wise work of burn-flex, which runs on the calling thread, keeps
+//! both cores busy: the golden trained model's hash is the one-thread step's.
 
 use burn::module::Module;
 use burn::tensor::Device;
@@ -84,6 +86,19 @@ pub fn batch_gradients(
     let chunks: Vec<(usize, usize)> =
         (0..b).step_by(micro).map(|start| (start, (start + micro).min(b))).collect();
 
+    // On the CPU the element-wise operations of a pass run on the calling thread while only
+    // the matrix products use the other cores: one thread per core, each on its own
+    // micro-batches, uses them all. The same device listed once per thread is the
+    // data-parallel step below, bit for bit the one-thread step.
+    let threads = cpu_threads(main, chunks.len());
+    let spread;
+    let devices = if devices.len() == 1 && threads > 1 {
+        spread = vec![main.clone(); threads];
+        &spread[..]
+    } else {
+        devices
+    };
+
     let mut values = [0.0f32; 5];
     let mut grads: Option<Vec<LayerGrads>> = None;
     let mut add = |part: Part| {
@@ -138,6 +153,15 @@ pub fn batch_gradients(
         }
     }
     (grads.expect("a batch has at least one sample"), values)
+}
+
+/// Threads that share the micro-batches of one step on `device`: one per core (at most one
+/// per micro-batch) on burn-flex, else one.
+fn cpu_threads(device: &Device, micro_batches: usize) -> usize {
+    if device.clone().inner() != Device::flex() {
+        return 1;
+    }
+    std::thread::available_parallelism().map_or(1, |n| n.get()).min(micro_batches).max(1)
 }
 
 /// Forward and backward of samples `start..end` of `batch` on `device` with `model` (whose
