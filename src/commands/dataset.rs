@@ -290,21 +290,23 @@ fn build(a: BuildArgs) -> anyhow::Result<()> {
         Err(_) => None,
     };
     let args: Vec<String> = std::env::args().collect();
-    let mut opts = BuildOptions::new(a.source, a.split, a.out, a.images, a.seed);
-    opts.objects_per_image = a.objects_per_image;
-    opts.shard = a.shard;
-    opts.templates = a.templates;
-    opts.template_points = a.template_points;
-    opts.keep_images = a.keep_images;
-    opts.segmentation = a.segmentation;
-    opts.noise = a.noise;
-    opts.config = config;
-    opts.images_per_file = a.images_per_file;
-    opts.lists = a.lists;
-    opts.up_axis = a.up_axis;
-    opts.command_line = recorded_command_line(&args);
-    opts.progress = !a.quiet;
-    opts.abort_after_files = abort_after_files;
+    let opts = BuildOptions {
+        objects_per_image: a.objects_per_image,
+        shard: a.shard,
+        templates: a.templates,
+        template_points: a.template_points,
+        keep_images: a.keep_images,
+        segmentation: a.segmentation,
+        noise: a.noise,
+        config,
+        images_per_file: a.images_per_file,
+        lists: a.lists,
+        up_axis: a.up_axis,
+        command_line: recorded_command_line(&args),
+        progress: !a.quiet,
+        abort_after_files,
+        ..BuildOptions::new(a.source, a.split, a.out, a.images, a.seed)
+    };
     let s = dataset::build(&opts)?;
     let note = match &s.manifest {
         Some(_) => "complete: manifest.json written".to_string(),

@@ -81,17 +81,19 @@ pub struct TrainSegmenterArgs {
 
 pub fn train(a: TrainSegmenterArgs) -> anyhow::Result<()> {
     use segmenter::train::{train_segmenter, SegTrainOptions};
-    let mut opts = SegTrainOptions::new(a.data, a.out);
-    opts.val = a.val;
-    opts.epochs = a.epochs;
-    opts.batch = a.batch;
-    opts.micro_batch = a.micro_batch;
-    opts.points = a.points;
-    opts.lr = a.lr;
-    opts.seed = a.seed;
-    opts.backend = a.backend;
-    opts.checkpoint_every = a.checkpoint_every;
-    opts.resume = a.resume;
+    let opts = SegTrainOptions {
+        val: a.val,
+        epochs: a.epochs,
+        batch: a.batch,
+        micro_batch: a.micro_batch,
+        points: a.points,
+        lr: a.lr,
+        seed: a.seed,
+        backend: a.backend,
+        checkpoint_every: a.checkpoint_every,
+        resume: a.resume,
+        ..SegTrainOptions::new(a.data, a.out)
+    };
     let log = train_segmenter(&opts, |r| {
         eprintln!("{}", serde_json::to_string(r).expect("records serialise"));
     })?;
