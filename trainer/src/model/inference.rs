@@ -13,7 +13,7 @@ use super::error::{Error, Result};
 use super::file::load_model;
 use super::network::{CoarseShape, SarNet, SarNetInput, SarNetOutput};
 use super::storage::{
-    parse, read_categories, read_f32, read_file, read_points, safetensors_bytes, write_atomic,
+    read_categories, read_f32, read_points_file, safetensors_bytes, write_atomic,
 };
 use super::weights::tensor_values;
 
@@ -52,30 +52,29 @@ pub struct HostOutput {
 impl HostInput {
     /// Reads and validates `points`, `template` and `category` from a safetensors file.
     pub fn read(path: &Path) -> Result<Self> {
-        let bytes = read_file(path)?;
-        let st = parse(&bytes, path)?;
-        let (batch, n, points) = read_points(&st, path)?;
-        if n < MIN_POINTS {
-            return Err(Error::format(
-                path,
-                format!("`points` has {n} points per sample; at least {MIN_POINTS} are needed"),
-            ));
-        }
-        let (_, template) =
-            read_f32(&st, "template", &[Some(batch), Some(TEMPLATE_POINTS), Some(3)], path)?;
-        let categories = read_categories(&st, batch, path)?;
-        for (name, values) in [("points", &points), ("template", &template)] {
-            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        read_points_file(path, |st, batch, n, points| {
+            if n < MIN_POINTS {
                 return Err(Error::format(
                     path,
-                    format!(
-                        "tensor `{name}` has a non-finite value in sample {}",
-                        i / (values.len() / batch)
-                    ),
+                    format!("`points` has {n} points per sample; at least {MIN_POINTS} are needed"),
                 ));
             }
-        }
-        Ok(HostInput { batch, points_per_sample: n, points, template, categories })
+            let (_, template) =
+                read_f32(st, "template", &[Some(batch), Some(TEMPLATE_POINTS), Some(3)], path)?;
+            let categories = read_categories(st, batch, path)?;
+            for (name, values) in [("points", &points), ("template", &template)] {
+                if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                    return Err(Error::format(
+                        path,
+                        format!(
+                            "tensor `{name}` has a non-finite value in sample {}",
+                            i / (values.len() / batch)
+                        ),
+                    ));
+                }
+            }
+            Ok(HostInput { batch, points_per_sample: n, points, template, categories })
+        })
     }
 
     /// Samples `start..end` as network input on `device`.

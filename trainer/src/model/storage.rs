@@ -155,13 +155,20 @@ pub fn read_ints(st: &SafeTensors<'_>, name: &str, path: &Path) -> Result<(Vec<u
     Ok((view.shape().to_vec(), values))
 }
 
-/// Reads the f32 tensor `points` `[B, N, 3]` of an input file (B ≥ 1): B, N and the values.
-pub fn read_points(st: &SafeTensors<'_>, path: &Path) -> Result<(usize, usize, Vec<f32>)> {
-    let (shape, points) = read_f32(st, "points", &[None, None, Some(3)], path)?;
+/// Reads an input file of f32 `points` `[B, N, 3]` (B ≥ 1, as `sarnet forward` and
+/// `sarnet segment-forward` take) and hands its tensors, B, N and the points to `rest`,
+/// which reads and checks the file's other tensors.
+pub fn read_points_file<T>(
+    path: &Path,
+    rest: impl FnOnce(&SafeTensors<'_>, usize, usize, Vec<f32>) -> Result<T>,
+) -> Result<T> {
+    let bytes = read_file(path)?;
+    let st = parse(&bytes, path)?;
+    let (shape, points) = read_f32(&st, "points", &[None, None, Some(3)], path)?;
     if shape[0] == 0 {
         return Err(Error::format(path, "`points` has an empty batch"));
     }
-    Ok((shape[0], shape[1], points))
+    rest(&st, shape[0], shape[1], points)
 }
 
 /// Reads the integer tensor `category` `[batch]` of an input file, each a category index

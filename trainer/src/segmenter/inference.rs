@@ -9,6 +9,7 @@
 use std::path::Path;
 
 use burn::tensor::Device;
+use safetensors::SafeTensors;
 
 use super::architecture::{object_label, CLASSES};
 use super::file::load_segmenter;
@@ -16,7 +17,7 @@ use super::graph::{check_point_count, PoolDraws, SampleGraph};
 use super::network::{Gcn3d, SegInput};
 use crate::model::error::{Error, Result};
 use crate::model::storage::{
-    parse, read_categories, read_file, read_ints, read_points, safetensors_bytes, write_atomic,
+    read_categories, read_ints, read_points_file, safetensors_bytes, write_atomic,
 };
 use crate::model::weights::tensor_values;
 
@@ -80,49 +81,53 @@ pub struct SegmentFileInput {
 impl SegmentFileInput {
     /// Reads and validates a `segment-forward` input file.
     pub fn read(path: &Path) -> Result<Self> {
-        let bytes = read_file(path)?;
-        let st = parse(&bytes, path)?;
-        let (batch, n, points) = read_points(&st, path)?;
-        check_point_count(n).map_err(|m| Error::format(path, format!("`points`: {m}")))?;
-        if let Some(i) = points.iter().position(|v| !v.is_finite() || v.abs() > MAX_COORDINATE) {
-            return Err(Error::format(
-                path,
-                format!(
-                    "`points` of sample {} holds {} (values must be finite and within \
-                     ±{MAX_COORDINATE}; normalised clouds lie within 1)",
-                    i / (n * 3),
-                    points[i]
-                ),
-            ));
-        }
-        let categories = read_categories(&st, batch, path)?;
-        let names = st.names();
-        let has = |n: &str| names.contains(&n);
-        let draws = match (has("pool_index_1"), has("pool_index_2")) {
-            (false, false) => None,
-            (true, true) => {
-                let rows = |name: &str| -> Result<Vec<usize>> {
-                    let (shape, v) = read_ints(&st, name, path)?;
-                    if shape.len() != 1 || v.iter().any(|&r| r < 0) {
-                        return Err(Error::format(
-                            path,
-                            format!("`{name}` must be one row of non-negative indices"),
-                        ));
-                    }
-                    Ok(v.into_iter().map(|r| r as usize).collect())
-                };
-                let d = PoolDraws { first: rows("pool_index_1")?, second: rows("pool_index_2")? };
-                d.check(n).map_err(|m| Error::format(path, m))?;
-                Some(d)
-            }
-            _ => {
+        read_points_file(path, |st, batch, n, points| {
+            check_point_count(n).map_err(|m| Error::format(path, format!("`points`: {m}")))?;
+            if let Some(i) = points.iter().position(|v| !v.is_finite() || v.abs() > MAX_COORDINATE)
+            {
                 return Err(Error::format(
                     path,
-                    "give both `pool_index_1` and `pool_index_2`, or neither (the seeded draw)",
-                ))
+                    format!(
+                        "`points` of sample {} holds {} (values must be finite and within \
+                         ±{MAX_COORDINATE}; normalised clouds lie within 1)",
+                        i / (n * 3),
+                        points[i]
+                    ),
+                ));
             }
-        };
-        Ok(SegmentFileInput { batch, points_per_sample: n, points, categories, draws })
+            let categories = read_categories(st, batch, path)?;
+            let draws = pool_draws(st, n, path)?;
+            Ok(SegmentFileInput { batch, points_per_sample: n, points, categories, draws })
+        })
+    }
+}
+
+/// The pooling rows `pool_index_1` and `pool_index_2` of an input file of `n` points per
+/// sample, if it gives them (both or neither).
+fn pool_draws(st: &SafeTensors<'_>, n: usize, path: &Path) -> Result<Option<PoolDraws>> {
+    let names = st.names();
+    let has = |n: &str| names.contains(&n);
+    match (has("pool_index_1"), has("pool_index_2")) {
+        (false, false) => Ok(None),
+        (true, true) => {
+            let rows = |name: &str| -> Result<Vec<usize>> {
+                let (shape, v) = read_ints(st, name, path)?;
+                if shape.len() != 1 || v.iter().any(|&r| r < 0) {
+                    return Err(Error::format(
+                        path,
+                        format!("`{name}` must be one row of non-negative indices"),
+                    ));
+                }
+                Ok(v.into_iter().map(|r| r as usize).collect())
+            };
+            let d = PoolDraws { first: rows("pool_index_1")?, second: rows("pool_index_2")? };
+            d.check(n).map_err(|m| Error::format(path, m))?;
+            Ok(Some(d))
+        }
+        _ => Err(Error::format(
+            path,
+            "give both `pool_index_1` and `pool_index_2`, or neither (the seeded draw)",
+        )),
     }
 }
 
