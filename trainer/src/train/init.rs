@@ -39,6 +39,9 @@ pub enum Init {
 }
 
 impl Init {
+    /// Every initialisation, in the order the help lists them.
+    pub const ALL: [Init; 3] = [Init::Reference, Init::Torch, Init::Kaiming];
+
     /// The initial weights for `seed`.
     pub fn weights(self, seed: u64) -> HostWeights {
         match self {
@@ -62,14 +65,9 @@ impl std::str::FromStr for Init {
     type Err = Error;
 
     fn from_str(s: &str) -> Result<Self, Error> {
-        match s {
-            "reference" => Ok(Init::Reference),
-            "torch" => Ok(Init::Torch),
-            "kaiming" => Ok(Init::Kaiming),
-            other => Err(Error::Invalid(format!(
-                "--init must be reference, torch or kaiming, got {other:?}"
-            ))),
-        }
+        Init::ALL.into_iter().find(|i| i.name() == s).ok_or_else(|| {
+            Error::Invalid(format!("--init must be reference, torch or kaiming, got {s:?}"))
+        })
     }
 }
 
