@@ -43,6 +43,15 @@ macro_rules! draw_epoch_mesh {
             .draw()
     };
 }
+/// Draws `$line` labelled `$label` (with `$legend` as its legend sample), then `$markers`
+/// on its points, through `$chart.$draw` (`draw_series`, or `draw_secondary_series` for the
+/// right axis).
+macro_rules! draw_marked_line {
+    ($chart:expr, $draw:ident, $line:expr, $label:expr, $legend:expr, $markers:expr) => {{
+        $chart.$draw($line).map_err(|e| e.to_string())?.label($label).legend($legend);
+        $chart.$draw($markers).map_err(|e| e.to_string())
+    }};
+}
 type DrawResult = std::result::Result<(), String>;
 
 fn register_fonts() {
@@ -136,24 +145,24 @@ fn draw_losses(area: &Area, log: &[EpochRecord]) -> DrawResult {
     for (k, (name, color)) in LOSSES.iter().enumerate() {
         let width = if k == 0 { 3 } else { 2 };
         let train = points(log, |r| Some(loss_value(&r.train, k)));
-        chart
-            .draw_series(LineSeries::new(train.clone(), color.stroke_width(width)))
-            .map_err(|e| s(&e))?
-            .label(format!("train {name}"))
-            .legend(legend_line(*color, width, 18));
-        chart
-            .draw_series(train.iter().map(|&p| Circle::new(p, 2, color.filled())))
-            .map_err(|e| s(&e))?;
+        draw_marked_line!(
+            chart,
+            draw_series,
+            LineSeries::new(train.clone(), color.stroke_width(width)),
+            format!("train {name}"),
+            legend_line(*color, width, 18),
+            train.iter().map(|&p| Circle::new(p, 2, color.filled()))
+        )?;
         if has_val {
             let val = points(log, |r| r.val.map(|v| loss_value(&v, k)));
-            chart
-                .draw_series(DashedLineSeries::new(val.clone(), 6, 4, color.stroke_width(width)))
-                .map_err(|e| s(&e))?
-                .label(format!("val {name}"))
-                .legend(legend_line(*color, width, 7));
-            chart
-                .draw_series(val.iter().map(|&p| Cross::new(p, 3, color.stroke_width(1))))
-                .map_err(|e| s(&e))?;
+            draw_marked_line!(
+                chart,
+                draw_series,
+                DashedLineSeries::new(val.clone(), 6, 4, color.stroke_width(width)),
+                format!("val {name}"),
+                legend_line(*color, width, 7),
+                val.iter().map(|&p| Cross::new(p, 3, color.stroke_width(1)))
+            )?;
         }
     }
     draw_legend!(chart, SeriesLabelPosition::UpperRight, 12).map_err(|e| s(&e))?;
@@ -188,23 +197,23 @@ fn draw_rates(area: &Area, log: &[EpochRecord]) -> DrawResult {
         .draw()
         .map_err(|e| s(&e))?;
     let lr = points(log, |r| Some(r.lr));
-    chart
-        .draw_series(LineSeries::new(lr.clone(), lr_color.stroke_width(2)))
-        .map_err(|e| s(&e))?
-        .label("learning rate")
-        .legend(legend_line(lr_color, 2, 18));
-    chart
-        .draw_series(lr.iter().map(|&p| Circle::new(p, 2, lr_color.filled())))
-        .map_err(|e| s(&e))?;
+    draw_marked_line!(
+        chart,
+        draw_series,
+        LineSeries::new(lr.clone(), lr_color.stroke_width(2)),
+        "learning rate",
+        legend_line(lr_color, 2, 18),
+        lr.iter().map(|&p| Circle::new(p, 2, lr_color.filled()))
+    )?;
     let sps = points(log, |r| Some(r.throughput.samples_per_second));
-    chart
-        .draw_secondary_series(DashedLineSeries::new(sps.clone(), 6, 4, sps_color.stroke_width(2)))
-        .map_err(|e| s(&e))?
-        .label("samples/s (right axis)")
-        .legend(legend_line(sps_color, 2, 7));
-    chart
-        .draw_secondary_series(sps.iter().map(|&p| Circle::new(p, 2, sps_color.filled())))
-        .map_err(|e| s(&e))?;
+    draw_marked_line!(
+        chart,
+        draw_secondary_series,
+        DashedLineSeries::new(sps.clone(), 6, 4, sps_color.stroke_width(2)),
+        "samples/s (right axis)",
+        legend_line(sps_color, 2, 7),
+        sps.iter().map(|&p| Circle::new(p, 2, sps_color.filled()))
+    )?;
     draw_legend!(chart, SeriesLabelPosition::UpperRight, 12).map_err(|e| s(&e))?;
     Ok(())
 }
