@@ -49,6 +49,12 @@ pub struct PredictBenchArgs {
     /// Python with torch for --vs-torch [default: ~/.cache/sarnet-torch-venv/bin/python].
     #[arg(long, requires = "vs_torch")]
     torch_python: Option<PathBuf>,
+    /// With --vs-torch: run PyTorch with glibc's default malloc settings. By default the
+    /// script gets the settings sarnet gives itself (the mmap and trim thresholds and, for
+    /// training, one arena: `MALLOC_*` variables), so that both run on the same allocator:
+    /// with glibc's defaults PyTorch's CPU training spends most of its time in page faults.
+    #[arg(long, requires = "vs_torch")]
+    torch_default_malloc: bool,
 }
 
 /// The PyTorch script of `bench predict --vs-torch`, relative to the repository root.
@@ -71,7 +77,8 @@ fn predict(a: PredictBenchArgs) -> anyhow::Result<()> {
     std::fs::write(&inputs, bytes).with_context(|| format!("writing {}", inputs.display()))?;
     let args =
         ["--inputs".into(), inputs.display().to_string(), "--runs".into(), a.runs.to_string()];
-    let torch = run_script(&python, TORCH_PREDICT_SCRIPT, &args);
+    let env = torch_env(a.torch_default_malloc, false);
+    let torch = run_script(&python, TORCH_PREDICT_SCRIPT, &args, &env);
     let _ = std::fs::remove_file(&inputs);
     let torch = torch?;
     let ours = &report.ms_per_instance;
@@ -80,6 +87,7 @@ fn predict(a: PredictBenchArgs) -> anyhow::Result<()> {
     let json = serde_json::json!({
         "sarnet": report,
         "torch": torch,
+        "torch_malloc": env_json(&env),
         "ratio": {
             "segmenter": ratio("segmenter_ms_split", "segmenter"),
             "segmenter_reference_formulation": ratio("segmenter_ms", "segmenter"),
@@ -123,6 +131,12 @@ pub struct TrainBenchArgs {
     /// point), to compare the frameworks on the same arithmetic.
     #[arg(long, requires = "vs_torch")]
     torch_split_heads: bool,
+    /// With --vs-torch: run PyTorch with glibc's default malloc settings. By default the
+    /// script gets the settings sarnet gives itself (the mmap and trim thresholds and, for
+    /// training, one arena: `MALLOC_*` variables), so that both run on the same allocator:
+    /// with glibc's defaults PyTorch's CPU training spends most of its time in page faults.
+    #[arg(long, requires = "vs_torch")]
+    torch_default_malloc: bool,
 }
 
 /// The PyTorch benchmark script, relative to the repository root.
@@ -169,6 +183,7 @@ fn run_torch(
     python: &Path,
     opts: &sarnet_trainer::train::BenchOptions,
     split_heads: bool,
+    env: &[(&str, String)],
 ) -> anyhow::Result<serde_json::Value> {
     let device = if opts.backend == sarnet_trainer::model::Backend::Cpu { "cpu" } else { "cuda" };
     let mut args: Vec<String> = [
@@ -185,18 +200,42 @@ fn run_torch(
     if split_heads {
         args.push("--split-heads".into());
     }
-    run_script(python, TORCH_SCRIPT, &args)
+    run_script(python, TORCH_SCRIPT, &args, env)
+}
+
+/// The malloc environment of the PyTorch run: sarnet's own settings for the command (see
+/// `train/memory.rs`), or none with `default_malloc`.
+fn torch_env(default_malloc: bool, one_arena: bool) -> Vec<(&'static str, String)> {
+    if default_malloc {
+        Vec::new()
+    } else {
+        sarnet_trainer::train::malloc_env(one_arena)
+    }
+}
+
+/// How the report names the PyTorch run's malloc settings.
+fn env_json(env: &[(&str, String)]) -> serde_json::Value {
+    if env.is_empty() {
+        return "glibc defaults".into();
+    }
+    env.iter().map(|(k, v)| (k.to_string(), serde_json::Value::from(v.as_str()))).collect()
 }
 
 /// Runs a Python benchmark script of the repository with `args` and returns the JSON object
 /// it prints last.
-fn run_script(python: &Path, script: &str, args: &[String]) -> anyhow::Result<serde_json::Value> {
+fn run_script(
+    python: &Path,
+    script: &str,
+    args: &[String],
+    env: &[(&str, String)],
+) -> anyhow::Result<serde_json::Value> {
     let script = repo_root().join(script);
     if !script.is_file() {
         bail!("{} not found", script.display());
     }
     let mut cmd = Command::new(python);
     cmd.arg(&script).args(args).stdin(Stdio::null()).stderr(Stdio::inherit());
+    cmd.envs(env.iter().map(|(k, v)| (k, v)));
     let out = cmd.output().with_context(|| format!("cannot run {}", python.display()))?;
     let stdout = String::from_utf8_lossy(&out.stdout);
     if !out.status.success() {
@@ -271,10 +310,13 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
             let report = sarnet_trainer::train::bench_train(&opts)?;
             let json = match python {
                 Some(python) => {
-                    let torch = run_torch(&python, &opts, a.torch_split_heads)?;
-                    serde_json::to_string_pretty(&sarnet_trainer::train::torch_comparison(
+                    let env = torch_env(a.torch_default_malloc, true);
+                    let torch = run_torch(&python, &opts, a.torch_split_heads, &env)?;
+                    let mut json = serde_json::to_value(sarnet_trainer::train::torch_comparison(
                         &report, torch,
-                    )?)?
+                    )?)?;
+                    json["torch_malloc"] = env_json(&env);
+                    serde_json::to_string_pretty(&json)?
                 }
                 None => serde_json::to_string_pretty(&report)?,
             };

@@ -16,6 +16,25 @@
 //! (batch 32, N 1024, 2 cores) 11.3 → 14.6 samples/s. Other commands keep the per-thread
 //! arenas, which a dataset build's many small allocations prefer (about 3 %).
 
+/// The mmap threshold set here (bytes): every block is served from the heap.
+const MMAP_THRESHOLD: i32 = 1 << 30;
+/// The trim threshold set here (bytes): the heap is never given back.
+const TRIM_THRESHOLD: i32 = i32::MAX;
+
+/// The environment that gives a child process the malloc settings [`keep_freed_memory`]
+/// gives this one (glibc reads `MALLOC_*_` at start): the PyTorch benchmarks run with it, so
+/// that both frameworks are timed on the same allocator settings.
+pub fn malloc_env(one_arena: bool) -> Vec<(&'static str, String)> {
+    let mut env = vec![
+        ("MALLOC_MMAP_THRESHOLD_", MMAP_THRESHOLD.to_string()),
+        ("MALLOC_TRIM_THRESHOLD_", TRIM_THRESHOLD.to_string()),
+    ];
+    if one_arena {
+        env.push(("MALLOC_ARENA_MAX", "1".to_string()));
+    }
+    env
+}
+
 /// Raises glibc's mmap and trim thresholds (1 GiB and `i32::MAX`) and, with `one_arena`
 /// (commands that train), limits malloc to its main arena, unless the environment already
 /// sets malloc tunables (`GLIBC_TUNABLES`, `MALLOC_MMAP_THRESHOLD_`, `MALLOC_TRIM_THRESHOLD_`,
@@ -33,8 +52,8 @@ pub fn keep_freed_memory(one_arena: bool) -> bool {
 fn tune_malloc(one_arena: bool) -> bool {
     // SAFETY: mallopt only changes malloc's tuning parameters; it is safe to call at any time.
     unsafe {
-        libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 30) == 1
-            && libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX) == 1
+        libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1
+            && libc::mallopt(libc::M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1
             && (!one_arena || libc::mallopt(libc::M_ARENA_MAX, 1) == 1)
     }
 }

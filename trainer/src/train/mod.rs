@@ -23,7 +23,7 @@ pub use bench::{
 };
 pub use init::Init;
 pub use log::{EpochRecord, LossRecord};
-pub use memory::keep_freed_memory;
+pub use memory::{keep_freed_memory, malloc_env};
 pub use options::TrainOptions;
 pub use run::{train, TrainSummary};
 pub use validation::dataset_losses;
