@@ -105,3 +105,40 @@ fn device_lists_the_cpu_backend_cannot_serve_are_refused_before_any_work() {
     let err = fail(&["bench", "train", "--devices", "2"]);
     assert!(err.contains("--devices 2") && err.contains("one device"), "{err}");
 }
+
+/// `bench train --vs-torch` gives the PyTorch run the malloc settings sarnet trains with
+/// (`MALLOC_*`), or glibc's defaults with `--torch-default-malloc`, and says which. A shell
+/// script stands in for Python and reports what it was given.
+#[test]
+fn the_pytorch_baseline_runs_with_sarnets_malloc_settings() {
+    use std::os::unix::fs::PermissionsExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let python = tmp.path().join("python");
+    std::fs::write(
+        &python,
+        "#!/bin/sh\necho \"{\\\"train_samples_per_second\\\": 1.0, \\\"infer_ms_per_instance\\\": 1.0, \
+         \\\"arena\\\": \\\"${MALLOC_ARENA_MAX:-unset}\\\", \\\"mmap\\\": \\\"${MALLOC_MMAP_THRESHOLD_:-unset}\\\"}\"\n",
+    )
+    .unwrap();
+    std::fs::set_permissions(&python, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let bench = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec!["bench", "train", "--batch", "2", "--points", "64", "--steps", "1"];
+        args.extend(["--infer-runs", "1", "--vs-torch", "--torch-python"]);
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_sarnet"));
+        cmd.args(&args).arg(&python).args(extra);
+        for name in ["GLIBC_TUNABLES", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_"] {
+            cmd.env_remove(name);
+        }
+        let out = cmd.env_remove("MALLOC_ARENA_MAX").output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let tuned = bench(&[]);
+    assert_eq!(tuned["torch"]["arena"], "1");
+    assert_eq!(tuned["torch"]["mmap"], "1073741824");
+    assert_eq!(tuned["torch_malloc"]["MALLOC_ARENA_MAX"], "1");
+    let plain = bench(&["--torch-default-malloc"]);
+    assert_eq!(plain["torch"]["arena"], "unset");
+    assert_eq!(plain["torch"]["mmap"], "unset");
+    assert!(plain["torch_malloc"].as_str().unwrap().contains("glibc's defaults"));
+}

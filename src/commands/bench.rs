@@ -49,10 +49,18 @@ pub struct PredictBenchArgs {
     /// Python with torch for --vs-torch [default: ~/.cache/sarnet-torch-venv/bin/python].
     #[arg(long, requires = "vs_torch")]
     torch_python: Option<PathBuf>,
+    #[command(flatten)]
+    torch_malloc: TorchMallocArgs,
+}
+
+/// The PyTorch run's allocator, for both `--vs-torch` benchmarks.
+#[derive(Args)]
+pub struct TorchMallocArgs {
     /// With --vs-torch: run PyTorch with glibc's default malloc settings. By default the
-    /// script gets the settings sarnet gives itself (the mmap and trim thresholds and, for
-    /// training, one arena: `MALLOC_*` variables), so that both run on the same allocator:
-    /// with glibc's defaults PyTorch's CPU training spends most of its time in page faults.
+    /// script gets the settings sarnet gives itself for the command (the mmap and trim
+    /// thresholds and, when it trains, one arena; as `MALLOC_*` variables), so that both run
+    /// on the same allocator: with glibc's defaults PyTorch's CPU training spends most of its
+    /// time in page faults.
     #[arg(long, requires = "vs_torch")]
     torch_default_malloc: bool,
 }
@@ -77,7 +85,7 @@ fn predict(a: PredictBenchArgs) -> anyhow::Result<()> {
     std::fs::write(&inputs, bytes).with_context(|| format!("writing {}", inputs.display()))?;
     let args =
         ["--inputs".into(), inputs.display().to_string(), "--runs".into(), a.runs.to_string()];
-    let env = torch_env(a.torch_default_malloc, false);
+    let env = torch_env(a.torch_malloc.torch_default_malloc, false);
     let torch = run_script(&python, TORCH_PREDICT_SCRIPT, &args, &env);
     let _ = std::fs::remove_file(&inputs);
     let torch = torch?;
@@ -131,12 +139,8 @@ pub struct TrainBenchArgs {
     /// point), to compare the frameworks on the same arithmetic.
     #[arg(long, requires = "vs_torch")]
     torch_split_heads: bool,
-    /// With --vs-torch: run PyTorch with glibc's default malloc settings. By default the
-    /// script gets the settings sarnet gives itself (the mmap and trim thresholds and, for
-    /// training, one arena: `MALLOC_*` variables), so that both run on the same allocator:
-    /// with glibc's defaults PyTorch's CPU training spends most of its time in page faults.
-    #[arg(long, requires = "vs_torch")]
-    torch_default_malloc: bool,
+    #[command(flatten)]
+    torch_malloc: TorchMallocArgs,
 }
 
 /// The PyTorch benchmark script, relative to the repository root.
@@ -216,7 +220,7 @@ fn torch_env(default_malloc: bool, one_arena: bool) -> Vec<(&'static str, String
 /// How the report names the PyTorch run's malloc settings.
 fn env_json(env: &[(&str, String)]) -> serde_json::Value {
     if env.is_empty() {
-        return "glibc defaults".into();
+        return "as the environment sets it (glibc's defaults unless MALLOC_* is set)".into();
     }
     env.iter().map(|(k, v)| (k.to_string(), serde_json::Value::from(v.as_str()))).collect()
 }
@@ -310,7 +314,7 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
             let report = sarnet_trainer::train::bench_train(&opts)?;
             let json = match python {
                 Some(python) => {
-                    let env = torch_env(a.torch_default_malloc, true);
+                    let env = torch_env(a.torch_malloc.torch_default_malloc, true);
                     let torch = run_torch(&python, &opts, a.torch_split_heads, &env)?;
                     let mut json = serde_json::to_value(sarnet_trainer::train::torch_comparison(
                         &report, torch,

@@ -71,7 +71,6 @@ enum Command {
     CompareDepth(crosscheck::CompareDepthArgs),
 }
 
-/// Runs a parsed command line.
 impl Cli {
     /// Whether the command trains a network (malloc is tuned for it: `train/memory.rs`).
     pub fn trains(&self) -> bool {
@@ -85,6 +84,7 @@ impl Cli {
     }
 }
 
+/// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Render(a) => render::run(a),

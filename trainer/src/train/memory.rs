@@ -23,8 +23,13 @@ const TRIM_THRESHOLD: i32 = i32::MAX;
 
 /// The environment that gives a child process the malloc settings [`keep_freed_memory`]
 /// gives this one (glibc reads `MALLOC_*_` at start): the PyTorch benchmarks run with it, so
-/// that both frameworks are timed on the same allocator settings.
+/// that both frameworks are timed on the same allocator settings. Empty where the user's
+/// environment sets malloc tunables (the child then inherits them, as this process keeps
+/// them).
 pub fn malloc_env(one_arena: bool) -> Vec<(&'static str, String)> {
+    if user_set() {
+        return Vec::new();
+    }
     let mut env = vec![
         ("MALLOC_MMAP_THRESHOLD_", MMAP_THRESHOLD.to_string()),
         ("MALLOC_TRIM_THRESHOLD_", TRIM_THRESHOLD.to_string()),
@@ -35,17 +40,20 @@ pub fn malloc_env(one_arena: bool) -> Vec<(&'static str, String)> {
     env
 }
 
+/// Whether the environment sets glibc's malloc tunables itself.
+fn user_set() -> bool {
+    ["GLIBC_TUNABLES", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_ARENA_MAX"]
+        .iter()
+        .any(|name| std::env::var_os(name).is_some())
+}
+
 /// Raises glibc's mmap and trim thresholds (1 GiB and `i32::MAX`) and, with `one_arena`
 /// (commands that train), limits malloc to its main arena, unless the environment already
 /// sets malloc tunables (`GLIBC_TUNABLES`, `MALLOC_MMAP_THRESHOLD_`, `MALLOC_TRIM_THRESHOLD_`,
 /// `MALLOC_ARENA_MAX`). Returns whether it changed them; does nothing on other C libraries.
 /// Call it first, before any thread starts.
 pub fn keep_freed_memory(one_arena: bool) -> bool {
-    let user_set =
-        ["GLIBC_TUNABLES", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_ARENA_MAX"]
-            .iter()
-            .any(|name| std::env::var_os(name).is_some());
-    !user_set && tune_malloc(one_arena)
+    !user_set() && tune_malloc(one_arena)
 }
 
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
