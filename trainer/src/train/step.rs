@@ -157,7 +157,7 @@ pub fn batch_gradients(
 
 /// Threads that share the micro-batches of one step on `device`: one per core (at most one
 /// per micro-batch) on burn-flex, else one.
-fn cpu_threads(device: &Device, micro_batches: usize) -> usize {
+pub(crate) fn cpu_threads(device: &Device, micro_batches: usize) -> usize {
     if device.clone().inner() != Device::flex() {
         return 1;
     }

@@ -11,6 +11,7 @@ pub mod loss;
 pub mod options;
 pub mod run;
 pub mod state;
+pub mod step;
 pub mod validation;
 
 pub use log::SegEpochRecord;

@@ -11,6 +11,7 @@
 //! Each point's target is `2c` (not the object) or `2c + 1` (the object) for its sample's
 //! category c. The pooling rows are drawn once per batch (seeded), shared by its
 //! micro-batches, so the step does not depend on the micro-batch size beyond float rounding.
+//! The micro-batches run on one thread per core on the CPU (`step.rs`), summed in order.
 
 use std::time::Instant;
 
@@ -18,14 +19,14 @@ use sarnet_renderer::atomic_file::remove_stale_temp_files;
 use sarnet_renderer::output_lock::lock_output_dir;
 use sarnet_renderer::Category;
 
-use super::batches::{batch_of, draws, input, open_set};
+use super::batches::{batch_of, draws, open_set};
 use super::curves::write_seg_curves;
 use super::log::{read_log, SegEpochRecord};
-use super::loss::{cross_entropy_sum, host_grads};
 use super::options::SegTrainOptions;
 use super::state::{
     HostAdam, SegCheckpoint, SegCheckpointMeta, SegRunIdentity, SEG_CHECKPOINT_FORMAT,
 };
+use super::step::micro_batch_parts;
 use super::validation::validate;
 use crate::data::sampling::epoch_order;
 use crate::model::error::{Error, Result};
@@ -125,16 +126,20 @@ pub fn train_segmenter(
         for (k, indices) in order.chunks(opts.batch).enumerate() {
             let b = batch_of(&train_set, indices, q, n, opts.seed, epoch)?;
             let d = draws(opts.seed, epoch, k, n);
-            let model = weights.to_model(&dev);
             let mut grads: Option<Vec<Vec<f32>>> = None;
             let scale = 1.0 / (indices.len() * n) as f64;
-            for start in (0..indices.len()).step_by(opts.micro_batch) {
-                let end = (start + opts.micro_batch).min(indices.len());
-                let logits = model.forward(&input(&b, start..end, n, &d, &dev));
-                let loss = cross_entropy_sum(logits, &b.targets[start * n..end * n], &dev)
-                    .mul_scalar(scale);
-                loss_sum += f64::from(loss.clone().into_scalar::<f32>()) * indices.len() as f64;
-                let part = host_grads(&model, &loss.backward());
+            let parts = micro_batch_parts(
+                &weights,
+                &b,
+                indices.len(),
+                opts.micro_batch,
+                n,
+                &d,
+                scale,
+                &dev,
+            );
+            for (value, part) in parts {
+                loss_sum += f64::from(value) * indices.len() as f64;
                 match grads.as_mut() {
                     None => grads = Some(part),
                     Some(all) => all
