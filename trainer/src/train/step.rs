@@ -118,41 +118,49 @@ pub fn batch_gradients(
         }
     } else {
         let main_inner = main.clone().inner();
-        let mut slots: Vec<Option<Part>> = (0..chunks.len()).map(|_| None).collect();
-        std::thread::scope(|scope| {
-            let workers: Vec<_> = devices
-                .iter()
-                .enumerate()
-                .map(|(d, device)| {
-                    let replica = if d == 0 { model.clone() } else { model.clone().fork(device) };
-                    let mine: Vec<(usize, (usize, usize))> = chunks
-                        .iter()
-                        .copied()
-                        .enumerate()
-                        .filter(|(c, _)| c % devices.len() == d)
-                        .collect();
-                    let main_inner = &main_inner;
-                    scope.spawn(move || {
-                        mine.into_iter()
-                            .map(|(c, range)| {
-                                (c, micro_batch(&replica, batch, range, device, main_inner))
-                            })
-                            .collect::<Vec<_>>()
-                    })
-                })
-                .collect();
-            for worker in workers {
-                for (c, part) in worker.join().expect("a training device thread failed") {
-                    slots[c] = Some(part);
-                }
-            }
-        });
+        let parts = round_robin(
+            devices.len(),
+            chunks.len(),
+            |d| if d == 0 { model.clone() } else { model.clone().fork(&devices[d]) },
+            |replica, d, c| micro_batch(replica, batch, chunks[c], &devices[d], &main_inner),
+        );
         // In micro-batch order, whatever device computed each.
-        for part in slots {
-            add(part.expect("every micro-batch ran"));
-        }
+        parts.into_iter().for_each(add);
     }
     (grads.expect("a batch has at least one sample"), values)
+}
+
+/// Runs `work(state, thread, i)` for every item `i < count` on `threads` scoped threads, item
+/// `i` on thread `i mod threads`, each thread with its own `state = init(thread)`, and returns
+/// the results in item order whatever thread computed each (so sums over them do not depend
+/// on the thread count).
+///
+/// # Panics
+/// If a thread panics.
+pub(crate) fn round_robin<S, T: Send>(
+    threads: usize,
+    count: usize,
+    init: impl Fn(usize) -> S + Sync,
+    work: impl Fn(&S, usize, usize) -> T + Sync,
+) -> Vec<T> {
+    let (init, work) = (&init, &work);
+    let mut slots: Vec<Option<T>> = (0..count).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|t| {
+                scope.spawn(move || {
+                    let state = init(t);
+                    (t..count).step_by(threads).map(|i| (i, work(&state, t, i))).collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for worker in workers {
+            for (i, result) in worker.join().expect("a training thread failed") {
+                slots[i] = Some(result);
+            }
+        }
+    });
+    slots.into_iter().map(|r| r.expect("every item ran")).collect()
 }
 
 /// Threads that share the micro-batches of one step on `device`: one per core (at most one

@@ -9,7 +9,7 @@ use super::batches::{input, Batch};
 use super::loss::{cross_entropy_sum, host_grads};
 use crate::segmenter::graph::PoolDraws;
 use crate::segmenter::SegWeights;
-use crate::train::step::cpu_threads;
+use crate::train::step::{cpu_threads, round_robin};
 
 /// A micro-batch's scaled loss and its host gradients, per parameter.
 pub(super) type Part = (f32, Vec<Vec<f32>>);
@@ -40,24 +40,10 @@ pub(super) fn micro_batch_parts(
         let model = weights.to_model(dev);
         return ranges.iter().map(|&r| run(&model, r)).collect();
     }
-    let mut slots: Vec<Option<Part>> = (0..ranges.len()).map(|_| None).collect();
-    std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..threads)
-            .map(|t| {
-                let mine: Vec<(usize, (usize, usize))> =
-                    ranges.iter().copied().enumerate().filter(|(i, _)| i % threads == t).collect();
-                let run = &run;
-                scope.spawn(move || {
-                    let model = weights.to_model(dev);
-                    mine.into_iter().map(|(i, r)| (i, run(&model, r))).collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        for worker in workers {
-            for (i, part) in worker.join().expect("a segmenter training thread failed") {
-                slots[i] = Some(part);
-            }
-        }
-    });
-    slots.into_iter().map(|p| p.expect("every micro-batch ran")).collect()
+    round_robin(
+        threads,
+        ranges.len(),
+        |_| weights.to_model(dev),
+        |model, _, i| run(model, ranges[i]),
+    )
 }
