@@ -12,8 +12,10 @@ pub struct DemoArgs {
     /// eval-trained/, overlays/, report.md, metrics.json.
     #[arg(long, default_value = "out/demo")]
     out: PathBuf,
-    /// Training images to render (1 to 5 objects each).
-    #[arg(long, default_value_t = 700)]
+    /// Training images to render (1 to 5 objects each; 1,400 give about 4,000 instances).
+    /// Twice 700 images for 10 epochs cost as much as 700 for 20, and the more varied set
+    /// leaves the model more accurate on unseen shapes and views (README, "The demo").
+    #[arg(long, default_value_t = 1400)]
     train_images: u64,
     /// Validation images to render (unseen procedural instances).
     #[arg(long, default_value_t = 60)]
