@@ -14,7 +14,7 @@ pub struct DemoArgs {
     out: PathBuf,
     /// Training images to render (1 to 5 objects each; 1,400 give about 4,000 instances).
     /// Twice 700 images for 10 epochs cost as much as 700 for 20, and the more varied set
-    /// leaves the model more accurate on unseen shapes and views (README, "The demo").
+    /// leaves the model more accurate on unseen shapes and views (README, "Demo").
     #[arg(long, default_value_t = 1400)]
     train_images: u64,
     /// Validation images to render (unseen procedural instances).
