@@ -83,8 +83,7 @@ pub fn batch_gradients(
     let main = devices.first().expect("at least one device");
     let b = batch.len();
     let micro = micro.clamp(1, b.max(1));
-    let chunks: Vec<(usize, usize)> =
-        (0..b).step_by(micro).map(|start| (start, (start + micro).min(b))).collect();
+    let chunks = micro_batch_ranges(b, micro);
 
     // On the CPU the element-wise operations of a pass run on the calling thread while only
     // the matrix products use the other cores: one thread per core, each on its own
@@ -161,6 +160,12 @@ pub(crate) fn round_robin<S, T: Send>(
         }
     });
     slots.into_iter().map(|r| r.expect("every item ran")).collect()
+}
+
+/// The sample ranges `start..end` of a batch of `samples` cut into micro-batches of at most
+/// `micro` (`micro >= 1`), in order.
+pub(crate) fn micro_batch_ranges(samples: usize, micro: usize) -> Vec<(usize, usize)> {
+    (0..samples).step_by(micro).map(|start| (start, (start + micro).min(samples))).collect()
 }
 
 /// Threads that share the micro-batches of one step on `device`: one per core (at most one

@@ -9,7 +9,7 @@ use super::batches::{input, Batch};
 use super::loss::{cross_entropy_sum, host_grads};
 use crate::segmenter::graph::PoolDraws;
 use crate::segmenter::SegWeights;
-use crate::train::step::{cpu_threads, round_robin};
+use crate::train::step::{cpu_threads, micro_batch_ranges, round_robin};
 
 /// A micro-batch's scaled loss and its host gradients, per parameter.
 pub(super) type Part = (f32, Vec<Vec<f32>>);
@@ -27,8 +27,7 @@ pub(super) fn micro_batch_parts(
     scale: f64,
     dev: &Device,
 ) -> Vec<Part> {
-    let ranges: Vec<(usize, usize)> =
-        (0..samples).step_by(micro).map(|s| (s, (s + micro).min(samples))).collect();
+    let ranges = micro_batch_ranges(samples, micro);
     let run = |model: &crate::segmenter::Gcn3d, (start, end): (usize, usize)| -> Part {
         let logits = model.forward(&input(b, start..end, n, d, dev));
         let loss = cross_entropy_sum(logits, &b.targets[start * n..end * n], dev).mul_scalar(scale);
