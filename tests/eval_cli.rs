@@ -274,15 +274,21 @@ fn predict_reports_what_each_purification_stage_kept() {
     let plain = pose(&["--no-outlier-filter"]);
     assert_eq!(
         plain["points_kept"],
-        serde_json::json!({"mask": 2048, "segmenter": null, "outlier_filter": null})
+        serde_json::json!({"mask": 2048, "segmenter": null, "gap_cut": null, "outlier_filter": null})
     );
     assert_eq!(plain["points"], 2048);
-    // With the (untrained, reference-initialised) segmenter: its count is reported, and the
-    // filter runs on what it kept.
-    let seg = pose(&["--segmenter", segmenter.to_str().unwrap()]);
+    // With the (untrained, reference-initialised) segmenter: its count is reported, the gap
+    // cut runs on what it kept and the filter on what the cut kept.
+    let seg_file = segmenter.to_str().unwrap();
+    let seg = pose(&["--segmenter", seg_file]);
     let kept = &seg["points_kept"];
     let n_seg = kept["segmenter"].as_u64().unwrap();
-    assert!(n_seg <= 2048 && kept["outlier_filter"].as_u64().unwrap() <= n_seg, "{kept}");
+    let n_gap = kept["gap_cut"].as_u64().unwrap();
+    assert!(n_seg <= 2048 && n_gap <= n_seg, "{kept}");
+    assert!(kept["outlier_filter"].as_u64().unwrap() <= n_gap, "{kept}");
+    let uncut = pose(&["--segmenter", seg_file, "--no-gap-cut"]);
+    assert!(uncut["points_kept"]["gap_cut"].is_null(), "{uncut}");
+    assert_eq!(uncut["points_kept"]["segmenter"], n_seg);
 
     // The two model files swapped, and a segmenter below its smallest point count, are named.
     let fails = |model: &Path, extra: &[&str]| run_err(&mut predict_instance(model, extra));

@@ -21,9 +21,9 @@ pub enum BenchCommand {
     /// (scripts/bench_torch_reference.py) and prints the ratios.
     Train(TrainBenchArgs),
     /// Inference pipeline per instance on a synthetic frame (a sphere on a table, a loose
-    /// mask): milliseconds of backproject, segmenter, outlier_filter, sarnet, pose and total
-    /// (medians), at --points back-projected points; `--vs-torch` also times the two
-    /// networks in PyTorch on the same inputs and prints the ratios.
+    /// mask): milliseconds of backproject, segmenter (with the gap cut), outlier_filter,
+    /// sarnet, pose and total (medians), at --points back-projected points; `--vs-torch` also
+    /// times the two networks in PyTorch on the same inputs and prints the ratios.
     Predict(PredictBenchArgs),
 }
 

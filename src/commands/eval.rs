@@ -64,6 +64,12 @@ pub struct EvalArgs {
     /// so that rendered-data results stay as they are.
     #[arg(long)]
     outlier_filter: bool,
+    /// With --segmenter, skip the gap cut: by default the points the segmenter keeps beyond
+    /// the first empty shell around the cloud (a shell half as wide as the points' median
+    /// distance from their median) are dropped, as stray far points wreck the normalisation.
+    /// The paper's pipeline has no such stage; this flag gives it back.
+    #[arg(long)]
+    no_gap_cut: bool,
 }
 
 pub fn run(a: EvalArgs) -> anyhow::Result<()> {
@@ -99,6 +105,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         };
         let purifier = Purifier {
             segmenter: segmenter.as_ref().map(|net| (net, a.seed)),
+            gap_cut: !a.no_gap_cut,
             outlier_filter: a.outlier_filter,
         };
         let (evaluation, counts) =

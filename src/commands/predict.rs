@@ -51,11 +51,16 @@ pub struct PredictArgs {
     /// deviation), which runs by default because predict works on real sensor data.
     #[arg(long)]
     no_outlier_filter: bool,
+    /// With --segmenter, skip the gap cut: by default the points the segmenter keeps beyond
+    /// the first empty shell around the cloud (a shell half as wide as the points' median
+    /// distance from their median) are dropped. The paper's pipeline has no such stage.
+    #[arg(long)]
+    no_gap_cut: bool,
     /// Seed of the point subset and RANSAC.
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Output JSON: pose_cv (object → OpenCV camera, metres), size_m, bbox, pixel count,
-    /// points_kept by each stage (mask, segmenter, outlier_filter).
+    /// points_kept by each stage (mask, segmenter, gap_cut, outlier_filter).
     #[arg(long)]
     out: PathBuf,
     /// Also draw the predicted box and axes into this PNG.
@@ -79,6 +84,7 @@ pub fn run(a: PredictArgs) -> anyhow::Result<()> {
         points: a.points,
         seed: a.seed,
         segmenter: a.segmenter,
+        gap_cut: !a.no_gap_cut,
         outlier_filter: !a.no_outlier_filter,
         out: a.out,
         overlay: a.overlay,

@@ -167,7 +167,8 @@ pub(super) fn report_md(
          table and neighbours, see the dataset config's `detector_mask`). Its last validation \
          point accuracy is {} and object IoU {}. The trained SAR-Net is scored on the true \
          masks, on the detector masks as they are, and on the detector masks after the \
-         segmenter (SAR-Net then gets every point that is left, as in the reference){}:\n",
+         segmenter and the gap cut (see the README's `predict`; SAR-Net then gets every point \
+         that is left, as in the reference){}:\n",
         a.segmenter_epochs,
         a.segmenter_samples,
         a.segmenter_points,

@@ -78,7 +78,8 @@ pub(crate) fn score(
     // With a sensor model the training clouds passed the outlier filter (dataset::extract),
     // so the detector masks' clouds pass it too, as `predict` filters real ones.
     let outlier_filter = a.noise != sarnet_renderer::dataset::NoiseKind::None;
-    let purifier = Purifier { segmenter: seg.as_ref().map(|n| (n, a.seed)), outlier_filter };
+    let purifier =
+        Purifier { segmenter: seg.as_ref().map(|n| (n, a.seed)), gap_cut: true, outlier_filter };
     let opts = EvalSetOptions { points: 0, seed: a.seed, limit: None, batch: 1 };
     let (evaluation, counts) =
         evaluate_set_purified(&model, val, &opts, MaskSource::Simulated, &purifier, |_, _| {})?;

@@ -15,6 +15,7 @@ use serde::Serialize;
 use sarnet_renderer::camera::Intrinsics;
 use sarnet_renderer::normalisation::Normalisation;
 
+use super::gap_cut::{gap_cut_inliers, GAP_RATIO};
 use super::observation::{back_project_instance, DepthAndMask};
 use super::outlier_filter::{statistical_inliers, OUTLIER_NEIGHBOURS, OUTLIER_STD_RATIO};
 use super::predict::estimate_one;
@@ -33,7 +34,7 @@ pub struct PredictBench {
     pub points: usize,
     /// Timed runs (after one warm-up run).
     pub runs: usize,
-    /// Points the segmenter kept and the filter kept in the last run.
+    /// Points the segmenter and the gap cut kept, and the filter kept, in the last run.
     pub points_kept: [usize; 2],
     /// Median milliseconds of each stage, and of the whole pipeline (`total`).
     pub ms_per_instance: BTreeMap<String, f64>,
@@ -123,6 +124,9 @@ pub fn bench_predict(points: usize, runs: usize, backend: Backend) -> Result<Pre
         if cloud.len() < points / 2 {
             cloud = seg.normalise_all(&bp.cloud_gl);
         }
+        let inliers = gap_cut_inliers(&cloud, GAP_RATIO);
+        let cloud: Vec<Vector3<f64>> =
+            cloud.into_iter().zip(&inliers).filter_map(|(p, &k)| k.then_some(p)).collect();
         kept[0] = cloud.len();
         lap(1, &mut t);
         let inliers = statistical_inliers(&cloud, OUTLIER_NEIGHBOURS, OUTLIER_STD_RATIO);

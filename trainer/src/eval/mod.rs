@@ -6,13 +6,16 @@
 //! * [`outputs`]: the files of an evaluation folder;
 //! * [`summary`]: per-class error statistics (`errors.json`);
 //! * [`observation`]: depth image + mask → network input cloud (spec §4 steps 1–7);
-//! * [`purify`]: the 3D-GCN segmenter and the outlier filter between the two normalisations;
+//! * [`purify`]: the 3D-GCN segmenter, the gap cut and the outlier filter between the two
+//!   normalisations;
+//! * [`gap_cut`]: the far points a segmenter keeps, cut at the first empty shell;
 //! * [`outlier_filter`]: open3d's statistical outlier removal;
 //! * [`predict`]: one instance of a depth image (`sarnet predict`);
 //! * [`overlay`]: posed boxes and axes drawn over an image;
 //! * [`bench`]: milliseconds per stage of the inference pipeline (`sarnet bench predict`).
 
 pub mod bench;
+pub mod gap_cut;
 pub mod instance;
 pub mod observation;
 pub mod outlier_filter;

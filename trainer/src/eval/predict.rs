@@ -77,6 +77,8 @@ pub struct PredictRequest {
     pub seed: u64,
     /// 3D-GCN segmenter file purifying the mask's points, if any.
     pub segmenter: Option<PathBuf>,
+    /// Whether the gap cut runs on the segmenter's output.
+    pub gap_cut: bool,
     /// Whether the statistical outlier filter runs.
     pub outlier_filter: bool,
     /// `pose.json` to write.
@@ -134,6 +136,7 @@ pub fn predict_files(req: &PredictRequest) -> anyhow::Result<Prediction> {
     };
     let purifier = Purifier {
         segmenter: segmenter.as_ref().map(|net| (net, req.seed)),
+        gap_cut: req.gap_cut,
         outlier_filter: req.outlier_filter,
     };
     let image = DepthAndMask {

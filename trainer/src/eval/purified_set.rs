@@ -118,6 +118,7 @@ pub fn evaluate_set_purified(
         let stage_seed = opts.seed ^ (index as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
         let seeded = Purifier {
             segmenter: purifier.segmenter.map(|(net, _)| (net, stage_seed)),
+            gap_cut: purifier.gap_cut,
             outlier_filter: purifier.outlier_filter,
         };
         let estimate = match purify(bp, category.index(), &seeded) {

@@ -1,12 +1,14 @@
 //! The stages between back-projection and SAR-Net (spec §4 steps 4–7): the first
-//! normalisation, the 3D-GCN segmenter keeping the points it labels "the object", the
-//! statistical outlier filter, and the second normalisation on what is left.
+//! normalisation, the 3D-GCN segmenter keeping the points it labels "the object", the gap cut
+//! on its output, the statistical outlier filter, and the second normalisation on what is
+//! left.
 
 use nalgebra::Vector3;
 use serde::Serialize;
 
 use sarnet_renderer::normalisation::Normalisation;
 
+use super::gap_cut::{gap_cut_inliers, GAP_RATIO};
 use super::observation::{BackProjected, ObservedCloud, MIN_PIXELS};
 use super::outlier_filter::{statistical_inliers, OUTLIER_NEIGHBOURS, OUTLIER_STD_RATIO};
 use crate::segmenter::graph::check_point_count;
@@ -17,13 +19,16 @@ use crate::segmenter::{logits, object_mask, Gcn3d, PoolDraws};
 pub struct Purifier<'a> {
     /// The segmenter, if any, and the seed of its pooling draw.
     pub segmenter: Option<(&'a Gcn3d, u64)>,
+    /// Whether the gap cut runs on the segmenter's output (without a segmenter it never does).
+    pub gap_cut: bool,
     /// Whether the statistical outlier filter runs (on the segmenter's output, if any).
     pub outlier_filter: bool,
 }
 
 impl Purifier<'_> {
     /// No stage: the mask's points go to SAR-Net as they are.
-    pub const NONE: Purifier<'static> = Purifier { segmenter: None, outlier_filter: false };
+    pub const NONE: Purifier<'static> =
+        Purifier { segmenter: None, gap_cut: false, outlier_filter: false };
 }
 
 /// Points left after each stage (`pose.json`'s `points_kept`); `null` for a stage that did not
@@ -34,6 +39,8 @@ pub struct PointsKept {
     pub mask: usize,
     /// Labelled "the object" by the segmenter.
     pub segmenter: Option<usize>,
+    /// Kept by the gap cut.
+    pub gap_cut: Option<usize>,
     /// Kept by the outlier filter.
     pub outlier_filter: Option<usize>,
 }
@@ -41,7 +48,7 @@ pub struct PointsKept {
 impl PointsKept {
     /// Points that reach SAR-Net.
     pub fn last(&self) -> usize {
-        self.outlier_filter.or(self.segmenter).unwrap_or(self.mask)
+        self.outlier_filter.or(self.gap_cut).or(self.segmenter).unwrap_or(self.mask)
     }
 }
 
@@ -51,8 +58,8 @@ pub enum PurifyError {
     /// Fewer than [`MIN_PIXELS`] points survived.
     #[error(
         "{} points remain after purification, at least {MIN_PIXELS} are needed (mask: {}, \
-         segmenter: {}, outlier filter: {})",
-        .0.last(), .0.mask, stage(.0.segmenter), stage(.0.outlier_filter)
+         segmenter: {}, gap cut: {}, outlier filter: {})",
+        .0.last(), .0.mask, stage(.0.segmenter), stage(.0.gap_cut), stage(.0.outlier_filter)
     )]
     TooFewPoints(PointsKept),
     /// The segmenter cannot run on this many points.
@@ -71,7 +78,8 @@ pub fn purify(
     purifier: &Purifier<'_>,
 ) -> Result<(ObservedCloud, PointsKept), PurifyError> {
     let BackProjected { cloud_gl, valid_pixels, bbox, window } = bp;
-    let mut kept = PointsKept { mask: cloud_gl.len(), segmenter: None, outlier_filter: None };
+    let mut kept =
+        PointsKept { mask: cloud_gl.len(), segmenter: None, gap_cut: None, outlier_filter: None };
     let too_few = |kept: PointsKept| PurifyError::TooFewPoints(kept);
     let seg = Normalisation::fit(&cloud_gl).ok_or(too_few(kept))?;
     let mut cloud = seg.normalise_all(&cloud_gl);
@@ -84,6 +92,11 @@ pub fn purify(
         let object = object_mask(&l, category);
         cloud = keep(cloud, &object);
         kept.segmenter = Some(cloud.len());
+        if purifier.gap_cut {
+            let inliers = gap_cut_inliers(&cloud, GAP_RATIO);
+            cloud = keep(cloud, &inliers);
+            kept.gap_cut = Some(cloud.len());
+        }
     }
     if purifier.outlier_filter {
         let inliers = statistical_inliers(&cloud, OUTLIER_NEIGHBOURS, OUTLIER_STD_RATIO);
@@ -121,7 +134,10 @@ mod tests {
             .map(|i| Vector3::new((i % 20) as f64 * 0.005, (i / 20) as f64 * 0.005, -0.6))
             .collect();
         let (plain, kept) = purify(back_projected(cloud.clone()), 5, &Purifier::NONE).unwrap();
-        assert_eq!(kept, PointsKept { mask: 400, segmenter: None, outlier_filter: None });
+        assert_eq!(
+            kept,
+            PointsKept { mask: 400, segmenter: None, gap_cut: None, outlier_filter: None }
+        );
         assert_eq!(plain.points.len(), 400);
         // Table pixels 15 cm behind: the max radius grows, the filter removes them.
         cloud.extend((0..10).map(|i| Vector3::new(i as f64 * 0.02, -0.02, -0.75)));
@@ -129,7 +145,7 @@ mod tests {
         let radius = |c: &ObservedCloud| c.seg.scale * c.obs.scale;
         let loose = purify(back_projected(cloud.clone()), 5, &Purifier::NONE).unwrap().0;
         assert!(radius(&loose) > 1.5 * radius(&plain));
-        let on = Purifier { segmenter: None, outlier_filter: true };
+        let on = Purifier { segmenter: None, gap_cut: true, outlier_filter: true };
         let (filtered, kept) = purify(back_projected(cloud), 5, &on).unwrap();
         assert_eq!(kept.mask, 410);
         assert!(kept.outlier_filter.unwrap() <= 400);
@@ -140,10 +156,13 @@ mod tests {
     fn too_few_points_after_a_stage_say_what_each_stage_kept() {
         let cloud: Vec<Vector3<f64>> =
             (0..33).map(|i| Vector3::new(i as f64 * 0.01, 0.0, -0.5)).collect();
-        let e =
-            purify(back_projected(cloud), 0, &Purifier { segmenter: None, outlier_filter: true })
-                .unwrap_err()
-                .to_string();
+        let e = purify(
+            back_projected(cloud),
+            0,
+            &Purifier { segmenter: None, gap_cut: true, outlier_filter: true },
+        )
+        .unwrap_err()
+        .to_string();
         assert!(
             e.contains("at least 32") && e.contains("mask: 33") && e.contains("segmenter: off"),
             "{e}"
