@@ -67,7 +67,7 @@ pub struct EvalArgs {
     /// With --segmenter, skip the gap cut: by default the points the segmenter keeps beyond
     /// the first empty shell around the cloud (a shell half as wide as the points' median
     /// distance from their median) are dropped, as stray far points wreck the normalisation.
-    /// The paper's pipeline has no such stage; this flag gives it back.
+    /// The paper's pipeline has no such stage; with this flag it runs as the paper has it.
     #[arg(long)]
     no_gap_cut: bool,
 }

@@ -1,8 +1,9 @@
 //! The gap cut: after the segmenter, drop the points beyond the first empty shell around the
-//! cloud. The paper's pipeline (spec §4) has no such stage, a deviation the README's
-//! "Evaluation and prediction" gives with its figures; it is here because a segmenter keeps a few points it should not, and a few
-//! far ones are enough to wreck both normalisations: the second one's radius grows with the
-//! farthest point, so the object shrinks in SAR-Net's input and its size and centre follow.
+//! cloud. The paper's pipeline (spec §4) has no such stage; the README's "Evaluation and
+//! prediction" gives this deviation with its figures. It is here because a segmenter keeps a
+//! few points it should not, and a few far ones are enough to wreck both normalisations: the
+//! second one's radius grows with the farthest point, so the object shrinks in SAR-Net's
+//! input and its size and centre follow.
 //!
 //! The rule: `c` is the coordinate-wise median of the points and `d_i = |p_i − c|`; with the
 //! distances sorted, `m` is the median one. Going outwards from the median, the first step
