@@ -35,45 +35,48 @@ struct Window {
 fn distance_to(m: &[bool], w: usize, h: usize) -> Vec<u32> {
     let far = u32::MAX / 2;
     let mut d: Vec<u32> = m.iter().map(|&b| if b { 0 } else { far }).collect();
+    if w == 0 {
+        return d;
+    }
+    // Each pass takes a row's steps from the row before it first (independent, so they
+    // vectorise), then runs along the row; the minimum of the same terms either way.
     for v in 0..h {
-        for u in 0..w {
-            let i = v * w + u;
-            let mut best = d[i];
-            if u > 0 {
-                best = best.min(d[i - 1] + ORTHO);
-            }
-            if v > 0 {
-                best = best.min(d[i - w] + ORTHO);
-                if u > 0 {
-                    best = best.min(d[i - w - 1] + DIAG);
-                }
-                if u + 1 < w {
-                    best = best.min(d[i - w + 1] + DIAG);
-                }
-            }
-            d[i] = best;
+        let (done, rest) = d.split_at_mut(v * w);
+        let row = &mut rest[..w];
+        if v > 0 {
+            take_row_steps(row, &done[(v - 1) * w..]);
+        }
+        for u in 1..w {
+            row[u] = row[u].min(row[u - 1] + ORTHO);
         }
     }
     for v in (0..h).rev() {
-        for u in (0..w).rev() {
-            let i = v * w + u;
-            let mut best = d[i];
-            if u + 1 < w {
-                best = best.min(d[i + 1] + ORTHO);
-            }
-            if v + 1 < h {
-                best = best.min(d[i + w] + ORTHO);
-                if u + 1 < w {
-                    best = best.min(d[i + w + 1] + DIAG);
-                }
-                if u > 0 {
-                    best = best.min(d[i + w - 1] + DIAG);
-                }
-            }
-            d[i] = best;
+        let (row, below) = d[v * w..].split_at_mut(w);
+        if v + 1 < h {
+            take_row_steps(row, &below[..w]);
+        }
+        for u in (0..w - 1).rev() {
+            row[u] = row[u].min(row[u + 1] + ORTHO);
         }
     }
     d
+}
+
+/// `row[u] = min(row[u], next[u] + ORTHO, next[u ± 1] + DIAG)`: the steps from the
+/// neighbouring row `next` (above in the forward pass, below in the backward one).
+fn take_row_steps(row: &mut [u32], next: &[u32]) {
+    let w = row.len();
+    let next = &next[..w];
+    if w == 1 {
+        row[0] = row[0].min(next[0] + ORTHO);
+        return;
+    }
+    row[0] = row[0].min(next[0] + ORTHO).min(next[1] + DIAG);
+    row[w - 1] = row[w - 1].min(next[w - 1] + ORTHO).min(next[w - 2] + DIAG);
+    // The inner pixels, without a branch.
+    for (r, n) in row[1..w - 1].iter_mut().zip(next.windows(3)) {
+        *r = (*r).min(n[1] + ORTHO).min(n[0].min(n[2]) + DIAG);
+    }
 }
 
 /// Signed distance in pixels: negative inside `m`, positive outside (pixel centres, so a
@@ -92,17 +95,22 @@ fn signed_distance(m: &[bool], w: usize, h: usize) -> Vec<f64> {
 fn smooth_field(w: usize, h: usize, cell: f64, rng: &mut Stream) -> Vec<f64> {
     let (gw, gh) = ((w as f64 / cell).ceil() as usize + 2, (h as f64 / cell).ceil() as usize + 2);
     let grid: Vec<f64> = (0..gw * gh).map(|_| 2.0 * rng.unit() - 1.0).collect();
+    // The cell and the fraction of a column or a row, the same along every row or column.
+    let cell_of = |i: usize| {
+        let x = i as f64 / cell;
+        let x0 = x.floor() as usize;
+        (x0, x - x0 as f64)
+    };
+    let columns: Vec<(usize, f64)> = (0..w).map(cell_of).collect();
     let mut out = Vec::with_capacity(w * h);
     for v in 0..h {
-        for u in 0..w {
-            let (x, y) = (u as f64 / cell, v as f64 / cell);
-            let (x0, y0) = (x.floor() as usize, y.floor() as usize);
-            let (fx, fy) = (x - x0 as f64, y - y0 as f64);
-            let g = |a: usize, b: usize| grid[b * gw + a];
-            let top = g(x0, y0) * (1.0 - fx) + g(x0 + 1, y0) * fx;
-            let bottom = g(x0, y0 + 1) * (1.0 - fx) + g(x0 + 1, y0 + 1) * fx;
-            out.push(top * (1.0 - fy) + bottom * fy);
-        }
+        let (y0, fy) = cell_of(v);
+        let (upper, lower) = (&grid[y0 * gw..(y0 + 1) * gw], &grid[(y0 + 1) * gw..(y0 + 2) * gw]);
+        out.extend(columns.iter().map(|&(x0, fx)| {
+            let top = upper[x0] * (1.0 - fx) + upper[x0 + 1] * fx;
+            let bottom = lower[x0] * (1.0 - fx) + lower[x0 + 1] * fx;
+            top * (1.0 - fy) + bottom * fy
+        }));
     }
     out
 }
@@ -110,6 +118,26 @@ fn smooth_field(w: usize, h: usize, cell: f64, rng: &mut Stream) -> Vec<f64> {
 /// The pixels within `r` px (chamfer) of `m`.
 fn dilate(m: &[bool], w: usize, h: usize, r: f64) -> Vec<bool> {
     distance_to(m, w, h).iter().map(|&d| f64::from(d) <= r * f64::from(ORTHO)).collect()
+}
+
+/// The first and the last index of `id` in `row`: a whole chunk is tested at a time (a test
+/// without an early exit, which vectorises), and only the chunk that holds one is searched.
+fn first_and_last(row: &[u8], id: u8) -> Option<(usize, usize)> {
+    const CHUNK: usize = 64;
+    let holds = |c: &[u8]| c.iter().fold(false, |a, &m| a | (m == id));
+    let first_chunk = row.chunks(CHUNK).position(holds)?;
+    let start = first_chunk * CHUNK;
+    let first = start + row[start..].iter().position(|&m| m == id)?;
+    let last_chunk = row.rchunks(CHUNK).position(holds)?;
+    let end = row.len() - last_chunk * CHUNK;
+    let last = row[..end].iter().rposition(|&m| m == id)?;
+    Some((first, last))
+}
+
+/// The indices `i < n` with `i − shift` also in `0..n`.
+fn range_after_shift(shift: isize, n: usize) -> std::ops::Range<usize> {
+    let n = n as isize;
+    (shift.clamp(0, n) as usize)..((n + shift).clamp(0, n) as usize)
 }
 
 /// What a simulated detector made of one instance.
@@ -142,9 +170,11 @@ pub fn simulate(
     let height = ids.len() / width.max(1);
     let mut errors = DetectorErrors::default();
     let (mut u_min, mut v_min, mut u_max, mut v_max) = (usize::MAX, usize::MAX, 0, 0);
-    for (i, _) in ids.iter().enumerate().filter(|(_, &m)| m == id) {
-        let (u, v) = (i % width, i / width);
-        (u_min, v_min, u_max, v_max) = (u_min.min(u), v_min.min(v), u_max.max(u), v_max.max(v));
+    for (v, row) in ids.chunks_exact(width.max(1)).enumerate() {
+        if let Some((first, last)) = first_and_last(row, id) {
+            (u_min, v_min, u_max, v_max) =
+                (u_min.min(first), v_min.min(v), u_max.max(last), v_max.max(v));
+        }
     }
     if u_min == usize::MAX {
         return (Vec::new(), errors);
@@ -208,17 +238,14 @@ pub fn simulate(
         for step in 1..=errors.bleed_px.round() as usize {
             let (su, sv) =
                 ((du * step as f64).round() as isize, (dv * step as f64).round() as isize);
-            for v in 0..h {
-                for u in 0..w {
-                    let (pu, pv) = (u as isize - su, v as isize - sv);
-                    if pu >= 0
-                        && pv >= 0
-                        && (pu as usize) < w
-                        && (pv as usize) < h
-                        && src[pv as usize * w + pu as usize]
-                    {
-                        m[v * w + u] = true;
-                    }
+            // Pixel (u, v) takes the source pixel (u − su, v − sv) where that is inside.
+            let (us, vs) = (range_after_shift(su, w), range_after_shift(sv, h));
+            for v in vs {
+                let from = (v as isize - sv) as usize * w;
+                let src_row = &src[from..from + w];
+                let row = &mut m[v * w..(v + 1) * w];
+                for u in us.clone() {
+                    row[u] |= src_row[(u as isize - su) as usize];
                 }
             }
         }
@@ -309,6 +336,21 @@ mod tests {
 
     fn count_true(ids: &[u8], px: &[u32], id: u8) -> usize {
         px.iter().filter(|&&i| ids[i as usize] == id).count()
+    }
+
+    #[test]
+    fn first_and_last_find_what_a_plain_search_finds() {
+        // Rows shorter and longer than a chunk, the id at either end, inside one chunk or
+        // across chunks, and absent.
+        for len in [1usize, 63, 64, 65, 200, 640] {
+            for (a, b) in [(0, 0), (0, len - 1), (len / 2, len / 2), (len / 3, len - 1)] {
+                let mut row = vec![7u8; len];
+                row[a] = 3;
+                row[b] = 3;
+                assert_eq!(first_and_last(&row, 3), Some((a, b)), "len {len}, {a}..{b}");
+                assert_eq!(first_and_last(&row, 4), None);
+            }
+        }
     }
 
     #[test]
