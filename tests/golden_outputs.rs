@@ -1,5 +1,6 @@
 //! Golden outputs: the SHA-256 of every file a fixed-seed `dataset build` writes
-//! (with `--keep-images` and `--noise realsense`), of a model trained for a fixed
+//! (with `--keep-images` and `--noise realsense`; and of a second one with
+//! `--segmentation`, the simulated detector masks), of a model trained for a fixed
 //! few steps on it, and of `eval`'s files for that model. A refactor must leave
 //! them unchanged; a change that alters an output on purpose regenerates
 //! `tests/golden/outputs.json` in the same commit (run this test with
@@ -55,6 +56,16 @@ fn fixed_seed_outputs_match_the_golden_hashes() {
         "17",
         &["--images-per-file", "4", "--keep-images", "--noise", "realsense", "--quiet"],
     )));
+    // A second, smaller build with the segmentation fields (simulated detector masks),
+    // which the training set above does not carry.
+    let seg_cwd = cwd.join("seg");
+    std::fs::create_dir_all(&seg_cwd).unwrap();
+    run_ok(sarnet(&seg_cwd).args(procedural_build(
+        "train",
+        "6",
+        "23",
+        &["--segmentation", "--noise", "realsense", "--quiet"],
+    )));
     run_ok(sarnet(cwd).args(one_epoch_on_ds(
         "train",
         &[
@@ -88,6 +99,7 @@ fn fixed_seed_outputs_match_the_golden_hashes() {
     ]));
     let mut data = BTreeMap::new();
     hash_tree(&cwd.join("ds"), "ds/", &mut data);
+    hash_tree(&seg_cwd.join("ds"), "segmentation/", &mut data);
     let mut model = BTreeMap::new();
     hash_tree(&cwd.join("run"), "run/", &mut model);
     hash_tree(&cwd.join("eval"), "eval/", &mut model);
