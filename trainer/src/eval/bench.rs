@@ -19,6 +19,7 @@ use super::gap_cut::{gap_cut_inliers, GAP_RATIO};
 use super::observation::{back_project_instance, DepthAndMask};
 use super::outlier_filter::{statistical_inliers, OUTLIER_NEIGHBOURS, OUTLIER_STD_RATIO};
 use super::predict::estimate_one;
+use super::purify::keep;
 use crate::model::error::{Error, Result};
 use crate::model::storage::NamedF32;
 use crate::model::{predict, Backend, HostInput, HostWeights};
@@ -119,19 +120,16 @@ pub fn bench_predict(points: usize, runs: usize, backend: Backend) -> Result<Pre
         let object = object_mask(&l, 5);
         // An untrained segmenter keeps an arbitrary share; keep at least the mask's half so
         // the later stages see a realistic count.
-        let mut cloud: Vec<Vector3<f64>> =
-            cloud.iter().zip(&object).filter_map(|(p, &o)| o.then_some(*p)).collect();
+        let mut cloud = keep(cloud, &object);
         if cloud.len() < points / 2 {
             cloud = seg.normalise_all(&bp.cloud_gl);
         }
         let inliers = gap_cut_inliers(&cloud, GAP_RATIO);
-        let cloud: Vec<Vector3<f64>> =
-            cloud.into_iter().zip(&inliers).filter_map(|(p, &k)| k.then_some(p)).collect();
+        let cloud = keep(cloud, &inliers);
         kept[0] = cloud.len();
         lap(1, &mut t);
         let inliers = statistical_inliers(&cloud, OUTLIER_NEIGHBOURS, OUTLIER_STD_RATIO);
-        let cloud: Vec<Vector3<f64>> =
-            cloud.into_iter().zip(&inliers).filter_map(|(p, &k)| k.then_some(p)).collect();
+        let cloud = keep(cloud, &inliers);
         kept[1] = cloud.len();
         lap(2, &mut t);
         let obs = Normalisation::fit(&cloud).expect("points left");

@@ -111,7 +111,8 @@ pub fn purify(
     Ok((ObservedCloud { points, seg, obs, valid_pixels, bbox, window }, kept))
 }
 
-fn keep(cloud: Vec<Vector3<f64>>, mask: &[bool]) -> Vec<Vector3<f64>> {
+/// The points of `cloud` whose `mask` entry is true.
+pub(super) fn keep(cloud: Vec<Vector3<f64>>, mask: &[bool]) -> Vec<Vector3<f64>> {
     cloud.into_iter().zip(mask).filter_map(|(p, &k)| k.then_some(p)).collect()
 }
 
