@@ -14,17 +14,21 @@
 //! The neighbour search is exact and written for these clouds (a few thousand points, k =
 //! 50), where it is 2.5× a k-d tree's (kiddo's) `nearest_n`, whose result heap cost more
 //! than the distances: the points are put in Morton order and cut into blocks of
-//! [`BLOCK`] with their bounding boxes. Queries run in that order, and each starts from a
-//! radius that must hold its k nearest: the previous query's k-th distance plus the step
-//! between the two (the triangle inequality). Only blocks whose box comes within the radius
-//! are read, each block's coordinates a row apiece so that its distances are computed a
-//! vector at a time; when fewer than k points fall inside (rounding), the query reads them
-//! all. The k smallest squared distances are then selected, not sorted, as integers (the
-//! bit patterns of non-negative floats order as their values do, and comparing integers is
-//! cheaper), so the sum of their roots may differ from a sorted sum in the last bit, never in
-//! which points are found. Blocks of 32 points, the row layout and the integer selection
-//! together made the search 1.29× as fast on 296 clouds of a RealSense build (2,048 points
-//! each, one thread: 3.17 → 2.46 ms a cloud) with every mean the same to the bit.
+//! [`BLOCK`] with their bounding boxes. Queries run in that order. Each first tries a guess,
+//! [`GUESS_FACTOR`] times the previous query's k-th distance: when at least k points fall
+//! inside, its k nearest are among them. When fewer do, it takes a radius that must hold
+//! them: the previous k-th distance plus the step between the two (the triangle
+//! inequality). Only blocks whose box comes within the radius are read, each block's
+//! coordinates a row apiece so that its distances are computed a vector at a time; when
+//! fewer than k points fall inside (rounding), the query reads them all. The k smallest
+//! squared distances are then selected, not sorted, as integers (the bit patterns of
+//! non-negative floats order as their values do, and comparing integers is cheaper), so the
+//! sum of their roots may differ from a sorted sum in the last bit, never in which points
+//! are found. On 296 clouds of a RealSense build (2,048 points each, one thread), blocks of
+//! 32 points, the row layout and the integer selection took the search from 3.17 to 2.46
+//! ms a cloud with every mean the same to the bit, and the guess then gave another
+//! 1.06–1.12× (best of 15 passes, two runs; the same points kept, means within 1e-15
+//! relative).
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -36,6 +40,10 @@ pub const OUTLIER_STD_RATIO: f64 = 1.0;
 
 /// Points a bounding box of the neighbour search covers.
 const BLOCK: usize = 32;
+/// The first radius a query tries, over the previous query's k-th distance: most queries
+/// find k points within it, and so read fewer blocks and select among fewer candidates than
+/// within the triangle-inequality bound (1.1 was the fastest of 1.0–1.6 on the 296 clouds).
+const GUESS_FACTOR: f64 = 1.1;
 /// Queries a parallel task answers in a row (each task's first query reads every block).
 const QUERIES_PER_TASK: usize = 128;
 
@@ -75,8 +83,21 @@ pub fn mean_neighbour_distances(points: &[Vector3<f64>], k: usize) -> Vec<f64> {
             let first = task * QUERIES_PER_TASK;
             (0..queries.len()).map(move |j| {
                 let q = sorted[first + j];
-                let radius = previous.map_or(f64::INFINITY, |(p, kth)| kth + distance(&p, &q));
-                let (mean, kth) = nearest_mean(sorted, blocks, &q, k, radius, &mut found);
+                let (mean, kth) = match previous {
+                    None => nearest_mean(sorted, blocks, &q, k, f64::INFINITY, &mut found),
+                    Some((p, kth)) => {
+                        // A guess first; the bound the triangle inequality gives when the
+                        // guess holds fewer than k points.
+                        let bound = kth + distance(&p, &q);
+                        let guess = kth * GUESS_FACTOR;
+                        (guess < bound)
+                            .then(|| nearest_within(blocks, &q, k, guess, &mut found))
+                            .flatten()
+                            .unwrap_or_else(|| {
+                                nearest_mean(sorted, blocks, &q, k, bound, &mut found)
+                            })
+                    }
+                };
                 previous = Some((q, kth));
                 mean
             })
@@ -125,43 +146,62 @@ fn nearest_mean(
     radius: f64,
     found: &mut Vec<u64>,
 ) -> (f64, f64) {
-    found.clear();
-    let r2 = radius * radius;
-    if r2.is_finite() {
-        let [lx, ly, lz] = &blocks.lo;
-        let [hx, hy, hz] = &blocks.hi;
-        let [cx, cy, cz] = &blocks.coords;
-        for b in 0..lx.len() {
-            let gap = |lo: f64, hi: f64, q: f64| {
-                let e = (lo - q).max(q - hi).max(0.0);
-                e * e
-            };
-            let gap2 = gap(lx[b], hx[b], q[0]) + gap(ly[b], hy[b], q[1]) + gap(lz[b], hz[b], q[2]);
-            if gap2 <= r2 {
-                let at = b * BLOCK;
-                let (x, y, z) = (&cx[at..at + BLOCK], &cy[at..at + BLOCK], &cz[at..at + BLOCK]);
-                let mut d2 = [0.0; BLOCK];
-                for j in 0..BLOCK {
-                    let (dx, dy, dz) = (x[j] - q[0], y[j] - q[1], z[j] - q[2]);
-                    d2[j] = dx * dx + dy * dy + dz * dz;
-                }
-                // Branch-free: every distance is written, and the end moves past those within
-                // the radius (about half of a block near the radius is not; padding is at
-                // infinity, never within).
-                let mut end = found.len();
-                found.resize(end + BLOCK, 0);
-                for d in d2 {
-                    found[end] = d.to_bits();
-                    end += usize::from(d <= r2);
-                }
-                found.truncate(end);
-            }
-        }
-    }
-    if found.len() < k {
+    nearest_within(blocks, q, k, radius, found).unwrap_or_else(|| {
         found.clear();
         found.extend(points.iter().map(|p| squared_distance(p, q).to_bits()));
+        select_mean(found, k)
+    })
+}
+
+/// [`nearest_mean`] when at least `k` points lie within a finite `radius` of `q` (then the k
+/// nearest are among them), else None.
+fn nearest_within(
+    blocks: &Blocks,
+    q: &[f64; 3],
+    k: usize,
+    radius: f64,
+    found: &mut Vec<u64>,
+) -> Option<(f64, f64)> {
+    found.clear();
+    let r2 = radius * radius;
+    if !r2.is_finite() {
+        return None;
     }
+    let [lx, ly, lz] = &blocks.lo;
+    let [hx, hy, hz] = &blocks.hi;
+    let [cx, cy, cz] = &blocks.coords;
+    for b in 0..lx.len() {
+        let gap = |lo: f64, hi: f64, q: f64| {
+            let e = (lo - q).max(q - hi).max(0.0);
+            e * e
+        };
+        let gap2 = gap(lx[b], hx[b], q[0]) + gap(ly[b], hy[b], q[1]) + gap(lz[b], hz[b], q[2]);
+        if gap2 <= r2 {
+            let at = b * BLOCK;
+            let (x, y, z) = (&cx[at..at + BLOCK], &cy[at..at + BLOCK], &cz[at..at + BLOCK]);
+            let mut d2 = [0.0; BLOCK];
+            for j in 0..BLOCK {
+                let (dx, dy, dz) = (x[j] - q[0], y[j] - q[1], z[j] - q[2]);
+                d2[j] = dx * dx + dy * dy + dz * dz;
+            }
+            // Branch-free: every distance is written, and the end moves past those within
+            // the radius (about half of a block near the radius is not; padding is at
+            // infinity, never within).
+            let mut end = found.len();
+            found.resize(end + BLOCK, 0);
+            for d in d2 {
+                found[end] = d.to_bits();
+                end += usize::from(d <= r2);
+            }
+            found.truncate(end);
+        }
+    }
+    (found.len() >= k).then(|| select_mean(found, k))
+}
+
+/// The mean of the roots of the `k` smallest squared distances (as bit patterns) in `found`
+/// and the largest of those roots.
+fn select_mean(found: &mut [u64], k: usize) -> (f64, f64) {
     let (nearest, kth, _) = found.select_nth_unstable(k - 1);
     let kth = f64::from_bits(*kth);
     let sum = nearest.iter().map(|&d2| f64::from_bits(d2).sqrt()).sum::<f64>() + kth.sqrt();
