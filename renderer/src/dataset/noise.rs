@@ -21,6 +21,7 @@
 use super::config::{NoiseConfigs, NoiseModel};
 use super::rng::{hash_unit, splitmix64, Purpose, Stream};
 use serde::{Deserialize, Serialize};
+use std::cell::Cell;
 use std::fmt;
 use std::str::FromStr;
 
@@ -76,6 +77,10 @@ pub struct DepthSource<'a> {
     noise: Option<(NoiseModel, u64)>,
     /// Pixels the second imager cannot see (empty without a baseline).
     shadow: Vec<bool>,
+    /// With a sensor model, each pixel's depth once computed, as its bit pattern plus one
+    /// (0: not yet). The builder asks for an instance's pixels and again for its simulated
+    /// detector mask, which covers them and its neighbours' edges.
+    known: Vec<Cell<u32>>,
 }
 
 /// The pixels of a row-major depth map (metres, 0 = none) that a second
@@ -127,15 +132,28 @@ impl<'a> DepthSource<'a> {
             }
             _ => Vec::new(),
         };
-        DepthSource { depth, width, height: depth.len() / width.max(1), noise, shadow }
+        let known = if noise.is_some() { vec![Cell::new(0); depth.len()] } else { Vec::new() };
+        DepthSource { depth, width, height: depth.len() / width.max(1), noise, shadow, known }
     }
 
     /// Depth of pixel `i` (row-major) in metres; 0 = no measurement.
     pub fn at(&self, i: usize) -> f32 {
-        let z = self.depth[i];
         let Some((m, key)) = &self.noise else {
-            return z;
+            return self.depth[i];
         };
+        let known = self.known[i].get();
+        if known != 0 {
+            return f32::from_bits(known - 1);
+        }
+        let z = self.sensor_depth(m, *key, i);
+        // Finite and non-negative, so its bit pattern is below u32::MAX.
+        self.known[i].set(z.to_bits() + 1);
+        z
+    }
+
+    /// Depth of pixel `i` through the sensor model `m` with noise key `key`.
+    fn sensor_depth(&self, m: &NoiseModel, key: u64, i: usize) -> f32 {
+        let z = self.depth[i];
         if !(z > 0.0) {
             return 0.0;
         }
