@@ -40,7 +40,17 @@ fn vs_blender_file_mesh_group_prints_its_figures() {
     // No fixture mesh is over the simplification budget: every face drawn.
     assert_eq!(g["triangles_per_image_mean"], g["triangles_per_image_original_mean"]);
     assert!(g["simplify_max_error_mm"].is_null(), "{g}");
-    for key in ["sarnet_images_per_second", "blender_images_per_second", "ratio"] {
+    for key in [
+        "sarnet_images_per_second",
+        "sarnet_images_per_second_one_renderer",
+        "blender_images_per_second",
+        "ratio",
+    ] {
         assert!(g[key].as_f64().unwrap() > 0.0, "{key}: {g}");
+    }
+    // lavapipe on a machine of two or more cores: a renderer per core, two at most.
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if v["adapter"].as_str().unwrap().contains("llvmpipe") {
+        assert_eq!(g["sarnet_renderers"], cores.min(2), "{g}");
     }
 }

@@ -265,7 +265,10 @@ pub struct RenderBenchArgs {
     /// fixture meshes as a build loads them) and `heavy` (8 scenes of the fixtures
     /// Loop-subdivided to 110k-262k triangles and written as OBJ: sarnet loads them
     /// simplified within the default bound, as a user gets them; Blender gets every
-    /// face). Scenes have one to three objects on a support plane, seeded. Needs the
+    /// face). Scenes have one to three objects on a support plane, seeded. On a software
+    /// adapter (lavapipe) sarnet's frames are split between one renderer per core, two at
+    /// most, each on its own thread (`sarnet_renderers`; the one-renderer rate is printed
+    /// too as `sarnet_images_per_second_one_renderer`). Needs the
     /// Blender Python (see `sarnet crosscheck --help`; $SARNET_BLENDER_PYTHON or
     /// .venv/bin/python) and, for the mesh groups, ../shared/fixtures/meshes.
     #[arg(long)]

@@ -21,8 +21,11 @@
 //!
 //! Ours: the meshes uploaded (per scene for `procedural`, as this benchmark
 //! always did; each distinct mesh once for the mesh groups, as a build does),
-//! then after a warm-up every scene of the group rendered as one batch
-//! (depth + mask, read back), `repeats` times. Blender: one process per group, Cycles at one sample per pixel
+//! then after a warm-up the group's scenes rendered `repeats` times over
+//! (depth + mask, read back): once on one renderer, once split between the
+//! renderers of [`renderers_for`] (on lavapipe one per core, at most two),
+//! each on its own thread; the rate and the ratio are the latter's, and both
+//! are printed. Blender: one process per group, Cycles at one sample per pixel
 //! with the cross-check's settings; its rate counts the `render` step of
 //! each scene (Cycles plus its EXR write), without Python start-up, mesh
 //! import or file conversion, which the wall-clock figure includes. The
@@ -105,7 +108,12 @@ pub struct GroupFigures {
     pub triangles_per_image_mean: f64,
     /// Triangles of the meshes as loaded before simplification (what Blender draws).
     pub triangles_per_image_original_mean: f64,
+    /// With every renderer of `sarnet_renderers` drawing its share of the frames at once.
     pub sarnet_images_per_second: f64,
+    /// Renderers (devices, each on its own thread) the frames were split between.
+    pub sarnet_renderers: usize,
+    /// The same frames on one renderer.
+    pub sarnet_images_per_second_one_renderer: f64,
     pub sarnet_frames_timed: usize,
     pub blender_images_per_second: f64,
     /// Blender including Python and bpy start-up, scene building, mesh import
@@ -140,12 +148,92 @@ pub struct VsBlender {
     pub peak_rss_mb: f64,
 }
 
-/// Renders one group's scenes with both renderers (work files under `work`).
+/// Each group's meshes uploaded to one renderer: per scene for `procedural`, all at once
+/// (one loaded scene) for the mesh groups.
+type Uploads = Vec<Vec<GpuMesh>>;
+
+/// The frame requests of a group's scenes on one renderer, and the triangles of the meshes as
+/// loaded before simplification.
+fn group_requests<'a>(
+    group: Group,
+    scenes: &[Scene],
+    loaded: &[LoadedScene],
+    gpu: &'a Uploads,
+    plane: &'a GpuMesh,
+    work: &Path,
+) -> Result<(Vec<FrameRequest<'a>>, u64), CrosscheckError> {
+    let mut requests: Vec<FrameRequest> = Vec::new();
+    let mut triangles_before = 0u64;
+    if group == Group::Procedural {
+        for (l, meshes) in loaded.iter().zip(gpu) {
+            let r = l.frame_request(meshes, Some(plane), false);
+            triangles_before += r.items.iter().map(|d| u64::from(d.mesh.triangles())).sum::<u64>();
+            requests.push(r);
+        }
+        return Ok((requests, triangles_before));
+    }
+    let (group_meshes, meshes) = (&loaded[0], &gpu[0]);
+    let mut objects = group_meshes.objects.iter();
+    for s in scenes {
+        let mut items: Vec<DrawItem> = Vec::new();
+        for (k, o) in s.objects.iter().enumerate() {
+            let index = objects.next().expect("one loaded object per scene object").mesh_index;
+            triangles_before += group_meshes.simplified[index]
+                .map_or(group_meshes.meshes[index].indices.len(), |r| r.triangles_before)
+                as u64;
+            items.push(DrawItem {
+                mesh: &meshes[index],
+                model: model_matrix(&o.rotation, o.nocs_scale, &o.translation),
+                mask_id: (k + 1) as u8,
+                nocs: false,
+            });
+        }
+        triangles_before += u64::from(plane.triangles());
+        items.push(DrawItem::scenery(plane));
+        let k = s
+            .camera
+            .intrinsics()
+            .map_err(|message| CrosscheckError::Invalid { path: work.to_path_buf(), message })?;
+        requests.push(FrameRequest { intrinsics: k, items, shading: None });
+    }
+    Ok((requests, triangles_before))
+}
+
+/// Renders `frames` frames, cycling through each renderer's `requests` (the same scenes on
+/// every renderer), split between the renderers, each on its own thread and in one call
+/// (so its passes overlap); returns the wall time.
+fn render_shared(
+    renderers: &mut [DepthRenderer],
+    requests: &[Vec<FrameRequest>],
+    frames: usize,
+) -> Result<f64, RenderError> {
+    let parts = renderers.len();
+    let start = Instant::now();
+    std::thread::scope(|scope| {
+        let threads: Vec<_> = renderers
+            .iter_mut()
+            .zip(requests)
+            .enumerate()
+            .map(|(r, (renderer, own))| {
+                let share: Vec<FrameRequest> = (r * frames / parts..(r + 1) * frames / parts)
+                    .map(|i| own[i % own.len()].clone())
+                    .collect();
+                scope
+                    .spawn(move || renderer.render_batch(&share, Outputs::default(), |_, _| Ok(())))
+            })
+            .collect();
+        threads.into_iter().try_for_each(|t| t.join().expect("a render thread panicked").map(drop))
+    })?;
+    Ok(start.elapsed().as_secs_f64())
+}
+
+/// Renders one group's scenes with both renderers (work files under `work`). Ours is timed on
+/// one renderer and on all of `renderers` (see [`renderers_for`]).
 fn run_group(
     group: Group,
     scenes: &[Scene],
     repeats: usize,
-    renderer: &mut DepthRenderer,
+    renderers: &mut [DepthRenderer],
     blender: &Blender,
     work: &Path,
 ) -> Result<(GroupFigures, String), CrosscheckError> {
@@ -153,25 +241,12 @@ fn run_group(
     std::fs::create_dir_all(&work)?;
     // The plane is the same in every scene: one upload.
     assert!(scenes.iter().all(|s| s.plane == Some(PLANE)), "benchmark scenes share PLANE");
-    let plane = renderer.upload(&plane_mesh(PLANE.point, PLANE.normal, PLANE.size));
-    let mut requests: Vec<FrameRequest> = Vec::new();
-    let mut triangles_before = 0u64;
-    let loaded: Vec<LoadedScene>;
-    let gpu: Vec<Vec<GpuMesh>>;
+    let plane_tris = plane_mesh(PLANE.point, PLANE.normal, PLANE.size);
     let mut reports = Vec::new();
     let load = |s: Scene| LoadedScene::load(s, &work, &work.join("bench_scene.json"));
-    let upload = |renderer: &mut DepthRenderer, l: &LoadedScene| -> Vec<GpuMesh> {
-        l.meshes.iter().zip(&l.closed).map(|(m, &c)| renderer.upload_with(m, c)).collect()
-    };
-    if group == Group::Procedural {
+    let loaded: Vec<LoadedScene> = if group == Group::Procedural {
         // As this benchmark always did: each scene loaded and uploaded on its own.
-        loaded = scenes.iter().map(|s| load(s.clone())).collect::<Result<_, _>>()?;
-        gpu = loaded.iter().map(|l| upload(renderer, l)).collect();
-        for (i, l) in loaded.iter().enumerate() {
-            requests.push(l.frame_request(&gpu[i], Some(&plane), false));
-            triangles_before +=
-                requests[i].items.iter().map(|d| u64::from(d.mesh.triangles())).sum::<u64>();
-        }
+        scenes.iter().map(|s| load(s.clone())).collect::<Result<_, _>>()?
     } else {
         // As a build does: each distinct mesh loaded and uploaded once, so the group's
         // objects are loaded as one scene (the loader keeps one copy of each mesh, simplified
@@ -180,47 +255,44 @@ fn run_group(
             objects: scenes.iter().flat_map(|s| s.objects.iter().cloned()).collect(),
             ..scenes[0].clone()
         };
-        loaded = vec![load(all)?];
-        gpu = vec![upload(renderer, &loaded[0])];
-        let (group_meshes, meshes) = (&loaded[0], &gpu[0]);
-        reports.extend(group_meshes.simplified.iter().flatten().copied());
-        let mut objects = group_meshes.objects.iter();
-        for s in scenes {
-            let mut items: Vec<DrawItem> = Vec::new();
-            for (k, o) in s.objects.iter().enumerate() {
-                let index = objects.next().expect("one loaded object per scene object").mesh_index;
-                triangles_before += group_meshes.simplified[index]
-                    .map_or(group_meshes.meshes[index].indices.len(), |r| r.triangles_before)
-                    as u64;
-                items.push(DrawItem {
-                    mesh: &meshes[index],
-                    model: model_matrix(&o.rotation, o.nocs_scale, &o.translation),
-                    mask_id: (k + 1) as u8,
-                    nocs: false,
-                });
-            }
-            triangles_before += u64::from(plane.triangles());
-            items.push(DrawItem::scenery(&plane));
-            let k = s
-                .camera
-                .intrinsics()
-                .map_err(|message| CrosscheckError::Invalid { path: work.clone(), message })?;
-            requests.push(FrameRequest { intrinsics: k, items, shading: None });
-        }
+        let l = load(all)?;
+        reports.extend(l.simplified.iter().flatten().copied());
+        vec![l]
+    };
+    let planes: Vec<GpuMesh> = renderers.iter().map(|r| r.upload(&plane_tris)).collect();
+    let gpu: Vec<Uploads> = renderers
+        .iter()
+        .map(|r| {
+            loaded
+                .iter()
+                .map(|l| {
+                    l.meshes.iter().zip(&l.closed).map(|(m, &c)| r.upload_with(m, c)).collect()
+                })
+                .collect()
+        })
+        .collect();
+    let mut requests = Vec::new();
+    let mut triangles_before = 0;
+    for (uploads, plane) in gpu.iter().zip(&planes) {
+        let (r, before) = group_requests(group, scenes, &loaded, uploads, plane, &work)?;
+        requests.push(r);
+        triangles_before = before;
     }
-    let triangles: u64 =
-        requests.iter().flat_map(|r| r.items.iter().map(|i| u64::from(i.mesh.triangles()))).sum();
-    let mut ours: Vec<Frame> = Vec::with_capacity(requests.len());
-    renderer.render_batch(&requests, Outputs::default(), |_, f| {
+    let triangles: u64 = requests[0]
+        .iter()
+        .flat_map(|r| r.items.iter().map(|i| u64::from(i.mesh.triangles())))
+        .sum();
+    let mut ours: Vec<Frame> = Vec::with_capacity(requests[0].len());
+    renderers[0].render_batch(&requests[0], Outputs::default(), |_, f| {
         ours.push(f);
         Ok::<(), RenderError>(())
     })?;
-    let repeats = repeats.max(1);
-    let start = Instant::now();
-    for _ in 0..repeats {
-        renderer.render_batch(&requests, Outputs::default(), |_, _| Ok::<(), RenderError>(()))?;
+    for (renderer, own) in renderers.iter_mut().zip(&requests).skip(1) {
+        renderer.render_batch(own, Outputs::default(), |_, _| Ok::<(), RenderError>(()))?;
     }
-    let sarnet_s = start.elapsed().as_secs_f64();
+    let frames = requests[0].len() * repeats.max(1);
+    let one_s = render_shared(&mut renderers[..1], &requests[..1], frames)?;
+    let sarnet_s = render_shared(renderers, &requests, frames)?;
 
     // Blender's side: the same scenes, procedural meshes as OBJ files, every
     // other mesh path as given (absolute).
@@ -252,8 +324,8 @@ fn run_group(
         min_iou = min_iou.min(c.report.mask_iou);
         sum_iou += c.report.mask_iou;
     }
-    let n = requests.len();
-    let sarnet_ips = (n * repeats) as f64 / sarnet_s;
+    let n = requests[0].len();
+    let sarnet_ips = frames as f64 / sarnet_s;
     let blender_ips = jobs.len() as f64 / blender_render_s;
     let max_of = |f: fn(&crate::mesh::simplify::SimplifyReport) -> f64| {
         reports.iter().map(f).reduce(f64::max)
@@ -264,7 +336,9 @@ fn run_group(
         triangles_per_image_mean: triangles as f64 / n as f64,
         triangles_per_image_original_mean: triangles_before as f64 / n as f64,
         sarnet_images_per_second: sarnet_ips,
-        sarnet_frames_timed: n * repeats,
+        sarnet_renderers: renderers.len(),
+        sarnet_images_per_second_one_renderer: frames as f64 / one_s,
+        sarnet_frames_timed: frames,
         blender_images_per_second: blender_ips,
         blender_images_per_second_wall: jobs.len() as f64 / summary.process_s,
         blender_startup_s: summary.startup_s,
@@ -277,6 +351,20 @@ fn run_group(
     Ok((figures, summary.blender))
 }
 
+/// The renderers the benchmark draws with, `first` among them: on a software adapter one per
+/// core, at most two (lavapipe's work before and after rasterizing a pass runs on one
+/// thread, so a second device renders while the first is in it; two were measured on the
+/// 2-core machine), on a GPU just `first`.
+fn renderers_for(first: DepthRenderer) -> Result<Vec<DepthRenderer>, RenderError> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let count = if first.context().is_software() { cores.clamp(1, 2) } else { 1 };
+    let mut renderers = vec![first];
+    while renderers.len() < count {
+        renderers.push(DepthRenderer::new()?);
+    }
+    Ok(renderers)
+}
+
 /// Renders the scenes of `groups` with both renderers (work files under `work`;
 /// the fixture meshes under `fixtures`) and returns the figures; ours is timed
 /// over `repeats` batches of each group's scenes.
@@ -287,7 +375,7 @@ pub fn bench_vs_blender(
     fixtures: &Path,
     work: &Path,
 ) -> Result<VsBlender, CrosscheckError> {
-    let mut renderer = DepthRenderer::new()?;
+    let mut renderers = renderers_for(DepthRenderer::new()?)?;
     let mut figures = Vec::new();
     let mut version = String::new();
     for &group in groups {
@@ -299,7 +387,7 @@ pub fn bench_vs_blender(
                 mesh_scenes(group.scenes(), 13, &heavy)
             }
         };
-        let (f, v) = run_group(group, &scenes, repeats, &mut renderer, blender, work)?;
+        let (f, v) = run_group(group, &scenes, repeats, &mut renderers, blender, work)?;
         figures.push(f);
         version = v;
     }
@@ -309,7 +397,7 @@ pub fn bench_vs_blender(
         groups: figures,
         width: k.width,
         height: k.height,
-        adapter: renderer.context().describe(),
+        adapter: renderers[0].context().describe(),
         blender: version,
         cpu_threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
         peak_rss_mb: peak_rss_mb(),
