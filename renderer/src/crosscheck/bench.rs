@@ -38,7 +38,9 @@ use super::prepare::MeshWriter;
 use super::run::CrosscheckError;
 use crate::bench::peak_rss_mb;
 use crate::frame::Frame;
-use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs, RenderError};
+use crate::gpu::{
+    renderers_for, DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs, RenderError,
+};
 use crate::scene::{model_matrix, plane_mesh, LoadedScene, Scene};
 
 use serde::Serialize;
@@ -349,20 +351,6 @@ fn run_group(
         simplify_bound_mm: max_of(|r| r.bound_mm),
     };
     Ok((figures, summary.blender))
-}
-
-/// The renderers the benchmark draws with, `first` among them: on a software adapter one per
-/// core, at most two (lavapipe's work before and after rasterizing a pass runs on one
-/// thread, so a second device renders while the first is in it; two were measured on the
-/// 2-core machine), on a GPU just `first`.
-fn renderers_for(first: DepthRenderer) -> Result<Vec<DepthRenderer>, RenderError> {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let count = if first.context().is_software() { cores.clamp(1, 2) } else { 1 };
-    let mut renderers = vec![first];
-    while renderers.len() < count {
-        renderers.push(DepthRenderer::new()?);
-    }
-    Ok(renderers)
 }
 
 /// Renders the scenes of `groups` with both renderers (work files under `work`;

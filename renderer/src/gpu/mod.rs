@@ -7,6 +7,7 @@ mod frame;
 mod mesh_buffers;
 mod pipeline;
 mod renderer;
+mod renderer_set;
 mod surface_textures;
 mod tiles;
 
@@ -15,6 +16,7 @@ pub use frame::{DrawItem, FrameRequest, Light, Material, Outputs, Shading};
 pub use mesh_buffers::GpuMesh;
 pub use pipeline::SurfaceBinding;
 pub use renderer::{DepthRenderer, RenderStats};
+pub use renderer_set::{renderers_for, MAX_SOFTWARE_RENDERERS};
 pub use surface_textures::{GpuSurface, MAX_LAYER_SIDE};
 pub use tiles::TileLayout;
 
