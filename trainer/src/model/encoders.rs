@@ -28,7 +28,9 @@ impl PointEncoder {
         let mut x = points;
         let mut pooled = Vec::with_capacity(3);
         for (i, layer) in self.layers.iter().enumerate() {
-            x = relu(instance_norm(layer.forward(x)));
+            // The bias is left out, as on the host: the centring removes it, so it changes no
+            // output and gets no gradient (Adam then leaves it as it is).
+            x = relu(instance_norm(linear(x, layer.weight.val(), None)));
             if i >= 2 {
                 // The same values either way; the tree is faster without autodiff, `max_dim`'s
                 // backward is cheaper than the tree's slices (see `max_over_points`).

@@ -23,11 +23,13 @@ pub const CATEGORIES: usize = sarnet_renderer::Category::ALL.len();
 /// The variance is the mean of the squared centred values, built from `mean_dim` and
 /// element-wise products: on burn-flex a reduction over the point axis by `var_mean_bias`
 /// took 3.4 ms on `[1, 2048, 512]` where these steps take 1.0 ms (same values, the same
-/// two-pass formula).
+/// two-pass formula). The centred values are multiplied by the reciprocal of the `[B, 1, C]`
+/// deviation rather than divided by it: a product's backward makes two passes over the
+/// `[B, N, C]` gradient where a quotient's makes four.
 pub fn instance_norm(x: Tensor<3>) -> Tensor<3> {
     let centred = x.clone() - x.mean_dim(1);
     let var = (centred.clone() * centred.clone()).mean_dim(1);
-    centred / (var + INSTANCE_NORM_EPS).sqrt()
+    centred * (var + INSTANCE_NORM_EPS).sqrt().recip()
 }
 
 /// The maximum over the point axis of a `[B, N, C]` activation, `[B, 1, C]`: `max_dim(1)`,
