@@ -273,13 +273,14 @@ fn run_group(
                 .collect()
         })
         .collect();
-    let mut requests = Vec::new();
-    let mut triangles_before = 0;
-    for (uploads, plane) in gpu.iter().zip(&planes) {
-        let (r, before) = group_requests(group, scenes, &loaded, uploads, plane, &work)?;
-        requests.push(r);
-        triangles_before = before;
-    }
+    let built = gpu
+        .iter()
+        .zip(&planes)
+        .map(|(uploads, plane)| group_requests(group, scenes, &loaded, uploads, plane, &work))
+        .collect::<Result<Vec<_>, _>>()?;
+    // The same scenes on every renderer: the same count.
+    let triangles_before = built[0].1;
+    let requests: Vec<Vec<FrameRequest>> = built.into_iter().map(|(r, _)| r).collect();
     let triangles: u64 = requests[0]
         .iter()
         .flat_map(|r| r.items.iter().map(|i| u64::from(i.mesh.triangles())))
