@@ -21,7 +21,7 @@
 use super::config::{NoiseConfigs, NoiseModel};
 use super::rng::{hash_unit, splitmix64, Purpose, Stream};
 use serde::{Deserialize, Serialize};
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::fmt;
 use std::str::FromStr;
 
@@ -75,36 +75,32 @@ pub struct DepthSource<'a> {
     width: usize,
     height: usize,
     noise: Option<(NoiseModel, u64)>,
-    /// Pixels the second imager cannot see (empty without a baseline).
-    shadow: Vec<bool>,
+    /// Focal length times the second imager's baseline (0: no stereo shadows).
+    fb: f64,
+    /// Pixels the second imager cannot see, row by row as first asked for (a row's shadow
+    /// depends only on that row, and most rows show no instance); `shadow_done` per row.
+    shadow: RefCell<Vec<bool>>,
+    shadow_done: Vec<Cell<bool>>,
     /// With a sensor model, each pixel's depth once computed, as its bit pattern plus one
     /// (0: not yet). The builder asks for an instance's pixels and again for its simulated
     /// detector mask, which covers them and its neighbours' edges.
     known: Vec<Cell<u32>>,
 }
 
-/// The pixels of a row-major depth map (metres, 0 = none) that a second
-/// imager at +`baseline_m` along x cannot see, for focal length `fx_px`.
-pub fn stereo_shadow(depth: &[f32], width: usize, fx_px: f64, baseline_m: f64) -> Vec<bool> {
-    let mut shadow = vec![false; depth.len()];
-    if width == 0 || !(baseline_m > 0.0) {
-        return shadow;
-    }
-    let fb = fx_px * baseline_m;
-    for (row, out) in depth.chunks_exact(width).zip(shadow.chunks_exact_mut(width)) {
-        // Smallest second-view column of the valid pixels right of u.
-        let mut nearest_right = f64::INFINITY;
-        for u in (0..width).rev() {
-            let z = f64::from(row[u]);
-            if !(z > 0.0 && z.is_finite()) {
-                continue;
-            }
-            let x = u as f64 - fb / z;
-            out[u] = x >= nearest_right || x < -0.5;
-            nearest_right = nearest_right.min(x);
+/// The pixels of one row of a depth map (metres, 0 = none) that a second imager at +b along
+/// x cannot see, into `out`; `fb` is the focal length (pixels) times b.
+fn stereo_shadow_row(row: &[f32], fb: f64, out: &mut [bool]) {
+    // Smallest second-view column of the valid pixels right of u.
+    let mut nearest_right = f64::INFINITY;
+    for u in (0..row.len()).rev() {
+        let z = f64::from(row[u]);
+        if !(z > 0.0 && z.is_finite()) {
+            continue;
         }
+        let x = u as f64 - fb / z;
+        out[u] = x >= nearest_right || x < -0.5;
+        nearest_right = nearest_right.min(x);
     }
-    shadow
 }
 
 impl<'a> DepthSource<'a> {
@@ -126,14 +122,16 @@ impl<'a> DepthSource<'a> {
     ) -> DepthSource<'a> {
         let width = width as usize;
         let noise = model.map(|m| (m, Stream::new(seed, image, Purpose::Noise, 0).next_u64()));
-        let shadow = match &noise {
-            Some((m, _)) if m.stereo_baseline_m > 0.0 => {
-                stereo_shadow(depth, width, fx_px, m.stereo_baseline_m)
-            }
-            _ => Vec::new(),
+        let fb = match &noise {
+            Some((m, _)) if m.stereo_baseline_m > 0.0 && width > 0 => fx_px * m.stereo_baseline_m,
+            _ => 0.0,
         };
+        let rows = if fb > 0.0 { depth.len() / width } else { 0 };
+        let shadow = RefCell::new(vec![false; rows * width]);
+        let shadow_done = vec![Cell::new(false); rows];
         let known = if noise.is_some() { vec![Cell::new(0); depth.len()] } else { Vec::new() };
-        DepthSource { depth, width, height: depth.len() / width.max(1), noise, shadow, known }
+        let height = depth.len() / width.max(1);
+        DepthSource { depth, width, height, noise, fb, shadow, shadow_done, known }
     }
 
     /// Depth of pixel `i` (row-major) in metres; 0 = no measurement.
@@ -167,7 +165,7 @@ impl<'a> DepthSource<'a> {
         if hash_unit(h0) < m.missing {
             return 0.0;
         }
-        if self.shadow.get(i) == Some(&true) {
+        if self.in_shadow(i) {
             return 0.0;
         }
         let mut z = z;
@@ -197,6 +195,21 @@ impl<'a> DepthSource<'a> {
         } else {
             0.0
         }
+    }
+
+    /// Whether the second imager cannot see pixel `i` (its row's shadow computed on first
+    /// asking).
+    fn in_shadow(&self, i: usize) -> bool {
+        let Some(done) = self.shadow_done.get(i / self.width.max(1)) else {
+            return false;
+        };
+        let at = i - i % self.width;
+        if !done.get() {
+            let row = &self.depth[at..at + self.width];
+            stereo_shadow_row(row, self.fb, &mut self.shadow.borrow_mut()[at..at + self.width]);
+            done.set(true);
+        }
+        self.shadow.borrow()[i]
     }
 
     /// Whether a 4-neighbour of pixel `i` jumps by more than `threshold`
