@@ -48,9 +48,10 @@ fn vs_blender_file_mesh_group_prints_its_figures() {
     ] {
         assert!(g[key].as_f64().unwrap() > 0.0, "{key}: {g}");
     }
-    // lavapipe on a machine of two or more cores: a renderer per core, two at most.
+    // lavapipe: a renderer per core, at most the set's limit.
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     if v["adapter"].as_str().unwrap().contains("llvmpipe") {
-        assert_eq!(g["sarnet_renderers"], cores.min(2), "{g}");
+        let most = sarnet_renderer::gpu::MAX_SOFTWARE_RENDERERS;
+        assert_eq!(g["sarnet_renderers"], cores.min(most), "{g}");
     }
 }

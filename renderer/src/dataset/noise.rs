@@ -78,7 +78,8 @@ pub struct DepthSource<'a> {
     /// Focal length times the second imager's baseline (0: no stereo shadows).
     fb: f64,
     /// Pixels the second imager cannot see, row by row as first asked for (a row's shadow
-    /// depends only on that row, and most rows show no instance); `shadow_done` per row.
+    /// depends only on that row, and a build asks only for the rows of its instances' pixels
+    /// and detector masks); `shadow_done` per row.
     shadow: RefCell<Vec<bool>>,
     shadow_done: Vec<Cell<bool>>,
     /// With a sensor model, each pixel's depth once computed, as its bit pattern plus one
