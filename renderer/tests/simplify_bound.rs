@@ -92,6 +92,13 @@ fn simplified_meshes_render_within_the_bound() {
         assert!(*p99 <= 2.0 * BOUND_MM, "{name}: p99 {p99} mm over twice the bound");
         assert!(*iou >= 0.999, "{name}: mask IoU {iou}");
         assert!(report.triangles_after <= report.triangles_before, "{name}");
+        // The ShapeNet meshes store every face once per side: the second of each pair goes.
+        // The others have a few (the YCB mug three pairs, 48 once subdivided).
+        let dropped = report.twin_faces_dropped;
+        match name.contains("ShapeNetCore") {
+            true => assert_eq!(2 * dropped, report.triangles_before, "{name}"),
+            false => assert!(100 * dropped < report.triangles_before, "{name}: {report:?}"),
+        }
         if name.starts_with("heavy") {
             // The heavy meshes lose at least a fifth of their faces (else the test shows nothing).
             assert!(report.triangles_after * 5 < report.triangles_before * 4, "{name}: {report:?}");

@@ -14,10 +14,18 @@
 //! replaces the face list (the kept vertices are original vertices, unmoved,
 //! so per-vertex attributes stay valid). Meshes at or below the budget, which
 //! includes every built-in procedural mesh, are left exactly as they are.
+//!
+//! File meshes are drawn two-sided, so a face stored twice (ShapeNet models store
+//! many once per side, with the corners in reverse order) draws nothing its twin does
+//! not. A mesh that is simplified loses the second face of each such pair first: the
+//! simplifier then sees one surface instead of two on the same corners, and the drawn
+//! mesh has half the faces there. Depth moves by the rasterizer's rounding only (the
+//! two faces of a pair interpolate in a different corner order: below 0.002 mm on the
+//! ShapeNet fixtures), and the bound is still measured against every original face.
 
 use super::TriMesh;
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 /// Default bound: 0.05 mm, far below a depth sensor's noise (about 1 mm at 0.4 m).
 pub const DEFAULT_ERROR_MM: f64 = 0.05;
@@ -86,6 +94,9 @@ pub struct Simplify {
 pub struct SimplifyReport {
     pub triangles_before: usize,
     pub triangles_after: usize,
+    /// Faces dropped because another face has the same three corner positions (a face
+    /// stored once per side, or twice the same way).
+    pub twin_faces_dropped: usize,
     /// The largest distance of an original vertex from the simplified surface,
     /// millimetres at the scale the bound was given for (measured).
     pub error_mm: f64,
@@ -113,8 +124,29 @@ pub fn simplify(mesh: &mut TriMesh, s: &Simplify) -> Option<SimplifyReport> {
     if before <= s.above_triangles {
         return None;
     }
-    let flat: Vec<u32> = mesh.indices.iter().flatten().copied().collect();
-    let mut locked = vec![false; mesh.positions.len()];
+    let corner = first_at_position(&mesh.positions);
+    let single = without_twins(mesh, &corner);
+    let twin_faces_dropped = before - single.len();
+    // The simplifier gets only the vertices the kept faces use: one left unused beside a
+    // used one at the same position would read to it as a seam and hold that vertex.
+    let mut local_of = vec![u32::MAX; mesh.positions.len()];
+    let mut original_of = Vec::new();
+    let flat: Vec<u32> = single
+        .iter()
+        .flatten()
+        .map(|&i| {
+            if local_of[i as usize] == u32::MAX {
+                local_of[i as usize] = original_of.len() as u32;
+                original_of.push(i);
+            }
+            local_of[i as usize]
+        })
+        .collect();
+    let positions: Vec<[f32; 3]> =
+        original_of.iter().map(|&i| mesh.positions[i as usize]).collect();
+    // Locks are kept per position, so a failing vertex holds every vertex at its place.
+    let mut locked_at = vec![false; mesh.positions.len()];
+    let mut locked = vec![false; positions.len()];
     // Original vertices are kept within a quarter of the bound of the simplified
     // surface: the depth difference is a surface distance divided by the cosine of
     // the viewing angle, and the simplified faces between the measured vertices
@@ -124,13 +156,14 @@ pub fn simplify(mesh: &mut TriMesh, s: &Simplify) -> Option<SimplifyReport> {
     for _ in 0..TRIES {
         let kept = meshopt::simplify_with_locks_decoder(
             &flat,
-            &mesh.positions,
+            &positions,
             &locked,
             0,
             target,
             meshopt::SimplifyOptions::ErrorAbsolute,
             None,
         );
+        let kept = kept.iter().map(|&l| original_of[l as usize]).collect::<Vec<_>>();
         let mut out =
             TriMesh::new(Vec::new(), kept.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect());
         std::mem::swap(&mut out.positions, &mut mesh.positions);
@@ -147,13 +180,50 @@ pub fn simplify(mesh: &mut TriMesh, s: &Simplify) -> Option<SimplifyReport> {
             return Some(SimplifyReport {
                 triangles_before: before,
                 triangles_after: mesh.num_triangles(),
+                twin_faces_dropped,
                 error_mm: mm(worst),
                 bound_mm: mm(f64::from(s.max_error)),
             });
         }
-        over.into_iter().for_each(|i| locked[i as usize] = true);
+        // A vertex still off although locked lost its faces to collapses around it (the
+        // simplifier may do that at a non-manifold edge): its neighbours are locked too.
+        let held: Vec<u32> =
+            over.iter().copied().filter(|&i| locked_at[corner[i as usize] as usize]).collect();
+        if !held.is_empty() {
+            for t in mesh.indices.iter().filter(|t| t.iter().any(|i| held.contains(i))) {
+                t.iter().for_each(|&i| locked_at[corner[i as usize] as usize] = true);
+            }
+        }
+        over.into_iter().for_each(|i| locked_at[corner[i as usize] as usize] = true);
+        for (l, &i) in original_of.iter().enumerate() {
+            locked[l] = locked_at[corner[i as usize] as usize];
+        }
     }
     None
+}
+
+/// Per vertex, the first vertex at the same position.
+fn first_at_position(positions: &[[f32; 3]]) -> Vec<u32> {
+    let mut first: HashMap<[u32; 3], u32> = HashMap::with_capacity(positions.len());
+    (0..positions.len() as u32)
+        .map(|i| *first.entry(positions[i as usize].map(f32::to_bits)).or_insert(i))
+        .collect()
+}
+
+/// The faces of `mesh` but the second and later of each set with the same three corner
+/// positions (`corner`: [`first_at_position`]), in their order. Corners at one position
+/// count as one, so vertices split at a seam or per side do not hide a twin.
+fn without_twins(mesh: &TriMesh, corner: &[u32]) -> Vec<[u32; 3]> {
+    let mut seen = HashSet::with_capacity(mesh.indices.len());
+    mesh.indices
+        .iter()
+        .filter(|t| {
+            let mut key = t.map(|i| corner[i as usize]);
+            key.sort_unstable();
+            seen.insert(key)
+        })
+        .copied()
+        .collect()
 }
 
 type P = [f64; 3];
@@ -275,6 +345,19 @@ mod tests {
         assert!(report.error_mm <= report.bound_mm, "{report:?}");
         let top = bumpy.indices.iter().flatten().map(|&k| bumpy.positions[k as usize][2]);
         assert!(top.fold(0.0, f32::max) >= 0.01 - s.max_error);
+        assert_eq!(report.twin_faces_dropped, 0);
+        // Every face stored again with its corners reversed, on vertices of their own (as
+        // a file that stores each side with its own normals is loaded): the twins go first,
+        // so the simplified mesh is the single-sided one's.
+        let single = grid(200, 0.01);
+        let n = single.positions.len() as u32;
+        let mut doubled = single.clone();
+        doubled.positions.extend_from_within(..);
+        doubled.indices.extend(single.indices.iter().map(|&[a, b, c]| [a + n, c + n, b + n]));
+        let twice = simplify(&mut doubled, &s).unwrap();
+        assert_eq!((twice.triangles_before, twice.twin_faces_dropped), (160_000, 80_000));
+        assert_eq!(twice.triangles_after, report.triangles_after, "{twice:?}");
+        assert_eq!(doubled.indices, bumpy.indices);
         // At or below the budget, and procedural meshes: untouched.
         let mut small = grid(100, 0.01);
         assert!(simplify(&mut small, &s).is_none());
