@@ -75,7 +75,7 @@ fn predict(a: PredictBenchArgs) -> anyhow::Result<()> {
     let python = if a.vs_torch { Some(torch_python(a.torch_python)?) } else { None };
     let report = sarnet_trainer::eval::bench::bench_predict(a.points, a.runs, a.backend)?;
     let Some(python) = python else {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        super::print_json(&report)?;
         return Ok(());
     };
     let inputs = std::env::temp_dir()
@@ -103,8 +103,7 @@ fn predict(a: PredictBenchArgs) -> anyhow::Result<()> {
             "sarnet_reference_formulation": ratio("sarnet_ms", "sarnet"),
         },
     });
-    println!("{}", serde_json::to_string_pretty(&json)?);
-    Ok(())
+    super::print_json(&json)
 }
 
 #[derive(Args)]
@@ -296,8 +295,7 @@ pub fn run(c: BenchCommand) -> anyhow::Result<()> {
             let meshes = if a.meshes.is_empty() { fixture_meshes() } else { a.meshes };
             let heavy = heavy_meshes();
             let result = sarnet_renderer::bench::bench_render(a.frames, &meshes, &heavy)?;
-            println!("{}", serde_json::to_string_pretty(&result)?);
-            Ok(())
+            super::print_json(&result)
         }
         BenchCommand::Dataset(a) => super::dataset::bench(a),
         BenchCommand::Predict(a) => predict(a),

@@ -109,7 +109,7 @@ pub fn run_crosscheck(a: CrosscheckArgs) -> anyhow::Result<()> {
             }
         );
     }
-    println!("{}", serde_json::to_string_pretty(&summary)?);
+    super::print_json(&summary)?;
     if summary.failed > 0 {
         bail!(
             "{} of {} scenes failed the cross-check (see {})",
@@ -177,7 +177,7 @@ pub fn bench_vs_blender(groups: &[crosscheck::bench::Group]) -> anyhow::Result<(
     std::fs::create_dir_all(&work).with_context(|| format!("creating {}", work.display()))?;
     let result = crosscheck::bench::bench_vs_blender(&groups, 10, &blender, fixtures, &work)
         .with_context(|| format!("benchmark files kept in {}", work.display()))?;
-    println!("{}", serde_json::to_string_pretty(&result)?);
+    super::print_json(&result)?;
     std::fs::remove_dir_all(&work).with_context(|| format!("removing {}", work.display()))?;
     Ok(())
 }

@@ -356,6 +356,5 @@ pub fn bench(a: DatasetBenchArgs) -> anyhow::Result<()> {
     opts.noise = a.noise;
     opts.segmentation = a.segmentation;
     let r = sarnet_renderer::dataset::bench::bench_dataset_vs_plain(opts, plain, a.out)?;
-    println!("{}", serde_json::to_string_pretty(&r)?);
-    Ok(())
+    super::print_json(&r)
 }

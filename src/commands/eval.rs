@@ -46,7 +46,7 @@ pub struct EvalArgs {
     nocs_iou: bool,
     /// Backend: cpu, wgpu or cuda (GPU ones need the cargo features `wgpu` / `cuda`).
     #[arg(long, default_value = "cpu")]
-    backend: String,
+    backend: Backend,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -73,7 +73,7 @@ pub struct EvalArgs {
 }
 
 pub fn run(a: EvalArgs) -> anyhow::Result<()> {
-    let device = a.backend.parse::<Backend>()?.device()?;
+    let device = a.backend.device()?;
     let weights = match (&a.model, a.untrained) {
         (Some(path), _) => load_model(path)?,
         (None, Some(seed)) => HostWeights::reference_init(seed),

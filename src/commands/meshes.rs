@@ -163,8 +163,7 @@ fn info(a: InfoArgs) -> anyhow::Result<()> {
         })),
         "warnings": n.warnings,
     });
-    println!("{}", serde_json::to_string_pretty(&out)?);
-    Ok(())
+    super::print_json(&out)
 }
 
 fn write_lists(a: ListsArgs) -> anyhow::Result<()> {

@@ -143,3 +143,9 @@ impl SimplifyArgs {
         Ok(s)
     }
 }
+
+/// Prints a command's machine-readable result: pretty JSON on standard output, one value.
+pub fn print_json(value: &impl serde::Serialize) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string_pretty(value)?);
+    Ok(())
+}

@@ -91,7 +91,7 @@ pub fn run(a: PredictArgs) -> anyhow::Result<()> {
         backend: a.backend,
     };
     let prediction = predict_files(&request)?;
-    println!("{}", serde_json::to_string_pretty(&prediction)?);
+    super::print_json(&prediction)?;
     if let Some(path) = &request.overlay {
         eprintln!("wrote {}", path.display());
     }

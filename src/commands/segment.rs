@@ -32,8 +32,7 @@ pub struct SegmentForwardArgs {
 pub fn forward(a: SegmentForwardArgs) -> anyhow::Result<()> {
     let device = a.backend.device()?;
     let summary = segmenter::segment_forward_file(&a.model, &a.input, &a.out, &device, a.seed)?;
-    println!("{}", serde_json::to_string_pretty(&summary)?);
-    Ok(())
+    super::print_json(&summary)
 }
 
 #[derive(Args)]
@@ -97,6 +96,5 @@ pub fn train(a: TrainSegmenterArgs) -> anyhow::Result<()> {
     let log = train_segmenter(&opts, |r| {
         eprintln!("{}", serde_json::to_string(r).expect("records serialise"));
     })?;
-    println!("{}", serde_json::to_string_pretty(&log.last())?);
-    Ok(())
+    super::print_json(&log.last())
 }

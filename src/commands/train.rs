@@ -89,8 +89,7 @@ pub fn train(a: TrainArgs) -> anyhow::Result<()> {
             e.epoch, e.train.total, e.train.sa, e.train.sc, e.train.oc, e.train.os, e.lr, e.throughput.samples_per_second
         );
     })?;
-    println!("{}", serde_json::to_string_pretty(&summary)?);
-    Ok(())
+    super::print_json(&summary)
 }
 
 #[derive(Args)]
@@ -106,8 +105,7 @@ pub struct ImportArgs {
 
 pub fn import_torch(a: ImportArgs) -> anyhow::Result<()> {
     let report = sarnet_trainer::torch_import::import_torch(&a.checkpoint, &a.out)?;
-    println!("{}", serde_json::to_string_pretty(&report)?);
-    Ok(())
+    super::print_json(&report)
 }
 
 #[derive(Args)]
@@ -123,12 +121,11 @@ pub struct ForwardArgs {
     out: PathBuf,
     /// Backend: cpu, wgpu or cuda.
     #[arg(long, default_value = "cpu")]
-    backend: String,
+    backend: Backend,
 }
 
 pub fn forward(a: ForwardArgs) -> anyhow::Result<()> {
-    let device = a.backend.parse::<Backend>()?.device()?;
+    let device = a.backend.device()?;
     let summary = model::forward_file(&a.model, &a.input, &a.out, &device)?;
-    println!("{}", serde_json::to_string_pretty(&summary)?);
-    Ok(())
+    super::print_json(&summary)
 }
