@@ -114,8 +114,8 @@ pub fn extract_frame(
             if b[2] - b[0] + 1 > max_w || b[3] - b[1] + 1 > max_h {
                 return Err(SkipReason::BboxTooLarge);
             }
-            let valid: Vec<(u32, f32)> =
-                pixels.iter().map(|&i| (i, depth.at(i as usize))).filter(|p| p.1 > 0.0).collect();
+            let valid: Vec<u32> =
+                pixels.iter().copied().filter(|&i| depth.has_depth(i as usize)).collect();
             if valid.len() < config.instance.min_pixels {
                 return Err(SkipReason::TooFewPixels);
             }
@@ -126,8 +126,19 @@ pub fn extract_frame(
             };
             let mut rng = Stream::new(seed, image, Purpose::Subsample, u64::from(spec.instance_id));
             let filter = depth.has_sensor_model();
-            let mut sample =
-                build_sample(frame.width, k, spec, &valid, handle, config, &mut rng, image, filter);
+            let depth_of = |i: u32| depth.at(i as usize);
+            let mut sample = build_sample(
+                frame.width,
+                k,
+                spec,
+                &valid,
+                depth_of,
+                handle,
+                config,
+                &mut rng,
+                image,
+                filter,
+            );
             if segmentation {
                 sample.segmentation = Some(segmentation_sample(
                     frame,

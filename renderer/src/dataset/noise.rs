@@ -83,10 +83,19 @@ pub struct DepthSource<'a> {
     shadow: RefCell<Vec<bool>>,
     shadow_done: Vec<Cell<bool>>,
     /// With a sensor model, each pixel's depth once computed, as its bit pattern plus one
-    /// (0: not yet). The builder asks for an instance's pixels and again for its simulated
-    /// detector mask, which covers them and its neighbours' edges.
+    /// (0: not yet; [`MEASURED`]: known to have a measurement, its value not computed yet).
+    /// The builder asks for an instance's pixels and again for its simulated detector mask,
+    /// which covers them and its neighbours' edges.
     known: Vec<Cell<u32>>,
 }
+
+/// `known` of a pixel shown to have a measurement whose value is not computed yet (above the
+/// bit pattern plus one of every finite depth).
+const MEASURED: u32 = u32::MAX;
+
+/// A bound on |g| of the Box–Muller draw in [`DepthSource::at`]: u1 ≥ 2⁻³², so |g| ≤
+/// √(−2 ln 2⁻³²) = 6.6604; the margin covers rounding.
+const GAUSSIAN_BOUND: f64 = 6.7;
 
 /// The pixels of one row of a depth map (metres, 0 = none) that a second imager at +b along
 /// x cannot see, into `out`; `fb` is the focal length (pixels) times b.
@@ -141,13 +150,65 @@ impl<'a> DepthSource<'a> {
             return self.depth[i];
         };
         let known = self.known[i].get();
-        if known != 0 {
+        if known != 0 && known != MEASURED {
             return f32::from_bits(known - 1);
         }
         let z = self.sensor_depth(m, *key, i);
         // Finite and non-negative, so its bit pattern is below u32::MAX.
         self.known[i].set(z.to_bits() + 1);
         z
+    }
+
+    /// Whether pixel `i` has a measurement: `at(i) > 0`, without the noise draw where the
+    /// pixel's checks decide it. A build asks this of every pixel of an instance and of its
+    /// detector mask, and the depth of the 2,048 points of each it keeps.
+    pub fn has_depth(&self, i: usize) -> bool {
+        let Some((m, key)) = &self.noise else {
+            return self.depth[i] > 0.0;
+        };
+        match self.known[i].get() {
+            0 => {}
+            MEASURED => return true,
+            bits => return f32::from_bits(bits - 1) > 0.0,
+        }
+        match self.sensor_checks(m, *key, i) {
+            Some(false) => {
+                self.known[i].set(1);
+                false
+            }
+            Some(true) => {
+                self.known[i].set(MEASURED);
+                true
+            }
+            None => self.at(i) > 0.0,
+        }
+    }
+
+    /// What [`Self::sensor_depth`]'s checks tell of pixel `i` before its noise draw: Some(false)
+    /// when it has no measurement, Some(true) when it has one whatever the draw (its depth
+    /// minus the largest noise and a quantization step stays positive), None when the draw
+    /// decides or the pixel is at a depth edge (its depth may be mixed or dropped).
+    fn sensor_checks(&self, m: &NoiseModel, key: u64, i: usize) -> Option<bool> {
+        let z = self.depth[i];
+        if !(z > 0.0) {
+            return Some(false);
+        }
+        let z = f64::from(z);
+        if z < m.min_range_m || z > m.max_range_m {
+            return Some(false);
+        }
+        if hash_unit(splitmix64(key ^ (i as u64).wrapping_mul(0xd1b5_4a32_d192_ed03))) < m.missing
+            || self.in_shadow(i)
+        {
+            return Some(false);
+        }
+        if (m.edge_dropout > 0.0 || m.flying_pixels > 0.0) && self.is_edge(i, z, m.edge_threshold_m)
+        {
+            return None;
+        }
+        let sigma = m.axial_base_m + m.axial_quadratic_m * (z - m.axial_offset_m).powi(2);
+        let lowest = z - GAUSSIAN_BOUND * sigma.abs() - m.quantization_m.max(0.0);
+        (lowest > 1e-30).then_some(true)
     }
 
     /// Depth of pixel `i` through the sensor model `m` with noise key `key`.
@@ -257,163 +318,4 @@ impl<'a> DepthSource<'a> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::dataset::config::DatasetConfig;
-
-    #[test]
-    fn axial_noise_matches_the_model_and_is_quantized() {
-        let cfg = DatasetConfig::builtin();
-        let mut m = NoiseKind::Kinect.model(&cfg.noise).unwrap();
-        // Axial noise alone: no border band from the projector's view.
-        m.stereo_baseline_m = 0.0;
-        let (w, h) = (200u32, 200usize);
-        let depth = vec![1.0f32; w as usize * h];
-        let src = DepthSource::new(&depth, w, 577.5, Some(m), 3, 9);
-        let img = src.image();
-        // Quantized to whole millimetres.
-        assert!(img.iter().all(|&z| z == 0.0
-            || ((f64::from(z) * 1000.0) - (f64::from(z) * 1000.0).round()).abs() < 1e-3));
-        let valid: Vec<f64> = img.iter().filter(|&&z| z > 0.0).map(|&z| f64::from(z)).collect();
-        let missing = 1.0 - valid.len() as f64 / img.len() as f64;
-        // Only random dropout inside (the border has no depth edge).
-        assert!((missing - m.missing).abs() < 0.003, "missing {missing}");
-        let mean = valid.iter().sum::<f64>() / valid.len() as f64;
-        let sd =
-            (valid.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / valid.len() as f64).sqrt();
-        let expected = m.axial_base_m + m.axial_quadratic_m * (1.0 - m.axial_offset_m).powi(2);
-        assert!((mean - 1.0).abs() < 1e-4, "mean {mean}");
-        // Quantization adds about q²/12 of variance.
-        let with_q = (expected.powi(2) + 1e-6 / 12.0).sqrt();
-        assert!((sd / with_q - 1.0).abs() < 0.05, "sd {sd} vs {with_q}");
-        // Noise at 2 m is larger than at 1 m.
-        let far = vec![2.0f32; w as usize * h];
-        let img2 = DepthSource::new(&far, w, 577.5, Some(m), 3, 9).image();
-        let v2: Vec<f64> = img2.iter().filter(|&&z| z > 0.0).map(|&z| f64::from(z)).collect();
-        let sd2 = (v2.iter().map(|z| (z - 2.0).powi(2)).sum::<f64>() / v2.len() as f64).sqrt();
-        assert!(sd2 > 2.0 * sd, "{sd2} vs {sd}");
-    }
-
-    #[test]
-    fn edges_drop_out_and_pixels_agree_with_the_whole_image() {
-        let cfg = DatasetConfig::builtin();
-        let mut m = NoiseKind::Realsense.model(&cfg.noise).unwrap();
-        m.edge_dropout = 1.0;
-        m.missing = 0.0;
-        m.stereo_baseline_m = 0.0;
-        // A near square (0.5 m) in front of a far wall (1.5 m).
-        let w = 64usize;
-        let depth: Vec<f32> =
-            (0..w * w)
-                .map(|i| {
-                    if (16..48).contains(&(i % w)) && (16..48).contains(&(i / w)) {
-                        0.5
-                    } else {
-                        1.5
-                    }
-                })
-                .collect();
-        let src = DepthSource::new(&depth, w as u32, 577.5, Some(m), 1, 2);
-        let img = src.image();
-        assert_eq!(img[16 * w + 30], 0.0, "edge pixel of the square kept");
-        assert_eq!(img[15 * w + 30], 0.0, "edge pixel of the wall kept");
-        assert!(img[30 * w + 30] > 0.49 && img[30 * w + 30] < 0.51);
-        for i in (0..w * w).step_by(37) {
-            assert_eq!(src.at(i), img[i]);
-        }
-        // Out of range is missing; clean depth passes through untouched.
-        let near = vec![0.1f32; 4];
-        assert!(DepthSource::new(&near, 2, 577.5, Some(m), 1, 2).image().iter().all(|&z| z == 0.0));
-        assert_eq!(DepthSource::new(&depth, w as u32, 577.5, None, 1, 2).image(), depth);
-        assert_eq!("RealSense".parse::<NoiseKind>().unwrap(), NoiseKind::Realsense);
-        assert!("lidar".parse::<NoiseKind>().is_err());
-    }
-
-    /// A wall at `z_back` with a box at `z_front` over columns 80..120, rows 20..40, of a
-    /// 160 × 60 image.
-    fn box_scene(z_front: f32, z_back: f32) -> Vec<f32> {
-        (0..160 * 60)
-            .map(|i| {
-                let (u, v) = (i % 160, i / 160);
-                if (80..120).contains(&u) && (20..40).contains(&v) {
-                    z_front
-                } else {
-                    z_back
-                }
-            })
-            .collect()
-    }
-
-    /// The sensor model with every effect off but the stereo shadow and flying pixels.
-    fn geometry_only(stereo_baseline_m: f64, flying_pixels: f64) -> NoiseModel {
-        let mut m = NoiseKind::Realsense.model(&DatasetConfig::builtin().noise).unwrap();
-        m.axial_base_m = 0.0;
-        m.axial_quadratic_m = 0.0;
-        m.quantization_m = 0.0;
-        m.missing = 0.0;
-        m.edge_dropout = 0.0;
-        m.stereo_baseline_m = stereo_baseline_m;
-        m.flying_pixels = flying_pixels;
-        m
-    }
-
-    #[test]
-    fn stereo_shadows_fall_left_of_foreground_edges_with_the_analytic_width() {
-        let fx = 577.5;
-        for (zf, zb, b) in [(0.6f32, 1.2f32, 0.05), (0.5, 0.9, 0.05), (0.7, 1.0, 0.075)] {
-            let depth = box_scene(zf, zb);
-            let img = DepthSource::new(&depth, 160, fx, Some(geometry_only(b, 0.0)), 0, 0).image();
-            let width = fx * b * (1.0 / f64::from(zf) - 1.0 / f64::from(zb));
-            let in_view_at = |u: usize, z: f32| u as f64 - fx * b / f64::from(z) >= -0.5;
-            let border = fx * b / f64::from(zb);
-            for v in 0..60 {
-                let row = &img[v * 160..(v + 1) * 160];
-                let holes: Vec<usize> = (0..160).filter(|&u| row[u] == 0.0).collect();
-                // The left border band the second view does not cover: u − fx·b/z < −0.5
-                // (at the nearest depth pair it reaches into the box).
-                let in_view = |u: usize| u as f64 - fx * b / f64::from(depth[v * 160 + u]) >= -0.5;
-                let band: Vec<usize> = (0..160).filter(|&u| !in_view(u)).collect();
-                assert!(band.len() == (border - 0.5).ceil() as usize || (20..40).contains(&v));
-                let mut expected = band;
-                if (20..40).contains(&v) {
-                    // Background columns u < 80 whose second-view column reaches the box's:
-                    // 80 − u ≤ fx·b·(1/z_front − 1/z_back).
-                    expected.extend((0..80).filter(|&u| (80 - u) as f64 <= width));
-                    expected.sort_unstable();
-                    expected.dedup();
-                }
-                assert_eq!(holes, expected, "z {zf}/{zb}, b {b}, row {v}");
-            }
-            // The band's width is the formula's, to the pixel, on the left side only.
-            let row = &img[30 * 160..31 * 160];
-            let shadow = (0..80).rev().take_while(|&u| row[u] == 0.0).count();
-            assert_eq!(shadow, width.floor() as usize, "z {zf}/{zb}: width {width:.2}");
-            assert!(row[120..].iter().all(|&z| z == zb), "no hole right of the box");
-            assert!((80..120).all(|u| row[u] == zf || !in_view_at(u, zf)), "the box is seen");
-        }
-    }
-
-    #[test]
-    fn flying_pixels_lie_between_foreground_and_background_at_edges_only() {
-        let depth = box_scene(0.6, 1.2);
-        let img = DepthSource::new(&depth, 160, 577.5, Some(geometry_only(0.0, 1.0)), 4, 5).image();
-        let mut mixed = 0;
-        for (i, (&z, &clean)) in img.iter().zip(&depth).enumerate() {
-            let (u, v) = (i % 160, i / 160);
-            let edge_col = (79..=80).contains(&u) || (119..=120).contains(&u);
-            let edge_row = (19..=20).contains(&v) || (39..=40).contains(&v);
-            let at_edge =
-                (edge_col && (19..=40).contains(&v)) || (edge_row && (79..=120).contains(&u));
-            if z != clean {
-                assert!(at_edge, "pixel ({u}, {v}) changed away from any edge");
-                assert!((0.6..=1.2).contains(&z), "pixel ({u}, {v}) at {z} m");
-                mixed += 1;
-            }
-        }
-        // Every edge pixel of the box (both sides of its outline) is mixed.
-        assert!(mixed >= 2 * (2 * 40 + 2 * 20) - 8, "{mixed} mixed pixels");
-        let none =
-            DepthSource::new(&depth, 160, 577.5, Some(geometry_only(0.0, 0.0)), 4, 5).image();
-        assert_eq!(none, depth);
-    }
-}
+mod tests;

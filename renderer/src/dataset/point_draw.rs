@@ -26,18 +26,21 @@ pub fn choose_points(count: usize, n: usize, rng: &mut Stream) -> (Vec<usize>, u
     }
 }
 
-/// The GL points of pixels `valid[j]` (pixel index, depth) for each `j` of `order`.
+/// The GL points of pixels `valid[j]` at the depth `depth_of` gives them, for each `j` of
+/// `order` (only the chosen pixels' depths are asked for).
 pub fn back_project_chosen(
     width: u32,
     k: &Intrinsics,
-    valid: &[(u32, f32)],
+    valid: &[u32],
+    depth_of: impl Fn(u32) -> f32,
     order: &[usize],
 ) -> Vec<Vector3<f64>> {
     order
         .iter()
         .map(|&j| {
-            let (i, z) = valid[j];
-            back_project_gl(k, f64::from(i % width), f64::from(i / width), f64::from(z))
+            let i = valid[j];
+            let z = f64::from(depth_of(i));
+            back_project_gl(k, f64::from(i % width), f64::from(i / width), z)
         })
         .collect()
 }

@@ -31,13 +31,13 @@ pub const MIN_SEGMENTATION_PIXELS: usize = 32;
 
 #[allow(clippy::too_many_arguments)]
 /// The segmentation fields of instance `id` of `frame`, whose own pixels
-/// with valid depth are `own_valid` (pixel index, sensor depth).
+/// with valid depth are `own_valid` (pixel indices).
 pub fn segmentation_sample(
     frame: &Frame,
     depth: &DepthSource,
     k: &Intrinsics,
     id: u8,
-    own_valid: &[(u32, f32)],
+    own_valid: &[u32],
     config: &DatasetConfig,
     seed: u64,
     image: u64,
@@ -56,9 +56,8 @@ pub fn segmentation_sample(
         for &i in &mask {
             let (r, c) = (i as usize / w, i as usize % w);
             let inside = (wr..wr + side).contains(&r) && (wc..wc + side).contains(&c);
-            let z = depth.at(i as usize);
-            if inside && z > 0.0 {
-                valid.push((i, z));
+            if inside && depth.has_depth(i as usize) {
+                valid.push(i);
             }
         }
     }
@@ -68,13 +67,13 @@ pub fn segmentation_sample(
     let q = config.detector_mask.points;
     let mut pick = Stream::new(seed, image, Purpose::SegmentationSubsample, u64::from(id));
     let (order, distinct) = choose_points(valid.len(), q, &mut pick);
-    let cloud = back_project_chosen(frame.width, k, &valid, &order);
+    let cloud = back_project_chosen(frame.width, k, &valid, |i| depth.at(i as usize), &order);
     let norm = Normalisation::fit(&cloud[..distinct])
         .unwrap_or(Normalisation { centre: cloud[0], scale: 1.0 });
     let f = |v: Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32];
     SegmentationSample {
         points: norm.normalise_all(&cloud).into_iter().map(f).collect(),
-        labels: order.iter().map(|&j| u8::from(frame.mask[valid[j].0 as usize] == id)).collect(),
+        labels: order.iter().map(|&j| u8::from(frame.mask[valid[j] as usize] == id)).collect(),
         centroid: f(norm.centre),
         radius: norm.scale as f32,
     }

@@ -33,7 +33,8 @@ pub(super) fn build_sample(
     width: u32,
     k: &Intrinsics,
     spec: &InstanceSpec,
-    valid: &[(u32, f32)],
+    valid: &[u32],
+    depth_of: impl Fn(u32) -> f32,
     handle: bool,
     config: &DatasetConfig,
     rng: &mut Stream,
@@ -42,7 +43,7 @@ pub(super) fn build_sample(
 ) -> Sample {
     let n = config.instance.points;
     let (order, distinct) = choose_points(valid.len(), n, rng);
-    let q = back_project_chosen(width, k, valid, &order);
+    let q = back_project_chosen(width, k, valid, depth_of, &order);
     let (q, distinct) = match filter.then(|| filtered(&q, distinct)).flatten() {
         Some(kept) => kept,
         None => (q, distinct),
@@ -106,9 +107,13 @@ mod tests {
         let config = DatasetConfig::builtin();
         let (k, _) = small_frame(0.0);
         // A 24 x 20 patch at 1 m and, every 16th pixel of its top row, a pixel at 1.3 m.
-        let mut valid: Vec<(u32, f32)> =
-            (10..30).flat_map(|v| (20..44).map(move |u| (v * 64 + u, 1.0))).collect();
-        valid.extend((20..44).step_by(4).map(|u| (9 * 64 + u, 1.3)));
+        let mut depth = vec![0.0f32; 64 * 48];
+        let mut valid: Vec<u32> =
+            (10..30).flat_map(|v| (20..44).map(move |u| v * 64 + u)).collect();
+        valid.extend((20..44).step_by(4).map(|u| 9 * 64 + u));
+        for &i in &valid {
+            depth[i as usize] = if i < 10 * 64 { 1.3 } else { 1.0 };
+        }
         let spec = InstanceSpec {
             instance_id: 1,
             category: Category::Can,
@@ -119,7 +124,8 @@ mod tests {
         };
         let sample = |filter| {
             let mut rng = Stream::new(0, 0, Purpose::Subsample, 1);
-            build_sample(64, &k, &spec, &valid, true, &config, &mut rng, 0, filter)
+            let depth_of = |i: u32| depth[i as usize];
+            build_sample(64, &k, &spec, &valid, depth_of, true, &config, &mut rng, 0, filter)
         };
         let (raw, clean) = (sample(false), sample(true));
         assert_eq!(raw.num_valid, 486);
