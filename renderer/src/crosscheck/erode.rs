@@ -8,7 +8,7 @@ pub const INVALID: u16 = u16::MAX;
 /// exist (pixels on the image border never survive) and carry the same
 /// label. `labels` is row-major, `INVALID` where depth is missing.
 pub fn erode(labels: &[u16], width: usize, height: usize) -> Vec<bool> {
-    debug_assert_eq!(labels.len(), width * height, "labels do not match the image size");
+    assert_eq!(labels.len(), width * height, "labels do not match the image size");
     let mut out = vec![false; labels.len()];
     if width < 3 || height < 3 {
         return out;

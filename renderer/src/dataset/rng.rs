@@ -60,7 +60,7 @@ impl Stream {
 
     /// Uniform integer in [0, n); n must be positive.
     pub fn below(&mut self, n: u64) -> u64 {
-        debug_assert!(n > 0);
+        assert!(n > 0);
         ((u128::from(self.0.next_u64()) * u128::from(n)) >> 64) as u64
     }
 

@@ -39,7 +39,7 @@ impl GpuMesh {
         // Loaders and TriMesh::append keep one entry per vertex; a merged surface whose
         // materials give nothing is drawn as an untextured mesh.
         let surface = mesh.surface.as_ref().filter(|s| s.is_visible()).map(|s| {
-            debug_assert_eq!(s.uvs.len(), mesh.positions.len(), "one surface entry a vertex");
+            assert_eq!(s.uvs.len(), mesh.positions.len(), "one surface entry a vertex");
             GpuSurface::upload(ctx, binding, s)
         });
         GpuMesh { vertices, indices, index_count: (mesh.indices.len() * 3) as u32, closed, surface }

@@ -28,7 +28,7 @@ pub(super) fn build(d: &mut Draw, detail: &Detail) -> Mesh64 {
     let span = h * d.raw(0.5, 0.85);
     let span = d.record("handle_height", span.min(2.0 * room));
     let roundness = d.uniform("handle_roundness", 0.35, 1.0);
-    debug_assert!(span >= 3.0 * rho);
+    assert!(span >= 3.0 * rho);
 
     let y_rim = h - 0.5 * t;
     let mut p = Path2::new([0.0, 0.0]);

@@ -113,7 +113,7 @@ pub(crate) fn tube_xy(path: &[P2], radii: &[(f64, f64)], segments: usize) -> Mes
     );
     // The path must bend no tighter than the in-plane radius (the
     // circumradius of consecutive points bounds the radius of curvature).
-    debug_assert!(
+    assert!(
         (1..n - 1).all(|i| {
             let (a, b, c) = (path[i - 1], path[i], path[i + 1]);
             let (u, v, w) = (

@@ -25,8 +25,8 @@ pub(crate) fn revolve(profile: &[P2], segments: usize) -> Mesh64 {
         profile[1..n - 1].iter().all(|p| p[0] > 0.0),
         "profile must stay off the axis between its poles"
     );
-    debug_assert!(is_simple_polygon(profile), "profile crosses itself: {profile:?}");
-    debug_assert!(signed_area(profile) > 0.0, "profile must run counter-clockwise");
+    assert!(is_simple_polygon(profile), "profile crosses itself: {profile:?}");
+    assert!(signed_area(profile) > 0.0, "profile must run counter-clockwise");
     let circ = circle(segments);
     let rings: Vec<Vec<[f64; 3]>> = profile[1..n - 1]
         .iter()

@@ -157,7 +157,7 @@ impl ShardFile {
 
     /// The 4-byte values of tensor `t` for samples `first..first + count`.
     fn words<T>(&self, t: usize, first: usize, count: usize, le: fn([u8; 4]) -> T) -> Vec<T> {
-        debug_assert_eq!(self.table[t].dtype.width(), 4);
+        assert_eq!(self.table[t].dtype.width(), 4);
         self.raw(t, first, count).chunks_exact(4).map(|x| le([x[0], x[1], x[2], x[3]])).collect()
     }
 
