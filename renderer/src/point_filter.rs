@@ -28,7 +28,11 @@
 //! 32 points, the row layout and the integer selection took the search from 3.17 to 2.46
 //! ms a cloud with every mean the same to the bit, and the guess then gave another
 //! 1.06–1.12× (best of 15 passes, two runs; the same points kept, means within 1e-15
-//! relative).
+//! relative). Every block's gap to the query is then computed in one pass before any block
+//! is read, and a block's points within the radius are gathered in a local array: no bounds
+//! check or zero fill per candidate. The same candidates in the same order, so the means
+//! are the same to the bit; 1.03–1.06× on those clouds (four runs), and 23 % fewer
+//! instructions (callgrind).
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -78,7 +82,7 @@ pub fn mean_neighbour_distances(points: &[Vector3<f64>], k: usize) -> Vec<f64> {
         .par_chunks(QUERIES_PER_TASK)
         .enumerate()
         .flat_map_iter(|(task, queries)| {
-            let mut found: Vec<u64> = Vec::with_capacity(sorted.len());
+            let mut found = Scratch::default();
             let mut previous: Option<([f64; 3], f64)> = None;
             let first = task * QUERIES_PER_TASK;
             (0..queries.len()).map(move |j| {
@@ -144,13 +148,31 @@ fn nearest_mean(
     q: &[f64; 3],
     k: usize,
     radius: f64,
-    found: &mut Vec<u64>,
+    scratch: &mut Scratch,
 ) -> (f64, f64) {
-    nearest_within(blocks, q, k, radius, found).unwrap_or_else(|| {
+    nearest_within(blocks, q, k, radius, scratch).unwrap_or_else(|| {
+        let found = &mut scratch.found;
         found.clear();
         found.extend(points.iter().map(|p| squared_distance(p, q).to_bits()));
         select_mean(found, k)
     })
+}
+
+/// Scratch space of the neighbour search: the candidates' squared distances (bit patterns)
+/// and each block's squared gap to the query.
+#[derive(Default)]
+struct Scratch {
+    found: Vec<u64>,
+    gaps: Vec<f64>,
+}
+
+/// The squared distance from `q` to the interval `[lo, hi]` (0 inside), without f64::max's
+/// NaN handling (every value is finite), so the pass over the blocks vectorises.
+fn gap2(lo: f64, hi: f64, q: f64) -> f64 {
+    let (below, above) = (lo - q, q - hi);
+    let e = if below > above { below } else { above };
+    let e = if e > 0.0 { e } else { 0.0 };
+    e * e
 }
 
 /// [`nearest_mean`] when at least `k` points lie within a finite `radius` of `q` (then the k
@@ -160,8 +182,9 @@ fn nearest_within(
     q: &[f64; 3],
     k: usize,
     radius: f64,
-    found: &mut Vec<u64>,
+    scratch: &mut Scratch,
 ) -> Option<(f64, f64)> {
+    let Scratch { found, gaps } = scratch;
     found.clear();
     let r2 = radius * radius;
     if !r2.is_finite() {
@@ -169,32 +192,32 @@ fn nearest_within(
     }
     let [lx, ly, lz] = &blocks.lo;
     let [hx, hy, hz] = &blocks.hi;
+    gaps.clear();
+    gaps.extend(lx.iter().zip(hx).zip(ly.iter().zip(hy)).zip(lz.iter().zip(hz)).map(
+        |(((&lx, &hx), (&ly, &hy)), (&lz, &hz))| {
+            gap2(lx, hx, q[0]) + gap2(ly, hy, q[1]) + gap2(lz, hz, q[2])
+        },
+    ));
     let [cx, cy, cz] = &blocks.coords;
-    for b in 0..lx.len() {
-        let gap = |lo: f64, hi: f64, q: f64| {
-            let e = (lo - q).max(q - hi).max(0.0);
-            e * e
-        };
-        let gap2 = gap(lx[b], hx[b], q[0]) + gap(ly[b], hy[b], q[1]) + gap(lz[b], hz[b], q[2]);
-        if gap2 <= r2 {
-            let at = b * BLOCK;
-            let (x, y, z) = (&cx[at..at + BLOCK], &cy[at..at + BLOCK], &cz[at..at + BLOCK]);
-            let mut d2 = [0.0; BLOCK];
-            for j in 0..BLOCK {
-                let (dx, dy, dz) = (x[j] - q[0], y[j] - q[1], z[j] - q[2]);
-                d2[j] = dx * dx + dy * dy + dz * dz;
-            }
-            // Branch-free: every distance is written, and the end moves past those within
-            // the radius (about half of a block near the radius is not; padding is at
-            // infinity, never within).
-            let mut end = found.len();
-            found.resize(end + BLOCK, 0);
-            for d in d2 {
-                found[end] = d.to_bits();
-                end += usize::from(d <= r2);
-            }
-            found.truncate(end);
+    let (cx, cy, cz) =
+        (cx.as_chunks::<BLOCK>().0, cy.as_chunks::<BLOCK>().0, cz.as_chunks::<BLOCK>().0);
+    for (b, _) in gaps.iter().enumerate().filter(|(_, &g)| g <= r2) {
+        let (x, y, z) = (&cx[b], &cy[b], &cz[b]);
+        let mut d2 = [0.0; BLOCK];
+        for j in 0..BLOCK {
+            let (dx, dy, dz) = (x[j] - q[0], y[j] - q[1], z[j] - q[2]);
+            d2[j] = dx * dx + dy * dy + dz * dz;
         }
+        // Branch-free: every distance is written, and the count moves past those within the
+        // radius (padding is at infinity, never within); the count never passes the index
+        // written, so masking it keeps the index in range without a check.
+        let mut within = [0u64; BLOCK];
+        let mut m = 0;
+        for d in d2 {
+            within[m & (BLOCK - 1)] = d.to_bits();
+            m += usize::from(d <= r2);
+        }
+        found.extend_from_slice(&within[..m]);
     }
     (found.len() >= k).then(|| select_mean(found, k))
 }
