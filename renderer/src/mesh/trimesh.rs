@@ -67,23 +67,19 @@ impl TriMesh {
     /// Bounding box of the vertices referenced by faces (all vertices if
     /// there are no faces). None for an empty mesh.
     pub fn aabb(&self) -> Option<Aabb> {
+        // Each vertex once (a face list names most of them about six times).
+        let mut used = vec![self.indices.is_empty(); self.positions.len()];
+        for &i in self.indices.iter().flatten() {
+            used[i as usize] = true;
+        }
         let mut min = [f32::INFINITY; 3];
         let mut max = [f32::NEG_INFINITY; 3];
         let mut any = false;
-        let mut visit = |p: &[f32; 3]| {
+        for (p, _) in self.positions.iter().zip(&used).filter(|(_, &u)| u) {
             any = true;
             for a in 0..3 {
                 min[a] = min[a].min(p[a]);
                 max[a] = max[a].max(p[a]);
-            }
-        };
-        if self.indices.is_empty() {
-            self.positions.iter().for_each(&mut visit);
-        } else {
-            for t in &self.indices {
-                for &i in t {
-                    visit(&self.positions[i as usize]);
-                }
             }
         }
         any.then_some(Aabb { min, max })
