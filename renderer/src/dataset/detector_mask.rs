@@ -212,8 +212,9 @@ pub fn simulate(
         h: (v_max + margin + 1).min(height) - v_min.saturating_sub(margin),
     };
     let (w, h) = (win.w, win.h);
-    let at = |u: usize, v: usize| ids[(win.v0 + v) * width + win.u0 + u];
-    let mut m: Vec<bool> = (0..w * h).map(|i| at(i % w, i / w) == id).collect();
+    // The window's rows of the id image (walked row by row: no division per pixel).
+    let id_rows = ids[win.v0 * width..].chunks(width).take(h).map(|r| &r[win.u0..win.u0 + w]);
+    let mut m: Vec<bool> = id_rows.clone().flatten().map(|&x| x == id).collect();
 
     if errors.thin_part_px > 0.0 {
         // Opening: erode (dilate the complement), then dilate back.
@@ -252,39 +253,39 @@ pub fn simulate(
     }
     if errors.occluder_px > 0.0 {
         let near = dilate(&m, w, h, errors.occluder_px);
-        for (i, k) in m.iter_mut().enumerate() {
-            let other = at(i % w, i / w);
-            if near[i] && other != id && other != MASK_BACKGROUND {
+        for ((k, &near), &other) in m.iter_mut().zip(&near).zip(id_rows.flatten()) {
+            if near && other != id && other != MASK_BACKGROUND {
                 *k = true;
             }
         }
     }
     if errors.box_cut_px > 0.0 {
         let (mut a, mut b, mut c, mut d) = (usize::MAX, usize::MAX, 0usize, 0usize);
-        for (i, _) in m.iter().enumerate().filter(|(_, &k)| k) {
-            let (u, v) = (i % w, i / w);
-            (a, b, c, d) = (a.min(u), b.min(v), c.max(u), d.max(v));
+        for (v, row) in m.chunks_exact(w).enumerate() {
+            for (u, _) in row.iter().enumerate().filter(|(_, &k)| k) {
+                (a, b, c, d) = (a.min(u), b.min(v), c.max(u), d.max(v));
+            }
         }
         let cut = errors.box_cut_px.round() as usize;
-        for (i, k) in m.iter_mut().enumerate() {
-            let (u, v) = (i % w, i / w);
-            let gone = match cut_side {
-                0 => u < a.saturating_add(cut),
-                1 => u + cut > c,
-                2 => v < b.saturating_add(cut),
-                _ => v + cut > d,
-            };
-            if gone {
-                *k = false;
+        for (v, row) in m.chunks_exact_mut(w).enumerate() {
+            for (u, k) in row.iter_mut().enumerate() {
+                let gone = match cut_side {
+                    0 => u < a.saturating_add(cut),
+                    1 => u + cut > c,
+                    2 => v < b.saturating_add(cut),
+                    _ => v + cut > d,
+                };
+                if gone {
+                    *k = false;
+                }
             }
         }
     }
-    let pixels = m
-        .iter()
-        .enumerate()
-        .filter(|(_, &k)| k)
-        .map(|(i, _)| ((win.v0 + i / w) * width + win.u0 + i % w) as u32)
-        .collect();
+    let mut pixels = Vec::new();
+    for (v, row) in m.chunks_exact(w).enumerate() {
+        let start = (win.v0 + v) * width + win.u0;
+        pixels.extend(row.iter().enumerate().filter(|(_, &k)| k).map(|(u, _)| (start + u) as u32));
+    }
     (pixels, errors)
 }
 

@@ -67,18 +67,20 @@ fn bucket(frame: &Frame, max_id: u8) -> Buckets {
     let n = usize::from(max_id) + 1;
     let mut pixels = vec![Vec::new(); n];
     let mut bbox = vec![[u32::MAX, u32::MAX, 0, 0]; n];
-    let w = frame.width as usize;
-    for (i, &m) in frame.mask.iter().enumerate() {
-        if m == 0 || m > max_id {
-            continue;
+    let w = (frame.width as usize).max(1);
+    for (v, row) in frame.mask.chunks(w).enumerate() {
+        for (u, &m) in row.iter().enumerate() {
+            if m == 0 || m > max_id {
+                continue;
+            }
+            let b = &mut bbox[usize::from(m)];
+            let (u, v) = (u as u32, v as u32);
+            b[0] = b[0].min(u);
+            b[1] = b[1].min(v);
+            b[2] = b[2].max(u);
+            b[3] = b[3].max(v);
+            pixels[usize::from(m)].push(v * w as u32 + u);
         }
-        let (u, v) = ((i % w) as u32, (i / w) as u32);
-        let b = &mut bbox[usize::from(m)];
-        b[0] = b[0].min(u);
-        b[1] = b[1].min(v);
-        b[2] = b[2].max(u);
-        b[3] = b[3].max(v);
-        pixels[usize::from(m)].push(i as u32);
     }
     Buckets { pixels, bbox }
 }

@@ -197,12 +197,14 @@ impl<'a> DepthSource<'a> {
         if z < m.min_range_m || z > m.max_range_m {
             return Some(false);
         }
+        let uv = self.column_row(i);
         if hash_unit(splitmix64(key ^ (i as u64).wrapping_mul(0xd1b5_4a32_d192_ed03))) < m.missing
-            || self.in_shadow(i)
+            || self.in_shadow(i, uv)
         {
             return Some(false);
         }
-        if (m.edge_dropout > 0.0 || m.flying_pixels > 0.0) && self.is_edge(i, z, m.edge_threshold_m)
+        if (m.edge_dropout > 0.0 || m.flying_pixels > 0.0)
+            && self.is_edge(i, uv, z, m.edge_threshold_m)
         {
             return None;
         }
@@ -227,18 +229,20 @@ impl<'a> DepthSource<'a> {
         if hash_unit(h0) < m.missing {
             return 0.0;
         }
-        if self.in_shadow(i) {
+        let uv = self.column_row(i);
+        if self.in_shadow(i, uv) {
             return 0.0;
         }
         let mut z = z;
-        if (m.edge_dropout > 0.0 || m.flying_pixels > 0.0) && self.is_edge(i, z, m.edge_threshold_m)
+        if (m.edge_dropout > 0.0 || m.flying_pixels > 0.0)
+            && self.is_edge(i, uv, z, m.edge_threshold_m)
         {
             if hash_unit(h1) < m.edge_dropout {
                 return 0.0;
             }
             let h3 = splitmix64(h2 ^ 0x9e37_79b9_7f4a_7c15);
             if hash_unit(h3) < m.flying_pixels {
-                if let Some(zn) = self.most_different_neighbour(i, z) {
+                if let Some(zn) = self.most_different_neighbour(i, uv, z) {
                     z += hash_unit(splitmix64(h3)) * (zn - z);
                 }
             }
@@ -259,13 +263,19 @@ impl<'a> DepthSource<'a> {
         }
     }
 
+    /// The column and row of pixel `i` (one division, shared by the checks that need them).
+    fn column_row(&self, i: usize) -> (usize, usize) {
+        let w = self.width.max(1);
+        (i % w, i / w)
+    }
+
     /// Whether the second imager cannot see pixel `i` (its row's shadow computed on first
     /// asking).
-    fn in_shadow(&self, i: usize) -> bool {
-        let Some(done) = self.shadow_done.get(i / self.width.max(1)) else {
+    fn in_shadow(&self, i: usize, (_, v): (usize, usize)) -> bool {
+        let Some(done) = self.shadow_done.get(v) else {
             return false;
         };
-        let at = i - i % self.width;
+        let at = v * self.width;
         if !done.get() {
             let row = &self.depth[at..at + self.width];
             stereo_shadow_row(row, self.fb, &mut self.shadow.borrow_mut()[at..at + self.width]);
@@ -276,8 +286,7 @@ impl<'a> DepthSource<'a> {
 
     /// Whether a 4-neighbour of pixel `i` jumps by more than `threshold`
     /// metres (or has no depth).
-    fn is_edge(&self, i: usize, z: f64, threshold: f64) -> bool {
-        let (u, v) = (i % self.width, i / self.width);
+    fn is_edge(&self, i: usize, (u, v): (usize, usize), z: f64, threshold: f64) -> bool {
         let check = |j: usize| {
             let n = f64::from(self.depth[j]);
             !(n > 0.0) || (n - z).abs() > threshold
@@ -290,8 +299,7 @@ impl<'a> DepthSource<'a> {
 
     /// The valid 4-neighbour of pixel `i` whose clean depth differs most from
     /// `z` (the first of equals in the order left, right, up, down).
-    fn most_different_neighbour(&self, i: usize, z: f64) -> Option<f64> {
-        let (u, v) = (i % self.width, i / self.width);
+    fn most_different_neighbour(&self, i: usize, (u, v): (usize, usize), z: f64) -> Option<f64> {
         let candidates = [
             (u > 0).then(|| i - 1),
             (u + 1 < self.width).then(|| i + 1),

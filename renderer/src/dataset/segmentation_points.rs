@@ -47,14 +47,15 @@ pub fn segmentation_sample(
     let (mask, _) = simulate(&frame.mask, w, id, &config.detector_mask, &mut rng);
     let mut valid = Vec::new();
     if !mask.is_empty() {
+        // Each pixel's row and column once (a division each).
+        let at: Vec<(usize, usize)> =
+            mask.iter().map(|&i| (i as usize / w, i as usize % w)).collect();
         let (mut r0, mut c0, mut r1, mut c1) = (usize::MAX, usize::MAX, 0, 0);
-        for &i in &mask {
-            let (r, c) = (i as usize / w, i as usize % w);
+        for &(r, c) in &at {
             (r0, c0, r1, c1) = (r0.min(r), c0.min(c), r1.max(r), c1.max(c));
         }
         let (wr, wc, side) = crop_window((r0, c0, r1, c1), w, h);
-        for &i in &mask {
-            let (r, c) = (i as usize / w, i as usize % w);
+        for (&i, &(r, c)) in mask.iter().zip(&at) {
             let inside = (wr..wr + side).contains(&r) && (wc..wc + side).contains(&c);
             if inside && depth.has_depth(i as usize) {
                 valid.push(i);
