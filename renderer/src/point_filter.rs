@@ -18,21 +18,17 @@
 //! [`GUESS_FACTOR`] times the previous query's k-th distance: when at least k points fall
 //! inside, its k nearest are among them. When fewer do, it takes a radius that must hold
 //! them: the previous k-th distance plus the step between the two (the triangle
-//! inequality). Only blocks whose box comes within the radius are read, each block's
-//! coordinates a row apiece so that its distances are computed a vector at a time; when
-//! fewer than k points fall inside (rounding), the query reads them all. The k smallest
+//! inequality); when fewer than k points fall inside that (rounding), the query reads them
+//! all. Every block's gap to the query is computed in one pass, then only the blocks within
+//! the radius are read, each block's coordinates a row apiece so that its distances are
+//! computed a vector at a time and its candidates gathered without a branch. The k smallest
 //! squared distances are then selected, not sorted, as integers (the bit patterns of
 //! non-negative floats order as their values do, and comparing integers is cheaper), so the
 //! sum of their roots may differ from a sorted sum in the last bit, never in which points
-//! are found. On 296 clouds of a RealSense build (2,048 points each, one thread), blocks of
-//! 32 points, the row layout and the integer selection took the search from 3.17 to 2.46
-//! ms a cloud with every mean the same to the bit, and the guess then gave another
-//! 1.06–1.12× (best of 15 passes, two runs; the same points kept, means within 1e-15
-//! relative). Every block's gap to the query is then computed in one pass before any block
-//! is read, and a block's points within the radius are gathered in a local array: no bounds
-//! check or zero fill per candidate. The same candidates in the same order, so the means
-//! are the same to the bit; 1.03–1.06× on those clouds (four runs), and 23 % fewer
-//! instructions (callgrind).
+//! are found. On 296 clouds of a RealSense build (2,048 points each, one thread) the blocks,
+//! rows and integer selection took the search from 3.17 to 2.46 ms a cloud, the guess gave
+//! 1.06–1.12× more and the one-pass gaps 1.03–1.06× (the same points kept; the README's
+//! dataset section has the runs).
 
 use nalgebra::Vector3;
 use rayon::prelude::*;

@@ -97,6 +97,20 @@ const MEASURED: u32 = u32::MAX;
 /// √(−2 ln 2⁻³²) = 6.6604; the margin covers rounding.
 const GAUSSIAN_BOUND: f64 = 6.7;
 
+/// A pixel the sensor sees, before its noise draw: clean depth (metres), column and row, its
+/// first hash, and whether it lies at a depth edge.
+struct Seen {
+    z: f64,
+    uv: (usize, usize),
+    h0: u64,
+    edge: bool,
+}
+
+/// The axial noise's standard deviation at depth `z` (metres).
+fn axial_sigma(m: &NoiseModel, z: f64) -> f64 {
+    m.axial_base_m + m.axial_quadratic_m * (z - m.axial_offset_m).powi(2)
+}
+
 /// The pixels of one row of a depth map (metres, 0 = none) that a second imager at +b along
 /// x cannot see, into `out`; `fb` is the focal length (pixels) times b.
 fn stereo_shadow_row(row: &[f32], fb: f64, out: &mut [bool]) {
@@ -189,54 +203,47 @@ impl<'a> DepthSource<'a> {
     /// minus the largest noise and a quantization step stays positive), None when the draw
     /// decides or the pixel is at a depth edge (its depth may be mixed or dropped).
     fn sensor_checks(&self, m: &NoiseModel, key: u64, i: usize) -> Option<bool> {
+        let Some(seen) = self.seen(m, key, i) else {
+            return Some(false);
+        };
+        if seen.edge {
+            return None;
+        }
+        let lowest =
+            seen.z - GAUSSIAN_BOUND * axial_sigma(m, seen.z).abs() - m.quantization_m.max(0.0);
+        (lowest > 1e-30).then_some(true)
+    }
+
+    /// The checks before the noise draw, shared by [`Self::sensor_checks`] and
+    /// [`Self::sensor_depth`]: None when pixel `i` has no measurement (no depth, out of range,
+    /// missing, or in the second imager's shadow).
+    fn seen(&self, m: &NoiseModel, key: u64, i: usize) -> Option<Seen> {
         let z = self.depth[i];
         if !(z > 0.0) {
-            return Some(false);
+            return None;
         }
         let z = f64::from(z);
         if z < m.min_range_m || z > m.max_range_m {
-            return Some(false);
-        }
-        let uv = self.column_row(i);
-        if hash_unit(splitmix64(key ^ (i as u64).wrapping_mul(0xd1b5_4a32_d192_ed03))) < m.missing
-            || self.in_shadow(i, uv)
-        {
-            return Some(false);
-        }
-        if (m.edge_dropout > 0.0 || m.flying_pixels > 0.0)
-            && self.is_edge(i, uv, z, m.edge_threshold_m)
-        {
             return None;
         }
-        let sigma = m.axial_base_m + m.axial_quadratic_m * (z - m.axial_offset_m).powi(2);
-        let lowest = z - GAUSSIAN_BOUND * sigma.abs() - m.quantization_m.max(0.0);
-        (lowest > 1e-30).then_some(true)
+        let h0 = splitmix64(key ^ (i as u64).wrapping_mul(0xd1b5_4a32_d192_ed03));
+        let uv = self.column_row(i);
+        if hash_unit(h0) < m.missing || self.in_shadow(i, uv) {
+            return None;
+        }
+        let edge = (m.edge_dropout > 0.0 || m.flying_pixels > 0.0)
+            && self.is_edge(i, uv, z, m.edge_threshold_m);
+        Some(Seen { z, uv, h0, edge })
     }
 
     /// Depth of pixel `i` through the sensor model `m` with noise key `key`.
     fn sensor_depth(&self, m: &NoiseModel, key: u64, i: usize) -> f32 {
-        let z = self.depth[i];
-        if !(z > 0.0) {
+        let Some(Seen { mut z, uv, h0, edge }) = self.seen(m, key, i) else {
             return 0.0;
-        }
-        let z = f64::from(z);
-        if z < m.min_range_m || z > m.max_range_m {
-            return 0.0;
-        }
-        let h0 = splitmix64(key ^ (i as u64).wrapping_mul(0xd1b5_4a32_d192_ed03));
+        };
         let h1 = splitmix64(h0);
         let h2 = splitmix64(h1);
-        if hash_unit(h0) < m.missing {
-            return 0.0;
-        }
-        let uv = self.column_row(i);
-        if self.in_shadow(i, uv) {
-            return 0.0;
-        }
-        let mut z = z;
-        if (m.edge_dropout > 0.0 || m.flying_pixels > 0.0)
-            && self.is_edge(i, uv, z, m.edge_threshold_m)
-        {
+        if edge {
             if hash_unit(h1) < m.edge_dropout {
                 return 0.0;
             }
@@ -247,7 +254,7 @@ impl<'a> DepthSource<'a> {
                 }
             }
         }
-        let sigma = m.axial_base_m + m.axial_quadratic_m * (z - m.axial_offset_m).powi(2);
+        let sigma = axial_sigma(m, z);
         // Box–Muller with 32-bit halves of one hash: u1 in (0, 1].
         let u1 = ((h2 >> 32) as f64 + 1.0) / 4_294_967_296.0;
         let u2 = (h2 & 0xffff_ffff) as f64 / 4_294_967_296.0;
