@@ -77,11 +77,12 @@ pub struct DepthSource<'a> {
     noise: Option<(NoiseModel, u64)>,
     /// Focal length times the second imager's baseline (0: no stereo shadows).
     fb: f64,
-    /// Pixels the second imager cannot see, row by row as first asked for (a row's shadow
-    /// depends only on that row, and a build asks only for the rows of its instances' pixels
-    /// and detector masks); `shadow_done` per row.
+    /// Pixels the second imager cannot see, computed as asked for: a row is scanned from the
+    /// right down to the leftmost pixel asked of it so far (a pixel's shadow depends only on
+    /// its row right of it, and a build asks only for its instances' pixels and detector
+    /// masks); `shadow_scan` per row.
     shadow: RefCell<Vec<bool>>,
-    shadow_done: Vec<Cell<bool>>,
+    shadow_scan: Vec<Cell<RowScan>>,
     /// With a sensor model, each pixel's depth once computed, as its bit pattern plus one
     /// (0: not yet; [`MEASURED`]: known to have a measurement, its value not computed yet).
     /// The builder asks for an instance's pixels and again for its simulated detector mask,
@@ -111,20 +112,35 @@ fn axial_sigma(m: &NoiseModel, z: f64) -> f64 {
     m.axial_base_m + m.axial_quadratic_m * (z - m.axial_offset_m).powi(2)
 }
 
-/// The pixels of one row of a depth map (metres, 0 = none) that a second imager at +b along
-/// x cannot see, into `out`; `fb` is the focal length (pixels) times b.
-fn stereo_shadow_row(row: &[f32], fb: f64, out: &mut [bool]) {
-    // Smallest second-view column of the valid pixels right of u.
-    let mut nearest_right = f64::INFINITY;
-    for u in (0..row.len()).rev() {
+/// How far the scan of a row from the right has come: columns `from..` are done, and
+/// `nearest_right` is the smallest second-view column of their valid pixels.
+#[derive(Debug, Clone, Copy)]
+struct RowScan {
+    from: usize,
+    nearest_right: f64,
+}
+
+impl RowScan {
+    /// Nothing scanned of a `width`-pixel row.
+    fn new(width: usize) -> RowScan {
+        RowScan { from: width, nearest_right: f64::INFINITY }
+    }
+}
+
+/// Continues the scan of one row of a depth map (metres, 0 = none) down to column `to`:
+/// marks in `out` the pixels that a second imager at +b along x cannot see (a pixel without
+/// depth is left as it is); `fb` is the focal length (pixels) times b.
+fn stereo_shadow_scan(row: &[f32], fb: f64, out: &mut [bool], scan: &mut RowScan, to: usize) {
+    for u in (to..scan.from).rev() {
         let z = f64::from(row[u]);
         if !(z > 0.0 && z.is_finite()) {
             continue;
         }
         let x = u as f64 - fb / z;
-        out[u] = x >= nearest_right || x < -0.5;
-        nearest_right = nearest_right.min(x);
+        out[u] = x >= scan.nearest_right || x < -0.5;
+        scan.nearest_right = scan.nearest_right.min(x);
     }
+    scan.from = scan.from.min(to);
 }
 
 impl<'a> DepthSource<'a> {
@@ -152,10 +168,10 @@ impl<'a> DepthSource<'a> {
         };
         let rows = if fb > 0.0 { depth.len() / width } else { 0 };
         let shadow = RefCell::new(vec![false; rows * width]);
-        let shadow_done = vec![Cell::new(false); rows];
+        let shadow_scan = vec![Cell::new(RowScan::new(width)); rows];
         let known = if noise.is_some() { vec![Cell::new(0); depth.len()] } else { Vec::new() };
         let height = depth.len() / width.max(1);
-        DepthSource { depth, width, height, noise, fb, shadow, shadow_done, known }
+        DepthSource { depth, width, height, noise, fb, shadow, shadow_scan, known }
     }
 
     /// Depth of pixel `i` (row-major) in metres; 0 = no measurement.
@@ -276,17 +292,19 @@ impl<'a> DepthSource<'a> {
         (i % w, i / w)
     }
 
-    /// Whether the second imager cannot see pixel `i` (its row's shadow computed on first
-    /// asking).
-    fn in_shadow(&self, i: usize, (_, v): (usize, usize)) -> bool {
-        let Some(done) = self.shadow_done.get(v) else {
+    /// Whether the second imager cannot see pixel `i` at column `u` of row `v` (its row
+    /// scanned down to it on first asking).
+    fn in_shadow(&self, i: usize, (u, v): (usize, usize)) -> bool {
+        let Some(cell) = self.shadow_scan.get(v) else {
             return false;
         };
-        let at = v * self.width;
-        if !done.get() {
+        let mut scan = cell.get();
+        if u < scan.from {
+            let at = v * self.width;
             let row = &self.depth[at..at + self.width];
-            stereo_shadow_row(row, self.fb, &mut self.shadow.borrow_mut()[at..at + self.width]);
-            done.set(true);
+            let out = &mut self.shadow.borrow_mut()[at..at + self.width];
+            stereo_shadow_scan(row, self.fb, out, &mut scan, u);
+            cell.set(scan);
         }
         self.shadow.borrow()[i]
     }

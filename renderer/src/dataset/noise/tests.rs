@@ -130,6 +130,43 @@ fn stereo_shadows_fall_left_of_foreground_edges_with_the_analytic_width() {
 }
 
 #[test]
+fn a_row_scan_shadows_exactly_the_pixels_a_closer_one_to_their_right_hides_when_resumed_too() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let fb = 577.5 * 0.05;
+    // Rows of several lengths, with steps, gaps and invalid values.
+    for len in [1, 5, 63, 64, 65, 200, 640] {
+        let row: Vec<f32> = (0..len)
+            .map(|_| match rng.random_range(0..10) {
+                0 => 0.0,
+                1 => f32::NAN,
+                2 => f32::INFINITY,
+                3..6 => rng.random_range(0.3..0.6),
+                _ => rng.random_range(0.9..2.0),
+            })
+            .collect();
+        // The definition: a valid pixel is hidden when a valid pixel right of it reaches its
+        // second-view column, or when that column is left of the image.
+        let x = |u: usize| u as f64 - fb / f64::from(row[u]);
+        let valid = |u: usize| row[u] > 0.0 && row[u].is_finite();
+        let expected: Vec<bool> = (0..len)
+            .map(|u| valid(u) && (x(u) < -0.5 || (u + 1..len).any(|r| valid(r) && x(r) <= x(u))))
+            .collect();
+        // Whole, and resumed from where asking stopped, as a build asks.
+        let mut whole = vec![false; len];
+        stereo_shadow_scan(&row, fb, &mut whole, &mut RowScan::new(len), 0);
+        assert_eq!(whole, expected, "row of {len}");
+        let mut resumed = vec![false; len];
+        let mut scan = RowScan::new(len);
+        for to in [len * 2 / 3, len / 2, len / 2, len / 5, 0] {
+            stereo_shadow_scan(&row, fb, &mut resumed, &mut scan, to);
+            assert_eq!(resumed[to..], expected[to..], "row of {len} scanned to {to}");
+        }
+        assert!(whole.iter().any(|&s| s) || len < 64, "row of {len} has shadows");
+    }
+}
+
+#[test]
 fn flying_pixels_lie_between_foreground_and_background_at_edges_only() {
     let depth = box_scene(0.6, 1.2);
     let img = DepthSource::new(&depth, 160, 577.5, Some(geometry_only(0.0, 1.0)), 4, 5).image();
