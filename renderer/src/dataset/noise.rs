@@ -131,16 +131,17 @@ impl RowScan {
 /// marks in `out` the pixels that a second imager at +b along x cannot see (a pixel without
 /// depth is left as it is); `fb` is the focal length (pixels) times b.
 fn stereo_shadow_scan(row: &[f32], fb: f64, out: &mut [bool], scan: &mut RowScan, to: usize) {
+    let mut nearest_right = scan.nearest_right;
     for u in (to..scan.from).rev() {
         let z = f64::from(row[u]);
         if !(z > 0.0 && z.is_finite()) {
             continue;
         }
         let x = u as f64 - fb / z;
-        out[u] = x >= scan.nearest_right || x < -0.5;
-        scan.nearest_right = scan.nearest_right.min(x);
+        out[u] = x >= nearest_right || x < -0.5;
+        nearest_right = nearest_right.min(x);
     }
-    scan.from = scan.from.min(to);
+    *scan = RowScan { from: scan.from.min(to), nearest_right };
 }
 
 impl<'a> DepthSource<'a> {
