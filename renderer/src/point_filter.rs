@@ -44,8 +44,10 @@ const BLOCK: usize = 32;
 /// find k points within it, and so read fewer blocks and select among fewer candidates than
 /// within the triangle-inequality bound (1.1 was the fastest of 1.0–1.6 on the 296 clouds).
 const GUESS_FACTOR: f64 = 1.1;
-/// Queries a parallel task answers in a row (each task's first query reads every block).
-const QUERIES_PER_TASK: usize = 128;
+/// Queries a parallel task answers in a row (each task's first query reads every block). On
+/// the 296 clouds, 512 against 128: 1.03–1.07× on one thread (as in a dataset build, whose
+/// images already keep both cores busy) and 1.00–1.03× on two (a prediction's one cloud).
+const QUERIES_PER_TASK: usize = 512;
 
 /// Which points of `points` the filter keeps.
 pub fn statistical_inliers(points: &[Vector3<f64>], neighbours: usize, ratio: f64) -> Vec<bool> {
