@@ -21,14 +21,14 @@
 //! inequality); when fewer than k points fall inside that (rounding), the query reads them
 //! all. Every block's gap to the query is computed in one pass, then only the blocks within
 //! the radius are read, each block's coordinates a row apiece so that its distances are
-//! computed a vector at a time and its candidates gathered without a branch. The k smallest
-//! squared distances are then selected, not sorted, as integers (the bit patterns of
-//! non-negative floats order as their values do, and comparing integers is cheaper), so the
-//! sum of their roots may differ from a sorted sum in the last bit, never in which points
-//! are found. On 296 clouds of a RealSense build (2,048 points each, one thread) the blocks,
-//! rows and integer selection took the search from 3.17 to 2.46 ms a cloud, the guess gave
-//! 1.06–1.12× more and the one-pass gaps 1.03–1.06× (the same points kept; the README's
-//! dataset section has the runs).
+//! computed a vector at a time and its candidates gathered in place, without a branch or a
+//! copy. The k smallest squared distances are then selected, not sorted, as integers (the
+//! bit patterns of non-negative floats order as their values do, and comparing integers is
+//! cheaper), so the sum of their roots may differ from a sorted sum in the last bit, never
+//! in which points are found. On 296 clouds of a RealSense build (2,048 points each, one
+//! thread) the blocks, rows and integer selection took the search from 3.17 to 2.46 ms a
+//! cloud, the guess gave 1.06–1.12× more, the one-pass gaps 1.03–1.06× and gathering in
+//! place 1.07–1.18× (the same points kept; the README's dataset section has the runs).
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -183,7 +183,6 @@ fn nearest_within(
     scratch: &mut Scratch,
 ) -> Option<(f64, f64)> {
     let Scratch { found, gaps } = scratch;
-    found.clear();
     let r2 = radius * radius;
     if !r2.is_finite() {
         return None;
@@ -199,6 +198,10 @@ fn nearest_within(
     let [cx, cy, cz] = &blocks.coords;
     let (cx, cy, cz) =
         (cx.as_chunks::<BLOCK>().0, cy.as_chunks::<BLOCK>().0, cz.as_chunks::<BLOCK>().0);
+    // Room for every point and one block more: a block's distances are all written past the
+    // candidates so far, and only those within the radius counted.
+    found.resize(cx.len() * BLOCK + BLOCK, 0);
+    let mut count = 0;
     for (b, _) in gaps.iter().enumerate().filter(|(_, &g)| g <= r2) {
         let (x, y, z) = (&cx[b], &cy[b], &cz[b]);
         let mut d2 = [0.0; BLOCK];
@@ -209,15 +212,15 @@ fn nearest_within(
         // Branch-free: every distance is written, and the count moves past those within the
         // radius (padding is at infinity, never within); the count never passes the index
         // written, so masking it keeps the index in range without a check.
-        let mut within = [0u64; BLOCK];
+        let within = &mut found[count..count + BLOCK];
         let mut m = 0;
         for d in d2 {
             within[m & (BLOCK - 1)] = d.to_bits();
             m += usize::from(d <= r2);
         }
-        found.extend_from_slice(&within[..m]);
+        count += m;
     }
-    (found.len() >= k).then(|| select_mean(found, k))
+    (count >= k).then(|| select_mean(&mut found[..count], k))
 }
 
 /// The mean of the roots of the `k` smallest squared distances (as bit patterns) in `found`
