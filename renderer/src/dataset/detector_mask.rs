@@ -85,15 +85,31 @@ fn take_row_steps(row: &mut [u32], next: &[u32]) {
     }
 }
 
-/// Signed distance in pixels: negative inside `m`, positive outside (pixel centres, so a
-/// boundary pixel inside is −1 and its outside neighbour +1).
-fn signed_distance(m: &[bool], w: usize, h: usize) -> Vec<f64> {
-    let outside = distance_to(m, w, h);
-    let inv: Vec<bool> = m.iter().map(|b| !b).collect();
-    let inside = distance_to(&inv, w, h);
+/// The pixels of `m` whose signed distance in pixels (negative inside, positive outside,
+/// at pixel centres: a boundary pixel inside is −1 and its outside neighbour +1) is below
+/// `threshold[i]`. An inside pixel lies at −1 or deeper and an outside one at +1 or farther,
+/// so the distances inside are computed only when some threshold is −1 or below, and those
+/// outside only when one is above +1 (otherwise every inside pixel stays and every outside
+/// one goes, as the distances would decide).
+fn below_signed_distance(m: &[bool], w: usize, h: usize, threshold: &[f64]) -> Vec<bool> {
+    let (lo, hi) = threshold.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| {
+        (if t < lo { t } else { lo }, if t > hi { t } else { hi })
+    });
+    let inside = (lo <= -1.0).then(|| {
+        let inv: Vec<bool> = m.iter().map(|b| !b).collect();
+        distance_to(&inv, w, h)
+    });
+    let outside = (hi > 1.0).then(|| distance_to(m, w, h));
+    let px = |d: u32| f64::from(d) / f64::from(ORTHO);
     m.iter()
-        .zip(outside.iter().zip(&inside))
-        .map(|(&b, (&o, &i))| if b { -f64::from(i) } else { f64::from(o) } / f64::from(ORTHO))
+        .zip(threshold)
+        .enumerate()
+        .map(|(i, (&b, &t))| match (b, &inside, &outside) {
+            (true, Some(d), _) => -px(d[i]) < t,
+            (true, None, _) => true,
+            (false, _, Some(d)) => px(d[i]) < t,
+            (false, _, None) => false,
+        })
         .collect()
 }
 
@@ -230,14 +246,11 @@ pub fn simulate(
         let reopened = dilate(&eroded, w, h, errors.thin_part_px);
         m = m.iter().zip(&reopened).map(|(&a, &b)| a && b).collect();
     }
-    let sdf = signed_distance(&m, w, h);
     // Drawn last: its length depends on the window, the draws above do not.
     let field = smooth_field(w, h, cell, rng);
-    m = sdf
-        .iter()
-        .zip(&field)
-        .map(|(&d, &n)| d < errors.offset_px + errors.jitter_px * n)
-        .collect();
+    let threshold: Vec<f64> =
+        field.iter().map(|&n| errors.offset_px + errors.jitter_px * n).collect();
+    m = below_signed_distance(&m, w, h, &threshold);
     if errors.bleed_px > 0.0 {
         // Image rows grow downward: "down" is +v.
         let (du, dv) = (bleed_angle.sin(), bleed_angle.cos());
