@@ -359,6 +359,32 @@ mod tests {
     }
 
     #[test]
+    fn the_outline_moves_as_both_distance_transforms_say_even_when_one_is_skipped() {
+        let (w, h) = (120, 80);
+        let m: Vec<bool> = scene().iter().map(|&x| x == 1).collect();
+        let outside = distance_to(&m, w, h);
+        let inside = distance_to(&m.iter().map(|b| !b).collect::<Vec<_>>(), w, h);
+        let field = smooth_field(w, h, 7.0, &mut Stream::new(1, 2, Purpose::DetectorMask, 3));
+        // Thresholds all above −1 and none above +1, and either side of them.
+        for (offset, jitter) in
+            [(0.0, 0.5), (0.5, 0.4), (-0.5, 0.4), (1.0, 0.0), (-1.0, 0.0), (3.0, 2.0), (-2.0, 1.5)]
+        {
+            let t: Vec<f64> = field.iter().map(|&n| offset + jitter * n).collect();
+            let want: Vec<bool> = (0..w * h)
+                .map(|i| {
+                    let d = if m[i] { -f64::from(inside[i]) } else { f64::from(outside[i]) };
+                    d / f64::from(ORTHO) < t[i]
+                })
+                .collect();
+            let got = below_signed_distance(&m, w, h, &t);
+            assert_eq!(got, want, "offset {offset}, jitter {jitter}");
+            let kept = got.iter().filter(|&&k| k).count();
+            let area = m.iter().filter(|&&k| k).count();
+            assert!(kept != area || (-1.0..=1.0).contains(&offset), "offset {offset} moves it");
+        }
+    }
+
+    #[test]
     fn first_and_last_find_what_a_plain_search_finds() {
         // Rows shorter and longer than a chunk, the id at either end, inside one chunk or
         // across chunks, and absent.
