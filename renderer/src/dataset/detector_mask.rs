@@ -270,7 +270,9 @@ pub fn simulate(
             }
         }
     }
-    if errors.occluder_px > 0.0 {
+    // Only a window that shows another object has occluder pixels to take in.
+    let occluded = || id_rows.clone().flatten().any(|&o| o != id && o != MASK_BACKGROUND);
+    if errors.occluder_px > 0.0 && occluded() {
         let near = dilate(&m, w, h, errors.occluder_px);
         for ((k, &near), &other) in m.iter_mut().zip(&near).zip(id_rows.flatten()) {
             if near && other != id && other != MASK_BACKGROUND {
