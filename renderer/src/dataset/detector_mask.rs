@@ -40,8 +40,8 @@ fn distance_to(m: &[bool], w: usize, h: usize) -> Vec<u32> {
     }
     // Each pass takes a row's steps from the row before it first (independent, so they
     // vectorise), then runs along the row with the running value in a register (a chain of
-    // dependent steps, 1.6× faster than through memory); the minimum of the same terms
-    // either way.
+    // dependent steps: re-reading the pixel just written made a 260 × 240 window's inside
+    // and outside transforms 370 µs against 284); the minimum of the same terms either way.
     for v in 0..h {
         let (done, rest) = d.split_at_mut(v * w);
         let row = &mut rest[..w];
