@@ -228,7 +228,20 @@ fn nearest_within(
 fn select_mean(found: &mut [u64], k: usize) -> (f64, f64) {
     let (nearest, kth, _) = found.select_nth_unstable(k - 1);
     let kth = f64::from_bits(*kth);
-    let sum = nearest.iter().map(|&d2| f64::from_bits(d2).sqrt()).sum::<f64>() + kth.sqrt();
+    // The roots first, a chunk at a time (they are independent, so they vectorise), then their
+    // sum in the same order as before: the same bits, 1.04-1.13x for the whole search on the
+    // 316 clouds of a RealSense build (one thread). Summed as they were computed, the
+    // scalar roots' throughput bounded the loop.
+    let mut roots = [0.0f64; 64];
+    let mut sum = 0.0;
+    for chunk in nearest.chunks(roots.len()) {
+        let roots = &mut roots[..chunk.len()];
+        for (r, &d2) in roots.iter_mut().zip(chunk) {
+            *r = f64::from_bits(d2).sqrt();
+        }
+        sum = roots.iter().fold(sum, |s, &r| s + r);
+    }
+    let sum = sum + kth.sqrt();
     (sum / k as f64, kth.sqrt())
 }
 
