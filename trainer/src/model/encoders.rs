@@ -6,7 +6,7 @@ use burn::tensor::activation::relu;
 use burn::tensor::module::linear;
 use burn::tensor::{Tensor, TensorData};
 
-use super::host_epilogue::{in_place, instance_norm_relu, runs_on_host, small_product};
+use super::host_epilogue::{gemm_product, instance_norm_relu, runs_on_host, small_product};
 use super::layers::{instance_norm, max_over_points, mlp};
 use super::weights::tensor_values;
 
@@ -44,28 +44,21 @@ impl PointEncoder {
         Tensor::cat(pooled, 2).squeeze_dim(1)
     }
 
-    /// [`PointEncoder::forward`] with each layer's instance norm, ReLU and pooling fused on
-    /// the host ([`super::host_epilogue`]). The bias is left out: the centring removes it.
+    /// [`PointEncoder::forward`] with each layer's product, instance norm, ReLU and pooling on
+    /// the host ([`super::host_epilogue`]), the activations in buffers of their own from layer
+    /// to layer. The bias is left out: the centring removes it.
     fn forward_on_host(&self, points: Tensor<3>) -> Tensor<2> {
         let device = points.device();
         let b = points.dims()[0];
-        let mut x = points;
+        let mut x = tensor_values(points);
         let mut pooled = Vec::with_capacity(3);
         for (i, layer) in self.layers.iter().enumerate() {
             let [k, c] = layer.weight.dims();
             let mut max = vec![0f32; if i >= 2 { b * c } else { 0 }];
-            let product = if i == 0 {
-                // xyz in: a host product, not a gemm with an inner dimension of 3.
-                let n = x.dims()[1];
-                let w = tensor_values(layer.weight.val());
-                let values = small_product(&tensor_values(x), &w, k, c);
-                Tensor::from_data(TensorData::new(values, [b, n, c]), &device)
-            } else {
-                linear(x, layer.weight.val(), None)
-            };
-            x = in_place(product, |values| {
-                instance_norm_relu(values, b, c, (i >= 2).then_some(max.as_mut_slice()))
-            });
+            let w = tensor_values(layer.weight.val());
+            // xyz in: a host product, not a gemm with an inner dimension of 3.
+            x = if i == 0 { small_product(&x, &w, k, c) } else { gemm_product(&x, &w, k, c) };
+            instance_norm_relu(&mut x, b, c, (i >= 2).then_some(max.as_mut_slice()));
             if i >= 2 {
                 pooled.push((c, max));
             }

@@ -5,7 +5,7 @@ use burn::nn::Linear;
 use burn::tensor::module::linear;
 use burn::tensor::{Tensor, TensorData};
 
-use super::host_epilogue::{add_rows, in_place, runs_on_host, small_product};
+use super::host_epilogue::{add_rows, gemm_product, runs_on_host, small_product};
 use super::layers::{mlp, select_category, split_first_layer};
 use super::weights::tensor_values;
 
@@ -32,8 +32,8 @@ impl PointHead {
     }
 
     /// The five layers with each bias (and the first layer's per-sample part) and ReLU added
-    /// to the matrix product's buffer in one host pass ([`super::host_epilogue`]);
-    /// `[B, M, 18]`.
+    /// to the matrix product's buffer in one host pass ([`super::host_epilogue`]), the
+    /// activations in buffers of their own from layer to layer; `[B, M, 18]`.
     fn forward_on_host(&self, point: Tensor<3>, global: Tensor<2>) -> Tensor<3> {
         let device = point.device();
         let [b, m, k] = point.dims();
@@ -46,21 +46,22 @@ impl PointHead {
         let mut add = tensor_values(linear(global, w_global, bias));
         // The per-point part has a few inputs (xyz, or xyz and 64 template features at 36
         // points): a host product, not a gemm.
-        let product = small_product(&tensor_values(point), &w_point, k, d_out);
-        let mut x = Tensor::from_data(TensorData::new(product, [b, m, d_out]), &device);
+        let mut x = small_product(&tensor_values(point), &w_point, k, d_out);
+        let mut c = d_out;
         let count = self.layers.len();
         for i in 0..count {
-            let c = x.dims()[2];
-            x = in_place(x, |values| add_rows(values, &add, c, i + 1 < count));
+            add_rows(&mut x, &add, c, i + 1 < count);
             if let Some(next) = self.layers.get(i + 1) {
-                add = next.bias.as_ref().map_or_else(
-                    || vec![0.0; next.weight.dims()[1]],
-                    |bias| tensor_values(bias.val()),
-                );
-                x = linear(x, next.weight.val(), None);
+                let [next_in, next_out] = next.weight.dims();
+                add = next
+                    .bias
+                    .as_ref()
+                    .map_or_else(|| vec![0.0; next_out], |bias| tensor_values(bias.val()));
+                x = gemm_product(&x, &tensor_values(next.weight.val()), next_in, next_out);
+                c = next_out;
             }
         }
-        x
+        Tensor::from_data(TensorData::new(x, [b, m, c]), &device)
     }
 }
 

@@ -16,7 +16,7 @@
 //! the number of threads. The network uses this only where no gradient is tracked and the
 //! tensors live on burn-flex ([`runs_on_host`]).
 
-use burn::tensor::{Device, Tensor};
+use burn::tensor::Device;
 use rayon::prelude::*;
 
 use super::layers::INSTANCE_NORM_EPS;
@@ -59,19 +59,62 @@ pub fn small_product(x: &[f32], w: &[f32], k: usize, out: usize) -> Vec<f32> {
     result
 }
 
+/// Products of at least this many multiply-adds run on all of rayon's threads, as
+/// burn-flex's matrix product runs them (its `PARALLEL_THRESHOLD`).
+const GEMM_PARALLEL_PRODUCTS: usize = 192 * 192 * 192;
+
+/// `x · w` for the rows of `x` (`[R, k]`) and `w` (`[k, out]`), both row-major, `[R, out]`:
+/// the call burn-flex's matrix product makes to the `gemm` crate (the same kernel, strides and
+/// threading, so the same bits), into a buffer of its own. burn-flex's output buffer is zeroed
+/// and then copied once more to align it (README, training: a burn-flex behaviour reported
+/// upstream-style); gemm writes every value of this one without reading it.
+pub fn gemm_product(x: &[f32], w: &[f32], k: usize, out: usize) -> Vec<f32> {
+    assert!(
+        k > 0 && out > 0 && x.len().is_multiple_of(k) && w.len() == k * out,
+        "[R, k] · [k, out]"
+    );
+    let rows = x.len() / k;
+    let parallelism = if rows.saturating_mul(out).saturating_mul(k) >= GEMM_PARALLEL_PRODUCTS {
+        gemm::Parallelism::Rayon(0)
+    } else {
+        gemm::Parallelism::None
+    };
+    let mut result: Vec<f32> = Vec::with_capacity(rows * out);
+    // SAFETY: the destination holds rows × out values with row stride `out`, the operands
+    // rows × k and k × out with row strides k and out, all in bounds (asserted above); with
+    // `read_dst` false, gemm writes every destination value (alpha 0, beta 1: dst = x · w)
+    // and reads none, so the length may then be set.
+    unsafe {
+        gemm::gemm(
+            rows,
+            out,
+            k,
+            result.as_mut_ptr(),
+            1,
+            out as isize,
+            false,
+            x.as_ptr(),
+            1,
+            k as isize,
+            w.as_ptr(),
+            1,
+            out as isize,
+            0.0,
+            1.0,
+            false,
+            false,
+            false,
+            parallelism,
+        );
+        result.set_len(rows * out);
+    }
+    result
+}
+
 /// Whether the host epilogues apply: CPU inference, where the tensors live in host memory
 /// already and no gradient is tracked.
 pub fn runs_on_host(device: &Device) -> bool {
     !device.is_autodiff() && *device == Device::flex()
-}
-
-/// Runs `f` on the values of `x` in their own buffer and returns them as a tensor of the same
-/// shape: no copy, where burn-flex holds the buffer alone (as it does a fresh product).
-pub fn in_place<const D: usize>(x: Tensor<D>, f: impl FnOnce(&mut [f32])) -> Tensor<D> {
-    let device = x.device();
-    let mut data = x.into_data();
-    f(data.as_mut_slice::<f32>().expect("float activations on burn-flex hold f32"));
-    Tensor::from_data(data, &device)
 }
 
 /// Adds a per-group row vector to every row of `values` and, when `relu` is set, clamps at
@@ -197,6 +240,32 @@ mod tests {
                 let want: f32 = (0..3).map(|j| row[j] * w[j * 2 + c]).sum();
                 assert_eq!(got[r * 2 + c], want, "row {r} column {c}");
             }
+        }
+    }
+
+    #[test]
+    fn the_gemm_product_has_the_bits_of_burn_flexs_matrix_product() {
+        use burn::tensor::{Tensor, TensorData};
+        // Both sides of the parallel threshold: [1024, 256] · [256, 512] (as the encoders'
+        // last layer) and [36, 64] · [64, 128].
+        for (rows, k, out) in [(1024, 256, 512), (36, 64, 128)] {
+            let x: Vec<f32> =
+                (0..rows * k).map(|i| ((i * 7919 % 1013) as f32 - 506.0) / 97.0).collect();
+            let w: Vec<f32> =
+                (0..k * out).map(|i| ((i * 104_729 % 211) as f32 - 105.0) / 53.0).collect();
+            let got = gemm_product(&x, &w, k, out);
+            let device = Device::flex();
+            let a = Tensor::<2>::from_data(TensorData::new(x.clone(), [rows, k]), &device);
+            let b = Tensor::<2>::from_data(TensorData::new(w.clone(), [k, out]), &device);
+            let want = a.matmul(b).into_data().to_vec::<f32>().unwrap();
+            assert_eq!(got.len(), want.len());
+            let differ = got.iter().zip(&want).filter(|(g, w)| g.to_bits() != w.to_bits()).count();
+            assert_eq!(differ, 0, "[{rows}, {k}] · [{k}, {out}]: values that differ");
+            // And it is the product (up to float rounding).
+            let r = rows - 1;
+            let exact: f64 =
+                (0..k).map(|j| f64::from(x[r * k + j]) * f64::from(w[j * out + 3])).sum();
+            assert!((f64::from(got[r * out + 3]) - exact).abs() < 1e-3 * exact.abs().max(1.0));
         }
     }
 
