@@ -257,7 +257,7 @@ mod tests {
             let device = Device::flex();
             let a = Tensor::<2>::from_data(TensorData::new(x.clone(), [rows, k]), &device);
             let b = Tensor::<2>::from_data(TensorData::new(w.clone(), [k, out]), &device);
-            let want = a.matmul(b).into_data().to_vec::<f32>().unwrap();
+            let want = a.matmul(b).into_data().try_to_vec::<f32>().unwrap();
             assert_eq!(got.len(), want.len());
             let differ = got.iter().zip(&want).filter(|(g, w)| g.to_bits() != w.to_bits()).count();
             assert_eq!(differ, 0, "[{rows}, {k}] · [{k}, {out}]: values that differ");
