@@ -229,9 +229,10 @@ fn select_mean(found: &mut [u64], k: usize) -> (f64, f64) {
     let (nearest, kth, _) = found.select_nth_unstable(k - 1);
     let kth = f64::from_bits(*kth);
     // The roots first, a chunk at a time (they are independent, so they vectorise), then their
-    // sum in the same order as before: the same bits, 1.04-1.13x for the whole search on the
-    // 316 clouds of a RealSense build (one thread). Summed as they were computed, the
-    // scalar roots' throughput bounded the loop.
+    // sum in the same order as before: the same bits. Summed as they were computed, the scalar
+    // roots' throughput bounded the loop. The whole search on the 316 clouds of a RealSense
+    // build, one thread, four runs of a harness holding both versions: 1.02-1.14x (the
+    // fastest of 12 rounds each), medians 1.00-1.10x.
     let mut roots = [0.0f64; 64];
     let mut sum = 0.0;
     for chunk in nearest.chunks(roots.len()) {

@@ -1,5 +1,6 @@
 //! The element-wise work after each per-point layer's matrix product, fused on the host for
-//! CPU inference.
+//! CPU inference, and the products themselves ([`gemm_product`], burn-flex's kernel called
+//! into buffers of their own).
 //!
 //! In burn a per-point layer is a matrix product, then the bias as a broadcast addition, then
 //! an instance norm (a mean, a centring, a square, a second mean, a square root, a division)
