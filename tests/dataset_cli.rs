@@ -310,6 +310,29 @@ fn keep_images_writes_nocs_camera_files_and_leaves_the_samples_alone() {
     assert_eq!(first[0], "1");
 }
 
+/// A write that fails part-way (file 3's image folder is taken by a regular file) stops the
+/// build with an error naming the path, while the render thread may already be on later
+/// files: file 3 is never written, no manifest is, and once the path is free a rerun gives
+/// the bytes of an uninterrupted build.
+#[test]
+fn a_failed_write_stops_the_build_and_a_rerun_finishes_it() {
+    let (root, ds) = fresh_with_ds("dataset_cli_failed_write");
+    std::fs::create_dir_all(ds.join("images")).unwrap();
+    let blocker = ds.join("images/00003");
+    std::fs::write(&blocker, b"not a folder").unwrap();
+    let err = common::run_err(sarnet(&root).args(build_args(&["--keep-images"])));
+    assert!(err.contains("images/00003"), "{err}");
+    for k in 0..3 {
+        assert!(ds.join(format!("shard-{k:05}.sha256")).is_file(), "file {k} missing:\n{err}");
+    }
+    assert!(!ds.join("shard-00003.safetensors").exists());
+    assert!(!ds.join("manifest.json").exists());
+    std::fs::remove_file(&blocker).unwrap();
+    run_ok(sarnet(&root).args(build_args(&["--keep-images"])));
+    let (whole_root, whole) = fresh_with_ds("dataset_cli_failed_write_reference");
+    run_ok(sarnet(&whole_root).args(build_args(&["--keep-images"])));
+    assert_same_tree(&ds, &whole);
+}
 #[test]
 fn segmentation_adds_detector_mask_points_and_leaves_the_samples_alone() {
     let reference = reference();

@@ -24,29 +24,20 @@ pub(super) struct FileOutcome {
 
 /// Samples of one file, gathered in image order.
 pub(super) struct Accumulator {
-    pub(super) next: usize,
     pub(super) columns: Columns,
     pub(super) sidecar: Vec<SidecarLine>,
     pub(super) skipped: SkipCounts,
-    pub(super) total_samples: u64,
 }
 
 impl Accumulator {
     /// Room for `most` samples up front: no reallocation copies (untouched
     /// capacity costs no resident memory).
     /// `seg_points` is 0 without segmentation fields.
-    pub(super) fn new(
-        points: usize,
-        seg_points: usize,
-        most: usize,
-        samples_before: u64,
-    ) -> Accumulator {
+    pub(super) fn new(points: usize, seg_points: usize, most: usize) -> Accumulator {
         Accumulator {
-            next: 0,
             columns: Columns::with_capacity(points, most).with_segmentation(seg_points),
             sidecar: Vec::with_capacity(most),
             skipped: empty_skip_counts(),
-            total_samples: samples_before,
         }
     }
 
@@ -65,7 +56,5 @@ impl Accumulator {
         for (reason, n) in SkipReason::ALL.iter().zip(out.skipped) {
             *self.skipped.entry(reason.name().to_string()).or_default() += n;
         }
-        self.total_samples += out.samples.len() as u64;
-        self.next += 1;
     }
 }

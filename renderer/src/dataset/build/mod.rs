@@ -14,8 +14,9 @@
 //! the same work.
 //!
 //! The parts: `options` (what a build takes), `plan` (catalogue, shard unit,
-//! templates, build.json), `models` (meshes on the GPU), `pipeline` (one
-//! shard file: render, extract in parallel, fold in image order, write),
+//! templates, build.json), `models` (meshes on the GPU), `pipeline` (the
+//! files of a run: render, extract in parallel, fold in image order, write,
+//! the next file rendered while the last one's shard is written),
 //! `accumulate`, `progress`, `stale` (temporary files of killed runs).
 
 mod accumulate;
@@ -38,13 +39,15 @@ use crate::atomic_file::write_bytes_atomic;
 use crate::gpu::DepthRenderer;
 use crate::output_lock::lock_output_dir;
 use crate::scene::plane_mesh;
+use accumulate::FileOutcome;
 use models::load_models;
-use pipeline::{build_file, FileScene, Progress};
+use pipeline::{build_files, FileScene, Progress};
 use plan::Plan;
 use progress::progress_bar;
 use rayon::prelude::*;
 use stale::remove_stale_temp_files;
 use std::path::PathBuf;
+use std::sync::atomic::AtomicU64;
 use std::time::Instant;
 
 /// What a build run did.
@@ -119,31 +122,27 @@ pub fn build(opts: &BuildOptions) -> Result<BuildSummary, DatasetError> {
         summary.setup_seconds = start.elapsed().as_secs_f64();
         let total_images: u64 = pending.iter().map(|&k| plan.images_of(k).count() as u64).sum();
         let bar = progress_bar(opts.progress, total_images, "images");
-        let run_start = Instant::now();
-        for &k in &pending {
-            let scene = FileScene {
-                plan: &plan,
-                opts,
-                models: &models,
-                table: &table,
-                build_id: &build_id,
-            };
-            let progress =
-                Progress { bar: &bar, samples_before: summary.samples_written, run_start };
-            let out = build_file(&scene, k, &mut renderer, &progress)?;
+        let progress =
+            Progress { bar: &bar, samples: AtomicU64::new(0), run_start: Instant::now() };
+        let scene =
+            FileScene { plan: &plan, opts, models: &models, table: &table, build_id: &build_id };
+        let mut files_written = 0;
+        let written = |_: &FileOutcome| {
+            files_written += 1;
+            if opts.abort_after_files == Some(files_written) {
+                bar.abandon();
+                eprintln!(
+                    "SARNET_TEST_ABORT_AFTER_SHARDS: aborting after {files_written} shard files"
+                );
+                std::process::abort();
+            }
+        };
+        for out in build_files(&scene, &pending, &mut renderer, &progress, written)? {
             summary.files_built += 1;
             summary.images_rendered += out.images;
             summary.samples_written += out.samples;
             for (r, n) in out.skipped {
                 *summary.skipped.entry(r).or_default() += n;
-            }
-            if opts.abort_after_files == Some(summary.files_built) {
-                bar.abandon();
-                eprintln!(
-                    "SARNET_TEST_ABORT_AFTER_SHARDS: aborting after {} shard files",
-                    summary.files_built
-                );
-                std::process::abort();
             }
         }
         bar.finish_and_clear();

@@ -1,12 +1,16 @@
-//! One shard file: place the objects of its images, render them on a
-//! thread of its own, extract the samples of each frame on rayon, fold
-//! them in image order and write the sidecar and the shard.
+//! The shard files of a run: place the objects of each file's images, render them on a
+//! thread of its own, extract the samples of each frame on rayon, fold them in image order,
+//! and write each finished file on a thread of its own.
 //!
-//! Frames go from the render thread to the extraction through a bounded
-//! channel of [`FRAMES_IN_FLIGHT`] frames (memory stays bounded; the
-//! renderer waits when extraction lags). Extraction runs in the calling
-//! thread's rayon pool, which the calling thread joins, so a one-thread
-//! pool cannot deadlock.
+//! The render thread goes from one file to the next without waiting: while the last frames
+//! of file k are extracted and its shard is written (its `fsync` alone waited 0.35 s of a
+//! 178 MB shard here, both cores idle), file k + 1 is already being rendered. Frames go from
+//! the render thread to the extraction through a bounded channel of [`FRAMES_IN_FLIGHT`]
+//! frames (memory stays bounded; the renderer waits when extraction lags), and a finished
+//! file goes to the writer through a rendezvous channel, so at most one file is written
+//! while the next accumulates. Extraction runs in the calling thread's rayon pool, which
+//! the calling thread joins, so a one-thread pool cannot deadlock. Each file's bytes depend
+//! only on its images, never on how the work overlapped.
 
 use super::accumulate::{Accumulator, FileOutcome, ImageOutput};
 use super::models::Models;
@@ -26,8 +30,9 @@ use crate::frame::{Frame, MASK_BACKGROUND};
 use crate::gpu::{DepthRenderer, DrawItem, FrameRequest, GpuMesh, Outputs};
 use crate::scene::model_matrix;
 use indicatif::ProgressBar;
-use rayon::iter::{IntoParallelIterator, ParallelBridge, ParallelIterator};
-use std::sync::{mpsc, Mutex, PoisonError};
+use rayon::iter::{ParallelBridge, ParallelIterator};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{mpsc, Arc, Mutex, PoisonError};
 use std::time::Instant;
 
 /// Frames rendered but not yet extracted, at most (bounds memory).
@@ -43,85 +48,184 @@ pub(super) struct FileScene<'a> {
     pub build_id: &'a str,
 }
 
-/// The run's progress bar and what it has counted before this file.
+/// The run's progress bar and what it has counted.
 pub(super) struct Progress<'a> {
     pub bar: &'a ProgressBar,
-    pub samples_before: u64,
+    /// Samples folded so far, over all files of the run.
+    pub samples: AtomicU64,
     pub run_start: Instant,
 }
 
-/// Builds shard file `k`.
-pub(super) fn build_file(
-    scene: &FileScene,
+/// One shard file on its way: its images' plans and their fold.
+struct FileJob {
     k: usize,
+    first: u64,
+    plans: Vec<(Vec<ModelKey>, ImagePlan)>,
+    folder: Mutex<Folder>,
+}
+
+impl FileJob {
+    /// Plans the images of file `k` (each image's draws come from its own streams, so the
+    /// plans do not depend on the thread that makes them).
+    fn new(scene: &FileScene, k: usize) -> FileJob {
+        let FileScene { plan, opts, models, .. } = *scene;
+        let images = plan.images_of(k);
+        let first = images.start;
+        let plans: Vec<(Vec<ModelKey>, ImagePlan)> = images
+            .map(|i| {
+                let chosen = plan.choose(opts, i);
+                let placed = place(
+                    opts.seed,
+                    i,
+                    &chosen,
+                    |slot| models.extents[models.get(&chosen[slot])],
+                    &opts.config,
+                );
+                (chosen, placed)
+            })
+            .collect();
+        let most = plans.len() * opts.objects_per_image.1 as usize;
+        let seg_points = if opts.segmentation { opts.config.detector_mask.points } else { 0 };
+        let acc = Accumulator::new(opts.config.instance.points, seg_points, most);
+        let folder =
+            Folder { acc: Some(acc), next: 0, ready: (0..plans.len()).map(|_| None).collect() };
+        FileJob { k, first, plans, folder: Mutex::new(folder) }
+    }
+
+    /// Whether every image is folded and the fold handed to the writer.
+    fn handed_over(&self) -> bool {
+        self.folder.lock().unwrap_or_else(PoisonError::into_inner).acc.is_none()
+    }
+}
+
+/// A finished file's fold, for the writer.
+struct Finished {
+    k: usize,
+    first: u64,
+    images: u64,
+    acc: Accumulator,
+}
+
+/// Builds the shard files `files` in this order; `written` is told of each file once it is
+/// written (in the order they finish). Returns each written file's outcome, or the first
+/// error: an image's (in file order), then the writer's, then the renderer's.
+pub(super) fn build_files(
+    scene: &FileScene,
+    files: &[usize],
     renderer: &mut DepthRenderer,
     progress: &Progress,
-) -> Result<FileOutcome, DatasetError> {
-    let FileScene { plan, opts, models, .. } = *scene;
-    let images = plan.images_of(k);
-    let first = images.start;
-    let plans: Vec<(Vec<ModelKey>, ImagePlan)> = images
-        .into_par_iter()
-        .map(|i| {
-            let chosen = plan.choose(opts, i);
-            let placed = place(
-                opts.seed,
-                i,
-                &chosen,
-                |slot| models.extents[models.get(&chosen[slot])],
-                &opts.config,
-            );
-            (chosen, placed)
-        })
-        .collect();
-    let requests = frame_requests(scene, first, &plans);
-    let most = plans.len() * opts.objects_per_image.1 as usize;
-    let seg_points = if opts.segmentation { opts.config.detector_mask.points } else { 0 };
-    let acc =
-        Accumulator::new(opts.config.instance.points, seg_points, most, progress.samples_before);
-    let folder = Mutex::new(Folder { acc, ready: (0..plans.len()).map(|_| None).collect() });
-    let process = |j: usize, frame: Frame| process_frame(scene, k, first, j, &plans[j], frame);
-
-    let (tx, rx) = mpsc::sync_channel::<(usize, Frame)>(FRAMES_IN_FLIGHT);
+    mut written: impl FnMut(&FileOutcome) + Send,
+) -> Result<Vec<FileOutcome>, DatasetError> {
+    let opts = scene.opts;
     let outputs = Outputs { nocs: opts.keep_images, color: opts.keep_images };
-    let rendered = std::thread::scope(|threads| {
+    // Set when something failed: the renderer then stops at its next frame.
+    let stop = AtomicBool::new(false);
+    let (tx, rx) = mpsc::sync_channel::<(Arc<FileJob>, usize, Frame)>(FRAMES_IN_FLIGHT);
+    let (to_writer, finished) = mpsc::sync_channel::<Finished>(0);
+    let (rendered, wrote) = std::thread::scope(|threads| {
+        let (stop, scene_ref) = (&stop, scene);
         let render = threads.spawn(move || {
-            renderer.render_batch(&requests, outputs, |j, frame| {
-                tx.send((j, frame)).map_err(|_| {
-                    DatasetError::Options("the sample extraction stopped early".into())
-                })
-            })
+            let mut jobs = Vec::with_capacity(files.len());
+            for &k in files {
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                // Finished files are the writer's: only the others are kept, for their errors.
+                jobs.retain(|job: &Arc<FileJob>| !job.handed_over());
+                let job = Arc::new(FileJob::new(scene_ref, k));
+                jobs.push(job.clone());
+                let requests = frame_requests(scene_ref, job.first, &job.plans);
+                let sent = renderer.render_batch(&requests, outputs, |j, frame| {
+                    if stop.load(Ordering::Relaxed) {
+                        return Err(DatasetError::Options("the build stopped early".into()));
+                    }
+                    tx.send((job.clone(), j, frame)).map_err(|_| {
+                        DatasetError::Options("the sample extraction stopped early".into())
+                    })
+                });
+                if let Err(e) = sent {
+                    return (jobs, Err(e));
+                }
+            }
+            (jobs, Ok(()))
         });
-        rx.into_iter().par_bridge().for_each(|(j, frame)| {
-            let out = process(j, frame);
+        let writer = threads.spawn(move || {
+            let mut outcomes = Vec::new();
+            for f in finished {
+                match write_file(scene_ref, f) {
+                    Ok(out) => {
+                        written(&out);
+                        outcomes.push(out);
+                    }
+                    Err(e) => {
+                        stop.store(true, Ordering::Relaxed);
+                        return (outcomes, Err(e));
+                    }
+                }
+            }
+            (outcomes, Ok(()))
+        });
+        rx.into_iter().par_bridge().for_each(|(job, j, frame)| {
+            let out = process_frame(scene, job.k, job.first, j, &job.plans[j], frame);
+            if out.is_err() {
+                stop.store(true, Ordering::Relaxed);
+            }
             progress.bar.inc(1);
-            let mut f = folder.lock().unwrap_or_else(PoisonError::into_inner);
-            f.ready[j] = Some(out);
-            f.fold(plan, progress);
+            let done = {
+                let mut f = job.folder.lock().unwrap_or_else(PoisonError::into_inner);
+                f.ready[j] = Some(out);
+                f.fold(scene.plan, progress);
+                (f.next == job.plans.len()).then(|| f.acc.take()).flatten()
+            };
+            if let Some(acc) = done {
+                let images = job.plans.len() as u64;
+                let f = Finished { k: job.k, first: job.first, images, acc };
+                // The writer only leaves early after a failure, which it returns itself.
+                let _ = to_writer.send(f);
+            }
         });
-        render.join()
+        drop(to_writer);
+        (render.join(), writer.join())
     });
-    match rendered {
-        Ok(r) => r?,
-        Err(_) => return Err(DatasetError::Options("the render thread panicked".into())),
+    let Ok((jobs, rendered)) = rendered else {
+        return Err(DatasetError::Options("the render thread panicked".into()));
     };
-    let Folder { acc, ready } = folder.into_inner().unwrap_or_else(PoisonError::into_inner);
-    if let Some(Some(Err(e))) = ready.into_iter().nth(acc.next) {
-        return Err(e);
+    let Ok((outcomes, wrote)) = wrote else {
+        return Err(DatasetError::Options("the shard writer panicked".into()));
+    };
+    for job in &jobs {
+        let mut f = job.folder.lock().unwrap_or_else(PoisonError::into_inner);
+        let next = f.next;
+        if let Some(Some(Err(e))) = f.ready.get_mut(next).map(Option::take) {
+            return Err(e);
+        }
     }
-    if acc.next != plans.len() {
+    wrote?;
+    rendered?;
+    if let Some(job) = jobs.iter().find(|job| !job.handed_over()) {
+        let next = job.folder.lock().unwrap_or_else(PoisonError::into_inner).next;
         return Err(DatasetError::Options(format!(
-            "file {k}: only {} of {} images were processed",
-            acc.next,
-            plans.len()
+            "file {}: only {next} of {} images were processed",
+            job.k,
+            job.plans.len()
         )));
     }
-    write_file(scene, k, first, plans.len() as u64, acc)
+    if outcomes.len() != files.len() {
+        return Err(DatasetError::Options(format!(
+            "only {} of {} shard files were written",
+            outcomes.len(),
+            files.len()
+        )));
+    }
+    Ok(outcomes)
 }
 
 /// Finished images waiting to be folded, and the fold so far.
 struct Folder {
-    acc: Accumulator,
+    /// None once the file is finished and handed to the writer.
+    acc: Option<Accumulator>,
+    /// Images folded.
+    next: usize,
     /// Image j's output once extracted (taken when folded).
     ready: Vec<Option<Result<ImageOutput, DatasetError>>>,
 }
@@ -130,21 +234,26 @@ impl Folder {
     /// Folds the finished images that come next in image order; stops at
     /// the first missing or failed one.
     fn fold(&mut self, plan: &Plan, progress: &Progress) {
-        while let Some(slot) = self.ready.get_mut(self.acc.next) {
+        let Some(acc) = self.acc.as_mut() else { return };
+        while let Some(slot) = self.ready.get_mut(self.next) {
             match slot.take() {
-                Some(Ok(out)) => self.acc.add(plan, out),
+                Some(Ok(out)) => {
+                    let samples = out.samples.len() as u64;
+                    acc.add(plan, out);
+                    self.next += 1;
+                    let total = progress.samples.fetch_add(samples, Ordering::Relaxed) + samples;
+                    let secs = progress.run_start.elapsed().as_secs_f64().max(1e-9);
+                    progress.bar.set_message(format!(
+                        "{total} instances, {:.0} instances/s,",
+                        total as f64 / secs
+                    ));
+                }
                 Some(Err(e)) => {
                     *slot = Some(Err(e));
                     return;
                 }
                 None => return,
             }
-            let secs = progress.run_start.elapsed().as_secs_f64().max(1e-9);
-            progress.bar.set_message(format!(
-                "{} instances, {:.0} instances/s,",
-                self.acc.total_samples,
-                self.acc.total_samples as f64 / secs
-            ));
         }
     }
 }
@@ -243,13 +352,8 @@ fn process_frame(
 }
 
 /// Writes the shard's files (sidecar, shard, checksum record).
-fn write_file(
-    scene: &FileScene,
-    k: usize,
-    first: u64,
-    images: u64,
-    acc: Accumulator,
-) -> Result<FileOutcome, DatasetError> {
+fn write_file(scene: &FileScene, f: Finished) -> Result<FileOutcome, DatasetError> {
+    let Finished { k, first, images, acc } = f;
     let info = ShardInfo {
         file_index: k,
         first_image: first,
