@@ -157,32 +157,57 @@ fn order_key(d: f32) -> f32 {
     }
 }
 
+/// [`f32::total_cmp`]'s order as an integer's (the same transform of the bits it makes), so
+/// that selections and sorts compare integers.
+fn total_key(d: f32) -> i32 {
+    let bits = d.to_bits() as i32;
+    bits ^ (((bits >> 31) as u32) >> 1) as i32
+}
+
+/// Keys of every this-many-th row per [`NEIGHBOURS`] + 1 that [`neighbours`] selects
+/// from first (about √(N·k) of them at N = 2,048).
+const SAMPLE_PER_NEIGHBOUR: usize = 6;
+
 /// The `k` nearest rows of every point, itself excluded as the reference excludes it: the
 /// `k + 1` smallest of `−2·⟨a, b⟩ + ‖b‖² + ‖a‖²` by (distance, row), the first dropped.
 /// `points.len() × k` rows.
 ///
-/// Per point, the (k + 1)-th smallest distance `t` is selected among the bare distances; the
-/// k + 1 smallest pairs are then every row below `t` and the lowest rows at `t`, and only
-/// those are sorted.
+/// Per point, the (k + 1)-th smallest distance `t` is found in two selections: the
+/// (k + 1)-th smallest `t0` of an evenly strided sample of the distances bounds `t` from
+/// above (at least k + 1 distances are at most `t0`), so `t` is also the (k + 1)-th smallest
+/// of the distances up to `t0`, a few hundred of the 2,048. The k + 1 smallest pairs are then
+/// every row below `t` and the lowest rows at `t`, and only those are sorted.
 pub fn neighbours(points: &[[f32; 3]], k: usize) -> Vec<u32> {
     assert!(points.len() > k, "{} points for {k} neighbours", points.len());
     let sq: Vec<f32> = points.iter().map(|p| dot(p, p)).collect();
-    let scratch = || (Vec::with_capacity(points.len()), Vec::with_capacity(points.len()));
+    let stride = (points.len() / (SAMPLE_PER_NEIGHBOUR * (k + 1))).max(1);
+    let scratch = || {
+        let n = points.len();
+        (Vec::with_capacity(n), Vec::with_capacity(n / stride + 1), Vec::with_capacity(n))
+    };
+    type Scratch = (Vec<i32>, Vec<i32>, Vec<i32>);
     let rows: Vec<Vec<u32>> = points
         .par_iter()
         .enumerate()
-        .map_init(scratch, |(dist, sorted): &mut (Vec<f32>, Vec<f32>), (i, a)| {
+        .map_init(scratch, |(dist, sample, below_t0): &mut Scratch, (i, a)| {
             dist.clear();
             dist.extend(
-                points.iter().zip(&sq).map(|(b, &qj)| order_key(dot(a, b) * -2.0 + qj + sq[i])),
+                points
+                    .iter()
+                    .zip(&sq)
+                    .map(|(b, &qj)| total_key(order_key(dot(a, b) * -2.0 + qj + sq[i]))),
             );
-            sorted.clear();
-            sorted.extend_from_slice(dist);
-            let (below, &mut t, _) = sorted.select_nth_unstable_by(k, f32::total_cmp);
-            let mut ties = k + 1 - below.iter().filter(|d| d.total_cmp(&t).is_lt()).count();
-            let mut nearest: Vec<(f32, u32)> = Vec::with_capacity(k + 1);
+            // ⌈N / stride⌉ ≥ k + 1 sampled keys (stride 1 when N < 2·6·(k + 1)).
+            sample.clear();
+            sample.extend(dist.iter().step_by(stride));
+            let t0 = *sample.select_nth_unstable(k).1;
+            below_t0.clear();
+            below_t0.extend(dist.iter().filter(|&&d| d <= t0));
+            let (below, &mut t, _) = below_t0.select_nth_unstable(k);
+            let mut ties = k + 1 - below.iter().filter(|&&d| d < t).count();
+            let mut nearest: Vec<(i32, u32)> = Vec::with_capacity(k + 1);
             for (j, &d) in dist.iter().enumerate() {
-                match d.total_cmp(&t) {
+                match d.cmp(&t) {
                     std::cmp::Ordering::Less => nearest.push((d, j as u32)),
                     std::cmp::Ordering::Equal if ties > 0 => {
                         ties -= 1;
@@ -191,7 +216,7 @@ pub fn neighbours(points: &[[f32; 3]], k: usize) -> Vec<u32> {
                     _ => {}
                 }
             }
-            nearest.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            nearest.sort_unstable();
             nearest[1..].iter().map(|&(_, j)| j).collect()
         })
         .collect();
@@ -243,13 +268,15 @@ mod tests {
     fn neighbours_match_a_full_sort_by_distance_then_row() {
         use rand::Rng;
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        // Random points snapped to a coarse grid, so that many distances tie exactly.
-        let mut p: Vec<[f32; 3]> = (0..300)
-            .map(|_| std::array::from_fn(|_| rng.random_range(-4i32..5) as f32 / 4.0))
-            .collect();
-        p.extend_from_within(..20);
-        let sq: Vec<f32> = p.iter().map(|q| dot(q, q)).collect();
-        for k in [4, 50] {
+        // Random points snapped to a coarse grid, so that many distances tie exactly. The
+        // first selection samples every 10th row at 320 points and k = 4, every 2nd at 720
+        // and k = 50, and every row at 320 and k = 50.
+        for (n, k) in [(300, 4), (300, 50), (700, 50)] {
+            let mut p: Vec<[f32; 3]> = (0..n)
+                .map(|_| std::array::from_fn(|_| rng.random_range(-4i32..5) as f32 / 4.0))
+                .collect();
+            p.extend_from_within(..20);
+            let sq: Vec<f32> = p.iter().map(|q| dot(q, q)).collect();
             let want: Vec<u32> = p
                 .iter()
                 .enumerate()
@@ -264,7 +291,7 @@ mod tests {
                     d[1..=k].iter().map(|&(_, j)| j).collect::<Vec<_>>()
                 })
                 .collect();
-            assert_eq!(neighbours(&p, k), want, "k = {k}");
+            assert_eq!(neighbours(&p, k), want, "{} points, k = {k}", p.len());
         }
     }
 
