@@ -147,15 +147,30 @@ const TORCH_SCRIPT: &str = "scripts/bench_torch_reference.py";
 /// Its venv's Python, relative to the home folder.
 const TORCH_VENV_PYTHON: &str = ".cache/sarnet-torch-venv/bin/python";
 
-/// The checkout holding the script: an ancestor of the executable (target/…/sarnet), else
-/// the folder this crate was built from.
-fn repo_root() -> PathBuf {
-    if let Ok(exe) = std::env::current_exe() {
-        if let Some(root) = exe.ancestors().skip(1).find(|d| d.join(TORCH_SCRIPT).is_file()) {
-            return root.to_path_buf();
-        }
+/// The script `script` (relative to a checkout's root) of the checkout that holds it: the
+/// first of the executable's ancestors (target/…/sarnet), the current folder's, and the
+/// folder this crate was built from.
+fn find_script(script: &str) -> anyhow::Result<PathBuf> {
+    let exe = std::env::current_exe().ok();
+    let cwd = std::env::current_dir().ok();
+    let built = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut roots = exe.iter().flat_map(|e| e.ancestors().skip(1));
+    let mut here = cwd.iter().flat_map(|c| c.ancestors());
+    let found = roots
+        .find(|d| d.join(script).is_file())
+        .or_else(|| here.find(|d| d.join(script).is_file()))
+        .map(Path::to_path_buf)
+        .or_else(|| built.join(script).is_file().then(|| built.clone()));
+    match found {
+        Some(root) => Ok(root.join(script)),
+        None => bail!(
+            "{script} not found above the executable ({}), above the current folder ({}) or in \
+             the checkout sarnet was built from ({}): run sarnet from inside a sarnet checkout",
+            exe.as_deref().unwrap_or(Path::new("?")).display(),
+            cwd.as_deref().unwrap_or(Path::new("?")).display(),
+            built.display()
+        ),
     }
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn torch_python(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
@@ -232,10 +247,7 @@ fn run_script(
     args: &[String],
     env: &[(&str, String)],
 ) -> anyhow::Result<serde_json::Value> {
-    let script = repo_root().join(script);
-    if !script.is_file() {
-        bail!("{} not found", script.display());
-    }
+    let script = find_script(script)?;
     let mut cmd = Command::new(python);
     cmd.arg(&script).args(args).stdin(Stdio::null()).stderr(Stdio::inherit());
     cmd.envs(env.iter().map(|(k, v)| (k, v)));
