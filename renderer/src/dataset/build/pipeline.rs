@@ -66,7 +66,9 @@ struct FileJob {
 
 impl FileJob {
     /// Plans the images of file `k` (each image's draws come from its own streams, so the
-    /// plans do not depend on the thread that makes them).
+    /// plans do not depend on the thread that makes them). One image after another: this
+    /// runs on the render thread, and a rayon call there would wait for workers that wait
+    /// in the frame channel for its frames; placing is under 0.1 % of a build in `perf`.
     fn new(scene: &FileScene, k: usize) -> FileJob {
         let FileScene { plan, opts, models, .. } = *scene;
         let images = plan.images_of(k);
