@@ -164,8 +164,9 @@ fn total_key(d: f32) -> i32 {
     bits ^ (((bits >> 31) as u32) >> 1) as i32
 }
 
-/// Keys of every this-many-th row per [`NEIGHBOURS`] + 1 that [`neighbours`] selects
-/// from first (about √(N·k) of them at N = 2,048).
+/// [`neighbours`] first selects among every s-th distance of a point, s = N / (this ·
+/// (k + 1)): about this · (k + 1) distances, 341 at N = 2,048 and k = 50 (s = 6), close to
+/// √(N·k), which balances that selection against the second.
 const SAMPLE_PER_NEIGHBOUR: usize = 6;
 
 /// The `k` nearest rows of every point, itself excluded as the reference excludes it: the
