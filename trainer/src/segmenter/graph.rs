@@ -198,7 +198,8 @@ pub fn neighbours(points: &[[f32; 3]], k: usize) -> Vec<u32> {
                     .zip(&sq)
                     .map(|(b, &qj)| total_key(order_key(dot(a, b) * -2.0 + qj + sq[i]))),
             );
-            // ⌈N / stride⌉ ≥ k + 1 sampled keys (stride 1 when N < 2·6·(k + 1)).
+            // ⌈N / stride⌉ ≥ k + 1 sampled keys: stride > 1 only when N ≥ 2 · SAMPLE_PER_NEIGHBOUR
+            // · (k + 1), and then N / stride ≥ SAMPLE_PER_NEIGHBOUR · (k + 1).
             sample.clear();
             sample.extend(dist.iter().step_by(stride));
             let t0 = *sample.select_nth_unstable(k).1;

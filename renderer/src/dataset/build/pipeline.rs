@@ -125,7 +125,7 @@ pub(super) fn build_files(
     let (tx, rx) = mpsc::sync_channel::<(Arc<FileJob>, usize, Frame)>(FRAMES_IN_FLIGHT);
     let (to_writer, finished) = mpsc::sync_channel::<Finished>(0);
     let (rendered, wrote) = std::thread::scope(|threads| {
-        let (stop, scene_ref) = (&stop, scene);
+        let stop = &stop;
         let render = threads.spawn(move || {
             let mut jobs = Vec::with_capacity(files.len());
             for &k in files {
@@ -134,9 +134,9 @@ pub(super) fn build_files(
                 }
                 // Finished files are the writer's: only the others are kept, for their errors.
                 jobs.retain(|job: &Arc<FileJob>| !job.handed_over());
-                let job = Arc::new(FileJob::new(scene_ref, k));
+                let job = Arc::new(FileJob::new(scene, k));
                 jobs.push(job.clone());
-                let requests = frame_requests(scene_ref, job.first, &job.plans);
+                let requests = frame_requests(scene, job.first, &job.plans);
                 let sent = renderer.render_batch(&requests, outputs, |j, frame| {
                     if stop.load(Ordering::Relaxed) {
                         return Err(DatasetError::Options("the build stopped early".into()));
@@ -154,7 +154,7 @@ pub(super) fn build_files(
         let writer = threads.spawn(move || {
             let mut outcomes = Vec::new();
             for f in finished {
-                match write_file(scene_ref, f) {
+                match write_file(scene, f) {
                     Ok(out) => {
                         written(&out);
                         outcomes.push(out);
